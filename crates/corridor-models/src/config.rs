@@ -27,12 +27,17 @@
 //! cornering_stiffness_rear_n_per_rad = 160000.0    # per axle
 //! ```
 //!
-//! and any vehicle may state how hard it may corner, and on what road it drives:
+//! `[limits]` may also hold the two limits the vehicle's model owns (both optional; absent
+//! or `inf` = no limit):
 //!
 //! ```toml
-//! [handling]                       # optional
-//! lateral_accel_max_mps2 = 2.0     # the vehicle's own limit (rollover, comfort), m/s²
+//! lateral_accel_max_mps2 = 2.0     # the vehicle's own lateral limit (rollover, comfort), m/s²
+//! steer_rate_max_radps = 0.5       # front-wheel steering rate, rad/s
+//! ```
 //!
+//! and any vehicle may state on what road it drives:
+//!
+//! ```toml
 //! [road]                           # optional
 //! condition = "wet"                # free text
 //! friction_coefficient = 0.5       # tyre-road peak friction mu (dimensionless)
@@ -40,12 +45,16 @@
 //!
 //! The road caps the longitudinal limits at `±mu g` and the planning lateral acceleration at
 //! [`FRICTION_UTILISATION`]` mu g` (see [`VehicleConfig::effective_limits`] and
-//! [`VehicleConfig::lateral_accel_limit_mps2`]).
+//! [`VehicleConfig::lateral_accel_limit_mps2`]). The planner enforces the lateral limit as a
+//! constraint on the model's lateral acceleration ([`crate::VehicleModel::lateral_accel`])
+//! and the steering-rate limit as linear rows between consecutive steering angles.
 //!
 //! Units are in the key names. Every key except `name` and the optional sections is
 //! required, unknown keys are refused (a typo must not silently fall back to a default),
 //! integers are accepted where a number is expected. `[dynamics]` is required for the
-//! dynamic bicycle and refused for the kinematic one.
+//! dynamic bicycle and refused for the kinematic one. (The `[handling]` section of earlier
+//! files is refused with a message naming `limits.lateral_accel_max_mps2`, where its one key
+//! now lives.)
 
 use crate::model::Limits;
 use serde::{Deserialize, Serialize};
@@ -245,14 +254,6 @@ impl DynamicParams {
     }
 }
 
-/// How hard the vehicle itself may corner (independent of the road).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Handling {
-    /// Largest lateral acceleration the planner may plan for, m/s² (> 0): a rollover margin
-    /// for a heavy vehicle, a comfort limit for a car.
-    pub lateral_accel_max_mps2: f64,
-}
-
 /// The road the vehicle drives on.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RoadCondition {
@@ -278,9 +279,6 @@ pub struct VehicleConfig {
     /// Mass, inertia, tyres (the dynamic bicycle only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dynamics: Option<DynamicParams>,
-    /// The vehicle's own lateral-acceleration limit, if it has one.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub handling: Option<Handling>,
     /// The road condition, if stated (otherwise the limits are the vehicle's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub road: Option<RoadCondition>,
@@ -316,7 +314,8 @@ impl VehicleConfig {
 
     /// The limits the planner must respect on this road: the vehicle's, with the
     /// longitudinal acceleration capped at `±mu g` when a road is given (a tyre cannot
-    /// transmit more).
+    /// transmit more) and the lateral acceleration at
+    /// [`VehicleConfig::lateral_accel_limit_mps2`].
     pub fn effective_limits(&self) -> Limits {
         let mut l = self.limits;
         if let Some(road) = &self.road {
@@ -324,14 +323,15 @@ impl VehicleConfig {
             l.accel_min_mps2 = l.accel_min_mps2.max(-cap);
             l.accel_max_mps2 = l.accel_max_mps2.min(cap);
         }
+        l.lateral_accel_max_mps2 = self.lateral_accel_limit_mps2();
         l
     }
 
     /// The lateral acceleration the planner may plan for, m/s²: the smaller of the vehicle's
-    /// own limit and [`FRICTION_UTILISATION`]` mu g` of the road; `None` when neither is
-    /// stated (no limit).
+    /// own limit (`limits.lateral_accel_max_mps2`) and [`FRICTION_UTILISATION`]` mu g` of the
+    /// road; `None` when neither is stated (no limit).
     pub fn lateral_accel_limit_mps2(&self) -> Option<f64> {
-        let own = self.handling.map(|h| h.lateral_accel_max_mps2);
+        let own = self.limits.lateral_accel_limit();
         let road = self
             .road
             .as_ref()
@@ -363,7 +363,12 @@ impl VehicleConfig {
         let mut geometry = take_table(&mut root, "geometry")?;
         let mut limits = take_table(&mut root, "limits")?;
         let dynamics = take_optional_table(&mut root, "dynamics")?;
-        let handling = take_optional_table(&mut root, "handling")?;
+        if root.contains_key("handling") {
+            return Err(ConfigError::UnknownKey {
+                key: "handling (its lateral_accel_max_mps2 is now limits.lateral_accel_max_mps2)"
+                    .into(),
+            });
+        }
         let road = take_optional_table(&mut root, "road")?;
         if let Some(key) = root.keys().next() {
             return Err(ConfigError::UnknownKey { key: key.clone() });
@@ -379,6 +384,16 @@ impl VehicleConfig {
             accel_min_mps2: take_number(&mut limits, "limits", "accel_min_mps2")?,
             accel_max_mps2: take_number(&mut limits, "limits", "accel_max_mps2")?,
             steer_max_rad: take_number(&mut limits, "limits", "steer_max_rad")?,
+            lateral_accel_max_mps2: take_optional_number(
+                &mut limits,
+                "limits",
+                "lateral_accel_max_mps2",
+            )?,
+            steer_rate_max_radps: take_optional_number(
+                &mut limits,
+                "limits",
+                "steer_rate_max_radps",
+            )?,
         };
         reject_rest(&limits, "limits")?;
         let dynamics = match (model, dynamics) {
@@ -408,20 +423,6 @@ impl VehicleConfig {
                 Some(d)
             }
         };
-        let handling = match handling {
-            None => None,
-            Some(mut t) => {
-                let h = Handling {
-                    lateral_accel_max_mps2: take_number(
-                        &mut t,
-                        "handling",
-                        "lateral_accel_max_mps2",
-                    )?,
-                };
-                reject_rest(&t, "handling")?;
-                Some(h)
-            }
-        };
         let road = match road {
             None => None,
             Some(mut t) => {
@@ -444,7 +445,6 @@ impl VehicleConfig {
             geometry: geometry_out,
             limits: limits_out,
             dynamics,
-            handling,
             road,
         };
         config.validate()?;
@@ -496,17 +496,6 @@ impl VehicleConfig {
             }
             _ => {}
         }
-        if let Some(h) = &self.handling {
-            let a = h.lateral_accel_max_mps2;
-            finite("handling.lateral_accel_max_mps2", a)?;
-            if a <= 0.0 {
-                return Err(out_of_range(
-                    "handling.lateral_accel_max_mps2",
-                    a,
-                    "must be positive",
-                ));
-            }
-        }
         if let Some(r) = &self.road {
             let mu = r.friction_coefficient;
             if !(mu.is_finite() && mu > 0.0 && mu <= 1.5) {
@@ -523,7 +512,8 @@ impl VehicleConfig {
 
 /// Checks limits: all finite, `speed_min_mps < speed_max_mps`,
 /// `accel_min_mps2 <= 0 <= accel_max_mps2` with `accel_min_mps2 < accel_max_mps2` (the car
-/// can hold its speed), `0 < steer_max_rad < pi/2`.
+/// can hold its speed), `0 < steer_max_rad < pi/2`; the optional lateral-acceleration and
+/// steering-rate limits positive (not NaN; `inf` means no limit).
 ///
 /// # Errors
 /// [`ConfigError::OutOfRange`] naming the key.
@@ -567,6 +557,20 @@ pub fn validate_limits(l: &Limits) -> Result<(), ConfigError> {
             l.steer_max_rad,
             "must be in (0, pi/2)",
         ));
+    }
+    for (key, value) in [
+        ("limits.lateral_accel_max_mps2", l.lateral_accel_max_mps2),
+        ("limits.steer_rate_max_radps", l.steer_rate_max_radps),
+    ] {
+        if let Some(v) = value {
+            if v.is_nan() || v <= 0.0 {
+                return Err(out_of_range(
+                    key,
+                    v,
+                    "must be positive (or inf / absent for no limit)",
+                ));
+            }
+        }
     }
     Ok(())
 }
@@ -628,6 +632,18 @@ fn take_number(table: &mut toml::Table, section: &str, key: &str) -> Result<f64,
         // Integers are accepted where a number is expected (`speed_max_mps = 50`).
         Some(toml::Value::Integer(i)) => Ok(i as f64),
         Some(other) => Err(wrong_type(&full, "a number", &other)),
+    }
+}
+
+fn take_optional_number(
+    table: &mut toml::Table,
+    section: &str,
+    key: &str,
+) -> Result<Option<f64>, ConfigError> {
+    if table.contains_key(key) {
+        take_number(table, section, key).map(Some)
+    } else {
+        Ok(None)
     }
 }
 

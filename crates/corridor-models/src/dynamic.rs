@@ -98,7 +98,6 @@ impl DynamicBicycle {
             geometry,
             limits,
             dynamics: Some(dynamics),
-            handling: None,
             road: None,
         };
         config.validate()?;
@@ -175,12 +174,6 @@ impl DynamicBicycle {
         self.mass / (self.l_f + self.l_r) * (self.l_r / self.c_f - self.l_f / self.c_r)
     }
 
-    /// Lateral acceleration of the centre of mass, m/s²: `vydot + v_x r` (body frame).
-    pub fn lateral_accel(&self, z: &[f64; 6], u: &[f64; NU]) -> f64 {
-        let zdot = self.dynamics(z, u);
-        zdot[4] + z[3] * z[5]
-    }
-
     /// The configuration this bicycle was built from (for logging and replay).
     pub fn config(&self) -> VehicleConfig {
         VehicleConfig {
@@ -197,7 +190,6 @@ impl DynamicBicycle {
                 cornering_stiffness_front_n_per_rad: self.c_f,
                 cornering_stiffness_rear_n_per_rad: self.c_r,
             }),
-            handling: None,
             road: None,
         }
     }
@@ -252,6 +244,15 @@ impl VehicleModel for DynamicBicycle {
             w * vy_dot_dyn + w_kin * vy_dot_kin,
             w * r_dot_dyn + w_kin * r_dot_kin,
         ]
+    }
+
+    /// Lateral acceleration of the centre of mass in the body frame, m/s²: `vydot + v_x r`
+    /// (with the blended `vydot`, so below the blend speed it tends to the kinematic
+    /// bicycle's `v_x r_kin` once the relaxation has settled).
+    #[inline]
+    fn lateral_accel<S: Scalar>(&self, z: &[S; 6], u: &[S; NU]) -> S {
+        let zdot = self.dynamics(z, u);
+        zdot[4] + z[3] * z[5]
     }
 
     fn state_bounds(&self) -> ([f64; 6], [f64; 6]) {

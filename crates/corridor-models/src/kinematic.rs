@@ -92,7 +92,6 @@ impl KinematicBicycle {
             },
             limits: self.limits,
             dynamics: None,
-            handling: None,
             road: None,
         }
     }
@@ -122,6 +121,14 @@ impl VehicleModel for KinematicBicycle {
         let beta = (delta.tan() * (self.l_r / (self.l_f + self.l_r))).atan();
         let (s, c) = (psi + beta).sin_cos();
         [v * c, v * s, v * beta.sin() / self.l_r, a]
+    }
+
+    /// `v psidot = v² / l_r * sin(beta)`, `beta = atan(l_r / (l_f + l_r) * tan(delta_f))`.
+    #[inline]
+    fn lateral_accel<S: Scalar>(&self, z: &[S; 4], u: &[S; NU]) -> S {
+        let v = z[3];
+        let beta = (u[1].tan() * (self.l_r / (self.l_f + self.l_r))).atan();
+        v * v * beta.sin() / self.l_r
     }
 
     fn state_bounds(&self) -> ([f64; 4], [f64; 4]) {

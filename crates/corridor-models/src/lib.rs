@@ -43,7 +43,7 @@ mod model;
 mod scalar;
 
 pub use config::{
-    validate_limits, ConfigError, DynamicParams, Geometry, Handling, ModelKind, RoadCondition,
+    validate_limits, ConfigError, DynamicParams, Geometry, ModelKind, RoadCondition,
     VehicleConfig, FRICTION_UTILISATION, GRAVITY_MPS2, PAPER_CAR_TOML, PRESETS, SEDAN_TOML,
     SEDAN_WET_TOML, TRUCK_TOML,
 };

@@ -8,9 +8,12 @@ use std::fmt::Debug;
 /// `u = [a, delta_f]` (m/s², rad).
 pub const NU: usize = Control::DIM;
 
-/// The limits the planner must respect: speed bounds and actuator limits.
+/// The limits the planner must respect: speed bounds, actuator limits, and the limits the
+/// vehicle's model owns (lateral acceleration, steering rate).
 ///
-/// Steering is symmetric: `-steer_max_rad <= delta_f <= steer_max_rad`.
+/// Steering is symmetric: `-steer_max_rad <= delta_f <= steer_max_rad`. The two optional
+/// limits mean "no limit" when `None` or `+infinity`; the transcription then adds no rows for
+/// them (see [`Limits::lateral_accel_limit`], [`Limits::steer_rate_limit`]).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Limits {
     /// Lowest speed, m/s (0 for a car that does not reverse).
@@ -23,6 +26,17 @@ pub struct Limits {
     pub accel_max_mps2: f64,
     /// Largest front-wheel steering angle magnitude, rad (below pi/2).
     pub steer_max_rad: f64,
+    /// Largest lateral acceleration magnitude the planner may plan for, m/s² (> 0), as the
+    /// model defines it ([`VehicleModel::lateral_accel`]); `None` or infinite: no limit.
+    /// Enforced as `|a_lat(z_k, u_k)| <= limit` at every stage with a control.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lateral_accel_max_mps2: Option<f64>,
+    /// Largest front-wheel steering rate magnitude, rad/s (> 0); `None` or infinite: no
+    /// limit. Enforced between consecutive controls as
+    /// `|delta_k - delta_{k-1}| <= steer_rate_max_radps * dt` (and between `u_0` and the
+    /// previously applied control when the problem has one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub steer_rate_max_radps: Option<f64>,
 }
 
 impl Limits {
@@ -34,7 +48,28 @@ impl Limits {
         accel_min_mps2: -5.0,
         accel_max_mps2: 2.5,
         steer_max_rad: std::f64::consts::FRAC_PI_4,
+        lateral_accel_max_mps2: None,
+        steer_rate_max_radps: None,
     };
+
+    /// The lateral-acceleration limit, m/s², when there is one (`Some` and finite).
+    pub fn lateral_accel_limit(&self) -> Option<f64> {
+        self.lateral_accel_max_mps2.filter(|a| a.is_finite())
+    }
+
+    /// The steering-rate limit, rad/s, when there is one (`Some` and finite).
+    pub fn steer_rate_limit(&self) -> Option<f64> {
+        self.steer_rate_max_radps.filter(|r| r.is_finite())
+    }
+
+    /// `steer` (rad) moved towards `target` (rad) by at most the steering-rate limit over
+    /// `dt` (s) from `previous` (rad); without a limit or a previous angle, `target` itself.
+    pub fn rate_limited_steer(&self, previous: Option<f64>, target: f64, dt: f64) -> f64 {
+        match (self.steer_rate_limit(), previous) {
+            (Some(rate), Some(prev)) => target.clamp(prev - rate * dt, prev + rate * dt),
+            _ => target,
+        }
+    }
 
     /// Control bounds `([a_min, -delta_max], [a_max, delta_max])` in the order of `u`.
     pub fn control_bounds(&self) -> ([f64; NU], [f64; NU]) {
@@ -99,6 +134,20 @@ pub trait VehicleModel: Clone + Debug + Send + Sync {
     /// The model state for an API state; states the API does not carry (e.g. lateral
     /// velocity) are set to their steady-state value for straight driving (usually 0).
     fn model_state(&self, state: &State) -> Self::Vector<f64>;
+
+    /// The lateral acceleration of the vehicle at state `z` under control `u`, m/s² (positive
+    /// to the left), the quantity [`Limits::lateral_accel_max_mps2`] limits. Written once,
+    /// generic over the scalar type, so the transcription differentiates it exactly.
+    ///
+    /// Default: `v * psidot` — the API speed times the yaw rate the dynamics give (the
+    /// centripetal acceleration of steady cornering, without the sideslip-rate term). For the
+    /// kinematic bicycle this is `v² / l_r * sin(beta)`. A model that knows better (the
+    /// dynamic bicycle: `vydot + v_x r`) overrides it.
+    fn lateral_accel<S: Scalar>(&self, z: &Self::Vector<S>, u: &[S; NU]) -> S {
+        let p = self.api_array(z);
+        let d = self.api_array(&self.dynamics(z, u));
+        p[3] * d[2]
+    }
 
     /// Index of the forward speed in the model state, if the model has one. The [`Plant`]
     /// clamps it at 0 after every substep: brakes stop a car, they do not drive it backwards

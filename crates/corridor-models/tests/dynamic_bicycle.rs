@@ -160,8 +160,15 @@ fn presets_load_and_road_conditions_lower_the_limits() {
     assert!((wet.effective_limits().accel_min_mps2 + 0.5 * GRAVITY_MPS2).abs() < 1e-12);
     let wet_car = DynamicBicycle::from_config(&wet).unwrap();
     assert_eq!(wet_car.limits(), &wet.effective_limits());
+    assert_eq!(
+        wet_car.limits().lateral_accel_max_mps2,
+        wet.lateral_accel_limit_mps2()
+    );
+    assert_eq!(dry.limits.steer_rate_limit(), Some(0.5));
+    assert_eq!(paper.limits.steer_rate_limit(), None);
     let truck = VehicleConfig::preset("truck").unwrap();
     assert_eq!(truck.lateral_accel_limit_mps2(), Some(2.0));
+    assert!(truck.limits.steer_rate_limit() < dry.limits.steer_rate_limit());
     assert!(truck.limits.accel_max_mps2 < dry.limits.accel_max_mps2);
 }
 
@@ -195,8 +202,35 @@ fn dynamic_files_are_validated_naming_the_key() {
     ));
     assert!(matches!(
         with("lateral_accel_max_mps2 = 4.0", "lateral_accel_max_mps2 = -4.0"),
-        Err(ConfigError::OutOfRange { ref key, .. }) if key == "handling.lateral_accel_max_mps2"
+        Err(ConfigError::OutOfRange { ref key, .. }) if key == "limits.lateral_accel_max_mps2"
     ));
+    assert!(matches!(
+        with("steer_rate_max_radps = 0.5", "steer_rate_max_radps = 0.0"),
+        Err(ConfigError::OutOfRange { ref key, .. }) if key == "limits.steer_rate_max_radps"
+    ));
+    assert!(matches!(
+        with("steer_rate_max_radps = 0.5", "steer_rate_max_radps = nan"),
+        Err(ConfigError::OutOfRange { ref key, .. }) if key == "limits.steer_rate_max_radps"
+    ));
+    assert!(matches!(
+        with("steer_rate_max_radps = 0.5", "steer_rate_max_radps = \"fast\""),
+        Err(ConfigError::WrongType { ref key, .. }) if key == "limits.steer_rate_max_radps"
+    ));
+    assert!(matches!(
+        with("steer_rate_max_radps = 0.5", "steer_rate_max_rad_s = 0.5"),
+        Err(ConfigError::UnknownKey { ref key }) if key == "limits.steer_rate_max_rad_s"
+    ));
+    // The old [handling] section is refused, naming where its key lives now.
+    assert!(matches!(
+        with("[road]", "[handling]\nlateral_accel_max_mps2 = 4.0\n\n[road]"),
+        Err(ConfigError::UnknownKey { ref key }) if key.contains("limits.lateral_accel_max_mps2")
+    ));
+    // `inf` (or no key) means no limit.
+    let free = with("steer_rate_max_radps = 0.5", "steer_rate_max_radps = inf").unwrap();
+    assert_eq!(free.limits.steer_rate_limit(), None);
+    let free = with("lateral_accel_max_mps2 = 4.0", "").unwrap();
+    let mu_g = FRICTION_UTILISATION * 0.9 * GRAVITY_MPS2;
+    assert!((free.lateral_accel_limit_mps2().unwrap() - mu_g).abs() < 1e-12);
     assert!(matches!(
         with("condition = \"dry\"", "condition = 1"),
         Err(ConfigError::WrongType { ref key, .. }) if key == "road.condition"
@@ -224,4 +258,33 @@ fn dynamic_files_are_validated_naming_the_key() {
         DynamicBicycle::from_config(&VehicleConfig::paper_car().unwrap()),
         Err(ConfigError::WrongModel { .. })
     ));
+}
+
+#[test]
+fn lateral_acceleration_is_the_models_own() {
+    // Kinematic bicycle: v² / l_r sin(beta) = v times the yaw rate of its dynamics.
+    let paper = KinematicBicycle::paper();
+    let (z, u) = ([3.0, -1.0, 0.4, 12.0], [0.5, 0.1]);
+    let beta = (2.10 / 4.77 * 0.1f64.tan()).atan();
+    let expected = 144.0 / 2.10 * beta.sin();
+    assert!((paper.lateral_accel(&z, &u) - expected).abs() < 1e-12);
+    assert!((paper.lateral_accel(&z, &u) - 12.0 * paper.dynamics(&z, &u)[2]).abs() < 1e-12);
+    // Dynamic bicycle: vydot + v_x r; in a steady turn of the linear model it is v_x r.
+    let car = sedan();
+    let z = [0.0, 0.0, 0.0, 15.0, 0.2, 0.1];
+    let u = [0.0, 0.05];
+    let zdot = car.dynamics(&z, &u);
+    assert!((car.lateral_accel(&z, &u) - (zdot[4] + 15.0 * 0.1)).abs() < 1e-12);
+    // Drive the turn until it is steady, with the drive force that holds v_x.
+    let mut z = [0.0, 0.0, 0.0, 15.0, 0.0, 0.0];
+    let mut u = [0.0, 0.02];
+    for _ in 0..4000 {
+        u[0] = -car.dynamics(&z, &[0.0, 0.02])[3];
+        z = rk4_step(&car, &z, &u, 0.005);
+    }
+    assert!((z[3] - 15.0).abs() < 1e-3, "{}", z[3]);
+    let a = car.lateral_accel(&z, &u);
+    let z_dot = car.dynamics(&z, &u);
+    assert!(z_dot[4].abs() < 1e-9, "not steady: vydot = {}", z_dot[4]);
+    assert!((a - z[3] * z[5]).abs() < 1e-9 && a > 1.0, "{a} vs {}", z[3] * z[5]);
 }
