@@ -122,8 +122,14 @@ pub struct StepData {
 pub struct ProblemData {
     /// Time step `dt`, s (the paper: 0.075).
     pub dt: f64,
-    /// The measured state `z_init` the plan starts from.
+    /// The measured state the plan starts from, as higher-level software sees it.
     pub initial_state: State,
+    /// The full measured model state `z_init` (length `nx`), for a model with more states
+    /// than the API's four (the dynamic bicycle's lateral velocity and yaw rate); its API
+    /// state is `initial_state`. `None`: `z_init` is the model's
+    /// [`model_state`](corridor_models::VehicleModel::model_state) of `initial_state`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial_model_state: Option<Vec<f64>>,
     /// The control applied during the previous period; when given, the jerk and steering
     /// terms also penalise the change from it to `u_0`.
     #[serde(default)]
@@ -180,6 +186,7 @@ impl ProblemData {
         Self {
             dt,
             initial_state,
+            initial_model_state: None,
             previous_control: None,
             steps,
             weights: CostWeights::paper(comfort),
@@ -292,6 +299,22 @@ pub enum DataError {
         /// Horizon step.
         k: usize,
         /// The offending value, rad.
+        value: f64,
+    },
+    /// The initial model state has the wrong length.
+    #[error("initial model state has {found} entries, the model has {expected} states")]
+    InitialModelStateLength {
+        /// Number of model states `nx`.
+        expected: usize,
+        /// Length given.
+        found: usize,
+    },
+    /// The initial model state holds NaN or infinity.
+    #[error("initial model state entry {index} is not finite ({value})")]
+    NonFiniteInitialModelState {
+        /// Index in the model state.
+        index: usize,
+        /// The offending value.
         value: f64,
     },
     /// The initial guess has the wrong length.

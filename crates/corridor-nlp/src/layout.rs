@@ -17,7 +17,13 @@ use std::ops::Range;
 /// 2. dynamics, `nx` rows per `k = 0..N-1`: `z_{k+1} - F(z_k, u_k) = 0`;
 /// 3. corridor, 2 rows per `k = 1..=N` (left, then right boundary):
 ///    `a_x x_k + a_y y_k - b <= 0`;
-/// 4. user constraints `g(z_k) <= 0`, for `k = 1..=N` in order, as many per step as given.
+/// 4. user constraints `g(z_k) <= 0`, for `k = 1..=N` in order, as many per step as given;
+/// 5. model-owned stage constraints (only when the vehicle has the limit, see
+///    [`Layout::with_model_rows`]), after every other row so that the rows above keep their
+///    indices: lateral acceleration, 1 row per `k = 0..N-1`:
+///    `-a_max <= a_lat(z_k, u_k) <= a_max`; then steering rate, 1 row per `k = 0..N-1`:
+///    `|delta_k - delta_{k-1}| <= rate dt` (for `k = 0`, `delta_0 - delta_prev` against the
+///    previously applied steering angle; unbounded when the problem has none).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Layout {
     horizon: usize,
@@ -25,6 +31,10 @@ pub struct Layout {
     nu: usize,
     /// `user_start[k - 1]` = first user row of step `k`; one more entry at the end.
     user_start: Vec<usize>,
+    /// Whether the lateral-acceleration rows exist.
+    lateral: bool,
+    /// Whether the steering-rate rows exist.
+    steer_rate: bool,
 }
 
 /// What a constraint row is (see [`Layout`]).
@@ -56,6 +66,17 @@ pub enum RowKind {
         /// Index in the step's list.
         index: usize,
     },
+    /// `a_lat(z_k, u_k)` within `±a_max`, `k = 0..N-1`.
+    LateralAccel {
+        /// Stage.
+        k: usize,
+    },
+    /// `delta_k - delta_{k-1}` within `±rate dt`, `k = 0..N-1` (`k = 0`: against the
+    /// previously applied steering angle).
+    SteerRate {
+        /// Stage.
+        k: usize,
+    },
 }
 
 impl Layout {
@@ -77,7 +98,18 @@ impl Layout {
             nx,
             nu,
             user_start,
+            lateral: false,
+            steer_rate: false,
         }
+    }
+
+    /// The same layout with the model-owned rows: `lateral` adds the `N`
+    /// lateral-acceleration rows, `steer_rate` the `N` steering-rate rows, after every
+    /// other row.
+    pub fn with_model_rows(mut self, lateral: bool, steer_rate: bool) -> Self {
+        self.lateral = lateral;
+        self.steer_rate = steer_rate;
+        self
     }
 
     /// Horizon `N`.
@@ -98,7 +130,7 @@ impl Layout {
     }
     /// Number of constraint rows `m`.
     pub fn num_constraints(&self) -> usize {
-        self.user_start[self.horizon]
+        self.all_steer_rate_rows().end
     }
     /// Index in `w` of the first component of `z_k`, `k = 0..=N`.
     pub fn state_index(&self, k: usize) -> usize {
@@ -158,6 +190,29 @@ impl Layout {
     pub fn all_user_rows(&self) -> Range<usize> {
         self.user_start[0]..self.user_start[self.horizon]
     }
+    /// All lateral-acceleration rows (empty when the vehicle has no such limit).
+    pub fn all_lateral_accel_rows(&self) -> Range<usize> {
+        let s = self.user_start[self.horizon];
+        s..s + if self.lateral { self.horizon } else { 0 }
+    }
+    /// The lateral-acceleration row of stage `k = 0..N-1`, if there is one.
+    pub fn lateral_accel_row(&self, k: usize) -> Option<usize> {
+        (self.lateral && k < self.horizon).then(|| self.all_lateral_accel_rows().start + k)
+    }
+    /// All steering-rate rows (empty when the vehicle has no such limit).
+    pub fn all_steer_rate_rows(&self) -> Range<usize> {
+        let s = self.all_lateral_accel_rows().end;
+        s..s + if self.steer_rate { self.horizon } else { 0 }
+    }
+    /// The steering-rate row of stage `k = 0..N-1` (`delta_k - delta_{k-1}`), if there is one.
+    pub fn steer_rate_row(&self, k: usize) -> Option<usize> {
+        (self.steer_rate && k < self.horizon).then(|| self.all_steer_rate_rows().start + k)
+    }
+    /// All model-owned rows (lateral acceleration, then steering rate).
+    pub fn all_model_rows(&self) -> Range<usize> {
+        self.all_lateral_accel_rows().start..self.all_steer_rate_rows().end
+    }
+
     /// Number of user constraints at each step `k = 1..=N`.
     pub fn user_counts(&self) -> impl Iterator<Item = usize> + '_ {
         self.user_start.windows(2).map(|w| w[1] - w[0])
@@ -185,6 +240,14 @@ impl Layout {
         }
         if row >= self.num_constraints() {
             return None;
+        }
+        if self.all_lateral_accel_rows().contains(&row) {
+            let k = row - self.all_lateral_accel_rows().start;
+            return Some(RowKind::LateralAccel { k });
+        }
+        if self.all_steer_rate_rows().contains(&row) {
+            let k = row - self.all_steer_rate_rows().start;
+            return Some(RowKind::SteerRate { k });
         }
         // The last step whose first user row is <= row.
         let k = self.user_start.partition_point(|&s| s <= row);

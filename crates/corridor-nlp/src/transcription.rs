@@ -121,6 +121,9 @@ struct Structure {
     dyn_deps: Vec<u64>,
     /// Which model states the corridor rows depend on.
     corridor_dep: u64,
+    /// Which stage inputs the model's lateral acceleration depends on (0 without the rows).
+    lateral_dep: u64,
+
     /// Lower Hessian pattern of the dynamics (union over outputs), local to a stage.
     dyn_hess: Vec<(usize, usize)>,
     /// Lower Hessian pattern of the state terms (cost, corridor), local to a stage.
@@ -166,6 +169,24 @@ struct Scratch<const NS: usize> {
 /// (`sigma` times the stage's cost plus the multipliers times the stage's constraints,
 /// differentiated twice). Sparsity patterns come from one evaluation on [`Trace`] per
 /// problem shape.
+///
+/// # Model-owned constraints
+///
+/// When the model's [`Limits`](corridor_models::Limits) have them, two kinds of rows follow
+/// every other row (see [`Layout::with_model_rows`]):
+///
+/// - lateral acceleration, `-a_max <= a_lat(z_k, u_k) <= a_max` for the stages with a control
+///   `k = 0..N-1`, with `a_lat` the model's own
+///   [`VehicleModel::lateral_accel`](corridor_models::VehicleModel::lateral_accel) (it needs
+///   `u_k`, so `k = N` has none; `k = 0` limits the control about to be applied from the
+///   measured state). Exact first and second derivatives from the same AD (its curvature
+///   joins the stage's Lagrangian block);
+/// - steering rate, `|delta_k - delta_{k-1}| <= rate dt` for `k = 1..N-1`, and
+///   `|delta_0 - delta_prev| <= rate dt` when [`ProblemData::previous_control`] is given
+///   (without it that row is present but unbounded, so the structure does not depend on it).
+///   Linear.
+///
+/// A model without the limits gets no rows: the paper's problem is unchanged.
 #[derive(Clone, Debug)]
 pub struct MpcTranscription<M: VehicleModel, const NS: usize = 6> {
     model: M,
@@ -303,8 +324,9 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         let () = Self::DIMENSIONS_MATCH;
         let horizon = data.horizon();
         let counts: Vec<usize> = data.steps.iter().map(|s| s.constraints.len()).collect();
-        let layout = Layout::new(horizon, M::NX, NU, &counts);
+        let layout = layout_of(&model, horizon, &counts);
         data.validate_numbers(model.limits(), layout.num_variables())?;
+        validate_model_state::<M>(data)?;
         let mut guess = vec![0.0; layout.num_variables()];
         fill_guess(&model, &layout, data, &mut guess);
         let mut user = UserSet::default();
@@ -353,6 +375,7 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
             return Ok(Rebuilt::Everything);
         }
         data.validate_numbers(self.model.limits(), self.layout.num_variables())?;
+        validate_model_state::<M>(data)?;
         let counts_match = data
             .steps
             .iter()
@@ -368,7 +391,7 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
             None
         } else {
             let counts: Vec<usize> = data.steps.iter().map(|s| s.constraints.len()).collect();
-            Some(Layout::new(data.horizon(), M::NX, NU, &counts))
+            Some(layout_of(&self.model, data.horizon(), &counts))
         };
         let compiled = compile_user(
             &self.model,
@@ -408,8 +431,8 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
 
     fn refill_numbers(&mut self, data: &ProblemData) {
         self.z_init.clear();
-        self.z_init
-            .extend_from_slice(self.model.model_state(&data.initial_state).as_ref());
+        let z_init = initial_model_state(&self.model, data);
+        self.z_init.extend_from_slice(z_init.as_ref());
         self.previous = data.previous_control.map(|u| u.to_array());
         self.steps.clear();
         self.steps.extend(data.steps.iter().map(|s| {
@@ -595,6 +618,13 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         }
     }
 
+    /// The steering angle `u_k` is rate-limited against: `delta_{k-1}`, or for `k = 0` the
+    /// previously applied one (0 without one; that row is then unbounded).
+    #[inline]
+    fn prev_steer(&self, w: &[f64], k: usize) -> f64 {
+        self.prev_control(w, k).map_or(0.0, |p| p[1])
+    }
+
     fn state_objective<S: Scalar>(&self, p: &[S; 4], vel: Option<[S; 2]>, st: &StepNumbers) -> S {
         let (acc, spd) = state_cost(p, vel, st, self.speed_term);
         acc * self.weights.accuracy + spd * self.weights.speed
@@ -641,7 +671,7 @@ fn fill_guess<M: VehicleModel>(model: &M, layout: &Layout, data: &ProblemData, w
         w.copy_from_slice(g);
         return;
     }
-    let mut z = model.model_state(&data.initial_state);
+    let mut z = initial_model_state(model, data);
     let zero = [0.0; NU];
     for k in 0..=layout.horizon() {
         w[layout.state_range(k)].copy_from_slice(z.as_ref());
@@ -650,6 +680,38 @@ fn fill_guess<M: VehicleModel>(model: &M, layout: &Layout, data: &ProblemData, w
             z = rk4_step(model, &z, &zero, data.dt);
         }
     }
+}
+
+/// `z_init`: [`ProblemData::initial_model_state`] when given (validated by
+/// [`validate_model_state`]), else the model state of the API state.
+fn initial_model_state<M: VehicleModel>(model: &M, data: &ProblemData) -> M::Vector<f64> {
+    match &data.initial_model_state {
+        Some(z) if z.len() == M::NX => M::vector(|i| z[i]),
+        _ => model.model_state(&data.initial_state),
+    }
+}
+
+fn validate_model_state<M: VehicleModel>(data: &ProblemData) -> Result<(), DataError> {
+    let Some(z) = &data.initial_model_state else {
+        return Ok(());
+    };
+    if z.len() != M::NX {
+        return Err(DataError::InitialModelStateLength {
+            expected: M::NX,
+            found: z.len(),
+        });
+    }
+    match z.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        Some((index, &value)) => Err(DataError::NonFiniteInitialModelState { index, value }),
+        None => Ok(()),
+    }
+}
+
+/// The layout for `model`: the model-owned rows exist exactly when the model has the limit.
+fn layout_of<M: VehicleModel>(model: &M, horizon: usize, counts: &[usize]) -> Layout {
+    let l = model.limits();
+    Layout::new(horizon, M::NX, NU, counts)
+        .with_model_rows(l.lateral_accel_limit().is_some(), l.steer_rate_limit().is_some())
 }
 
 fn variable_bounds<M: VehicleModel>(model: &M, layout: &Layout) -> (Vec<f64>, Vec<f64>) {
@@ -760,7 +822,14 @@ fn build_structure<M: VehicleModel, const NS: usize>(
     let vel = Some([xdot[0], xdot[1]]);
     let (_, vv_u) = state_cost(&p, vel, &st, SpeedTerm::VelocityVector);
     let (_, dir_u) = state_cost(&p, vel, &st, SpeedTerm::Directional);
-    let dyn_union = dyn_union + vv_u + dir_u;
+    let mut dyn_union = dyn_union + vv_u + dir_u;
+    // The model's lateral acceleration, a stage function of (z_k, u_k), when it is limited.
+    let mut lateral_dep = 0;
+    if layout.lateral_accel_row(0).is_some() {
+        let a_lat = model.lateral_accel(&z, &u);
+        lateral_dep = a_lat.dep;
+        dyn_union = dyn_union + a_lat;
+    }
     // Control element over (a_{k-1}, delta_{k-1}, a_k, delta_k).
     let prev = [Trace::<4>::variable(0), Trace::variable(1)];
     let cur = [Trace::<4>::variable(2), Trace::variable(3)];
@@ -770,6 +839,7 @@ fn build_structure<M: VehicleModel, const NS: usize>(
     let mut structure = Structure {
         dyn_deps,
         corridor_dep: row.dep,
+        lateral_dep,
         dyn_hess: lower_pairs(&dyn_union, NS),
         state_hess: lower_pairs(&state_union, nx),
         ctrl_hess: lower_pairs(&ctrl, 4),
@@ -878,6 +948,27 @@ fn rebuild_user_structure<const NS: usize>(layout: &Layout, user: &UserSet<NS>, 
             }
         }
     }
+    // Model-owned rows (after the user rows, so their indices move with the user rows'
+    // count): lateral acceleration of stage k over (z_k, u_k); steering rate
+    // delta_k - delta_{k-1} (k = 0: delta_0 alone).
+    for k in 0..layout.horizon() {
+        if let Some(row) = layout.lateral_accel_row(k) {
+            for jj in bits(s.lateral_dep) {
+                rows.push(row);
+                cols.push(layout.state_index(k) + jj);
+            }
+        }
+    }
+    for k in 0..layout.horizon() {
+        if let Some(row) = layout.steer_rate_row(k) {
+            if k >= 1 {
+                rows.push(row);
+                cols.push(layout.control_index(k - 1) + 1);
+            }
+            rows.push(row);
+            cols.push(layout.control_index(k) + 1);
+        }
+    }
     s.jacobian =
         SparsityPattern::try_new(layout.num_constraints(), layout.num_variables(), rows, cols)
             .unwrap_or_else(|_| {
@@ -960,6 +1051,25 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
                 f64::NEG_INFINITY
             };
             *u = 0.0;
+        }
+        // Model-owned rows: two-sided, in their own units (m/s², rad).
+        let limits = self.model.limits();
+        let mut set = |row: usize, bound: f64| {
+            if let (Some(l), Some(u)) = (lower.get_mut(row), upper.get_mut(row)) {
+                (*l, *u) = (-bound, bound);
+            }
+        };
+        if let Some(a_max) = limits.lateral_accel_limit() {
+            for row in self.layout.all_lateral_accel_rows() {
+                set(row, a_max);
+            }
+        }
+        if let Some(rate) = limits.steer_rate_limit() {
+            for (k, row) in self.layout.all_steer_rate_rows().enumerate() {
+                // Without a previously applied control, u_0's steering is free.
+                let free = k == 0 && self.previous.is_none();
+                set(row, if free { f64::INFINITY } else { rate * self.dt });
+            }
         }
     }
 
@@ -1062,6 +1172,16 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
                     program::evaluate(ops, &p, &mut self.scratch.stack_f64).unwrap_or(f64::NAN);
             }
         }
+        for k in 0..self.layout.horizon() {
+            if let Some(row) = self.layout.lateral_accel_row(k) {
+                let s = self.layout.state_index(k);
+                let z = M::vector(|i| w[s + i]);
+                g[row] = self.model.lateral_accel(&z, &self.control(w, k));
+            }
+            if let Some(row) = self.layout.steer_rate_row(k) {
+                g[row] = self.control(w, k)[1] - self.prev_steer(w, k);
+            }
+        }
         if let Some(row) = first_non_finite(g) {
             return Err(EvalError::new(
                 "constraints",
@@ -1140,6 +1260,26 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
                 }
             }
         }
+        if self.layout.lateral_accel_row(0).is_some() {
+            for k in 0..self.layout.horizon() {
+                let (z, u) = self.seed(w, k, Dual::<NS>::variable);
+                let a = self.model.lateral_accel(&z, &u);
+                for j in bits(self.structure.lateral_dep) {
+                    values[at] = a.eps[j];
+                    at += 1;
+                }
+            }
+        }
+        for k in 0..self.layout.horizon() {
+            if self.layout.steer_rate_row(k).is_some() {
+                if k >= 1 {
+                    values[at] = -1.0;
+                    at += 1;
+                }
+                values[at] = 1.0;
+                at += 1;
+            }
+        }
         debug_assert_eq!(at, nnz);
         if let Some(i) = first_non_finite(values) {
             let (r, c) = (
@@ -1196,6 +1336,10 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
                 for (i, fi) in f.as_ref().iter().enumerate() {
                     // Row: z_{k+1,i} - F_i (the z_{k+1} part is linear).
                     lag = lag - *fi * lambda[rows.start + i];
+                }
+                // The steering-rate rows are linear; the lateral acceleration is not.
+                if let Some(row) = self.layout.lateral_accel_row(k) {
+                    lag = lag + self.model.lateral_accel(&z, &u) * lambda[row];
                 }
             }
             if k >= 1 {

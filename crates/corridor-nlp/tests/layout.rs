@@ -61,3 +61,30 @@ fn out_of_range_steps_give_empty_ranges_not_panics() {
     let mut out = vec![0.0; 3];
     assert!(!l.shift_guess(&[0.0; 3], &mut out));
 }
+
+#[test]
+fn model_rows_follow_every_other_row() {
+    let counts = [1, 0, 2];
+    let plain = Layout::new(3, 4, 2, &counts);
+    let l = plain.clone().with_model_rows(true, true);
+    // The rows of the plain layout keep their indices; the model rows come after them.
+    assert_eq!(l.all_user_rows(), plain.all_user_rows());
+    assert_eq!(l.num_constraints(), plain.num_constraints() + 6);
+    assert_eq!(l.all_lateral_accel_rows(), plain.num_constraints()..plain.num_constraints() + 3);
+    assert_eq!(l.all_steer_rate_rows().start, l.all_lateral_accel_rows().end);
+    assert_eq!(l.all_model_rows().end, l.num_constraints());
+    for k in 0..3 {
+        let lat = l.lateral_accel_row(k).unwrap();
+        let rate = l.steer_rate_row(k).unwrap();
+        assert_eq!(l.row_kind(lat), Some(RowKind::LateralAccel { k }));
+        assert_eq!(l.row_kind(rate), Some(RowKind::SteerRate { k }));
+    }
+    assert_eq!(l.lateral_accel_row(3), None);
+    assert_eq!(l.row_kind(l.num_constraints()), None);
+    // One kind only, or none: no rows for a limit the vehicle does not have.
+    let lat_only = plain.clone().with_model_rows(true, false);
+    assert!(lat_only.all_steer_rate_rows().is_empty() && lat_only.steer_rate_row(0).is_none());
+    assert_eq!(lat_only.num_constraints(), plain.num_constraints() + 3);
+    assert_eq!(plain.clone().with_model_rows(false, false), plain);
+    assert!(plain.all_model_rows().is_empty() && plain.lateral_accel_row(0).is_none());
+}
