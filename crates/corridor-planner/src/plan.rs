@@ -112,6 +112,11 @@ pub struct Plan {
     pub controls: Vec<Control>,
     /// The control to apply now (`controls[0]`).
     pub control: Control,
+    /// The model's lateral acceleration `a_lat(z_k, u_k)` along the plan, `k = 0..N-1`
+    /// (`lateral_accel[k]` at the start of control `k`), m/s², positive to the left — the
+    /// quantity the vehicle's lateral-acceleration limit bounds (see
+    /// [`corridor_models::VehicleModel::lateral_accel`]).
+    pub lateral_accel: Vec<f64>,
     /// What happened.
     pub diagnostics: Diagnostics,
 }

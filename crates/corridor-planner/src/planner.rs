@@ -129,6 +129,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         let data = ProblemData {
             dt: settings.dt,
             initial_state: State::default(),
+            initial_model_state: None,
             previous_control: None,
             steps: Vec::with_capacity(settings.horizon),
             weights: settings.weights,
@@ -184,6 +185,11 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
     /// One control period: builds the MPC problem from the three callables at the measured
     /// `state`, solves it, and returns the plan (or a flagged fallback plan that is safe to apply).
     ///
+    /// The plan starts from the model state of `state`
+    /// ([`VehicleModel::model_state`]: states the API does not carry, such as a dynamic
+    /// model's lateral velocity and yaw rate, at their straight-driving values). When the
+    /// full model state is measured or estimated, use [`step_model`](Self::step_model).
+    ///
     /// # Errors
     /// [`PlanError`] when the input is unusable (the planner stays usable for the next step).
     pub fn step(
@@ -193,11 +199,35 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         corridor: &dyn DriveableCorridor,
         constraints: &dyn ConstraintGenerator,
     ) -> Result<Plan, PlanError> {
+        state.validate()?;
+        let z0 = self.model.model_state(state);
+        self.step_model(&z0, desired_speed, corridor, constraints)
+    }
+
+    /// One control period from the full model state `z0` (e.g. `[x, y, psi, v_x, v_y, r]` of
+    /// the dynamic bicycle, from a state estimator), which is the plan's `z_0`. The three
+    /// callables see its API state ([`VehicleModel::api_state`]), as in [`step`](Self::step).
+    ///
+    /// # Errors
+    /// [`PlanError`] when the input is unusable (a non-finite entry of `z0` is
+    /// [`DataError::NonFiniteInitialModelState`](corridor_nlp::DataError)).
+    pub fn step_model(
+        &mut self,
+        z0: &M::Vector<f64>,
+        desired_speed: &dyn DesiredSpeed,
+        corridor: &dyn DriveableCorridor,
+        constraints: &dyn ConstraintGenerator,
+    ) -> Result<Plan, PlanError> {
         let started = Instant::now();
+        if let Some((index, &value)) = z0.as_ref().iter().enumerate().find(|(_, v)| !v.is_finite())
+        {
+            return Err(corridor_nlp::DataError::NonFiniteInitialModelState { index, value }.into());
+        }
+        let state = &self.model.api_state(z0);
         state.validate()?;
         let n_steps = self.settings.horizon;
         let layout_nx = M::NX;
-        let z0 = self.model.model_state(state);
+        let z0 = *z0;
 
         // 1. The initial guess.
         let n = (n_steps + 1) * layout_nx + n_steps * NU;
@@ -216,6 +246,10 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         // 2. The callables, at the guessed states.
         self.data.steps.clear();
         self.data.initial_state = *state;
+        // The full model state only when it says more than the API state does.
+        let z_api = self.model.model_state(state);
+        self.data.initial_model_state =
+            (z_api.as_ref() != z0.as_ref()).then(|| z0.as_ref().to_vec());
         self.data.previous_control = match self.settings.formulation {
             Formulation::Default => self.last_applied,
             Formulation::Paper => None,
@@ -373,6 +407,14 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                     .filter_map(|k| t.control_at(&sol.x, k))
                     .collect();
                 let control = controls[0];
+                let lateral_accel = (0..n_steps)
+                    .map(|k| {
+                        let s = t.layout().state_index(k);
+                        let z = M::vector(|i| sol.x[s + i]);
+                        let u = [sol.x[s + M::NX], sol.x[s + M::NX + 1]];
+                        self.model.lateral_accel(&z, &u)
+                    })
+                    .collect();
                 self.previous = Some(Previous {
                     w: sol.x.clone(),
                     multipliers: sol.multipliers.clone(),
@@ -383,6 +425,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                     states,
                     controls,
                     control,
+                    lateral_accel,
                     diagnostics: Diagnostics {
                         status: PlanStatus::Optimal(sol.status),
                         iterations,
@@ -400,7 +443,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                 let reason =
                     failure.unwrap_or(FallbackReason::SolverError("no solve attempted".into()));
                 self.fallback(
-                    state, corridor, reason, iterations, solve_time, starts, started,
+                    &z0, corridor, reason, iterations, solve_time, starts, started,
                 )
             }
         };
@@ -610,10 +653,13 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         moved
     }
 
+    /// The fallback plan from the model state `z0`: the previous plan's remaining controls,
+    /// else braking; either way clamped to the actuator limits and, when the vehicle has one,
+    /// to its steering-rate limit (from the last applied steering angle on).
     #[allow(clippy::too_many_arguments)]
     fn fallback(
         &mut self,
-        state: &State,
+        z0: &M::Vector<f64>,
         corridor: &dyn DriveableCorridor,
         reason: FallbackReason,
         iterations: usize,
@@ -643,9 +689,11 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         if kind == FallbackKind::Braking {
             self.previous = None;
         }
-        let mut z = self.model.model_state(state);
+        let mut z = *z0;
         let mut states = Vec::with_capacity(horizon);
         let mut applied = Vec::with_capacity(horizon);
+        let mut lateral_accel = Vec::with_capacity(horizon);
+        let mut previous_steer = self.last_applied.map(|u| u.steer);
         for planned in controls
             .iter()
             .copied()
@@ -671,6 +719,10 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                     limits.clamp_control(&Control::new(accel, steer))
                 }
             };
+            let steer = limits.rate_limited_steer(previous_steer, u.steer, dt);
+            let u = limits.clamp_control(&Control::new(u.accel, steer));
+            previous_steer = Some(u.steer);
+            lateral_accel.push(self.model.lateral_accel(&z, &[u.accel, u.steer]));
             z = rk4_step(&self.model, &z, &[u.accel, u.steer], dt);
             let next = self.model.api_state(&z);
             states.push(next);
@@ -680,6 +732,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             control: applied[0],
             states,
             controls: applied,
+            lateral_accel,
             diagnostics: Diagnostics {
                 status: PlanStatus::Fallback { reason, kind },
                 iterations,
@@ -786,6 +839,15 @@ fn shift_multipliers(
         let from = (k + 1).min(horizon);
         out.g[layout.corridor_rows(k)].copy_from_slice(&pm.g[layout.corridor_rows(from)]);
         out.g[layout.user_rows(k)].copy_from_slice(&pm.g[layout.user_rows(from)]);
+    }
+    // Model-owned rows of stage k = 0..N-1 take stage k + 1's, the last repeated.
+    for k in 0..horizon {
+        let from = (k + 1).min(horizon - 1);
+        for row_of in [Layout::lateral_accel_row, Layout::steer_rate_row] {
+            if let (Some(to), Some(src)) = (row_of(layout, k), row_of(layout, from)) {
+                out.g[to] = pm.g[src];
+            }
+        }
     }
     Some(out)
 }
@@ -897,6 +959,90 @@ mod tests {
 
             other => panic!("{other:?}"),
         }
+    }
+
+    /// A backend that always fails: every step falls back.
+    struct Failing;
+
+    impl NlpSolver for Failing {
+        fn name(&self) -> &str {
+            "failing"
+        }
+        fn solve(
+            &mut self,
+            _nlp: &mut dyn Nlp,
+            _warm: Option<&Multipliers>,
+        ) -> Result<Solution, SolverError> {
+            Err(SolverError::InvalidProblem("test: no solve".into()))
+        }
+    }
+
+    #[test]
+    fn the_braking_fallback_respects_the_steering_rate_limit() {
+        let rate = 0.3;
+        let limits = corridor_models::Limits {
+            steer_rate_max_radps: Some(rate),
+            ..corridor_models::Limits::PAPER
+        };
+        let car = KinematicBicycle::new(2.67, 2.10, limits).unwrap();
+        let settings = PlannerSettings::default().with_horizon(PLANNER_TEST_N, 0.075);
+        let mut planner =
+            TrajectoryPlanner::<KinematicBicycle>::new(car, settings, Box::new(Failing)).unwrap();
+        // The corridor's centre is 4 m to the left: braking steers hard towards it.
+        let road = |x: f64, _y: f64, s: f64| CorridorSample::new(x + s, 4.0, 0.0, 6.0, 6.0);
+        let speed = |_x: f64, _y: f64, _k: usize| 10.0;
+        planner.set_applied_control(Control::new(0.0, -0.1));
+        let state = State::new(0.0, 0.0, 0.0, 10.0);
+        let plan = planner.step(&state, &speed, &road, &NoConstraints).unwrap();
+        assert!(matches!(
+            plan.diagnostics.status,
+            PlanStatus::Fallback {
+                kind: FallbackKind::Braking,
+                ..
+            }
+        ));
+        let step = rate * 0.075;
+        let mut before = -0.1;
+        for u in &plan.controls {
+            assert!(
+                (u.steer - before).abs() <= step + 1e-12,
+                "{} after {before}",
+                u.steer
+            );
+            before = u.steer;
+        }
+        // It does steer towards the centre, as fast as allowed at first.
+        assert!((plan.controls[0].steer - (-0.1 + step)).abs() < 1e-12);
+        assert_eq!(plan.lateral_accel.len(), PLANNER_TEST_N);
+    }
+
+    #[test]
+    fn step_is_step_model_from_the_api_state() {
+        let settings = PlannerSettings::default().with_horizon(PLANNER_TEST_N, 0.075);
+        let make = || {
+            TrajectoryPlanner::<KinematicBicycle>::new(
+                KinematicBicycle::paper(),
+                settings.clone(),
+                Box::new(FakeRti(Fake::Start)),
+            )
+            .unwrap()
+        };
+        let road = |x: f64, _y: f64, s: f64| CorridorSample::new(x + s, 0.0, 0.0, 0.5, 0.5);
+        let speed = |_x: f64, _y: f64, _k: usize| 10.0;
+        let state = State::new(0.0, 0.1, 0.0, 10.0);
+        let a = make().step(&state, &speed, &road, &NoConstraints).unwrap();
+        let mut p = make();
+        let b = p
+            .step_model(&state.to_array(), &speed, &road, &NoConstraints)
+            .unwrap();
+        assert_eq!(a.controls, b.controls);
+        assert_eq!(a.states, b.states);
+        assert_eq!(p.last_problem().initial_model_state, None);
+        // A non-finite model state is refused naming the entry.
+        let err = p
+            .step_model(&[0.0, f64::NAN, 0.0, 1.0], &speed, &road, &NoConstraints)
+            .unwrap_err();
+        assert!(err.to_string().contains("entry 1"), "{err}");
     }
 
     #[test]
