@@ -20,8 +20,9 @@ use std::ops::Range;
 /// 4. user constraints `g(z_k) <= 0`, for `k = 1..=N` in order, as many per step as given;
 /// 5. model-owned stage constraints (only when the vehicle has the limit, see
 ///    [`Layout::with_model_rows`]), after every other row so that the rows above keep their
-///    indices: lateral acceleration, 1 row per `k = 0..N-1`:
-///    `-a_max <= a_lat(z_k, u_k) <= a_max`; then steering rate, 1 row per `k = 0..N-1`:
+///    indices: lateral acceleration, 2 rows per `k = 0..N-1`, at both ends of the interval
+///    in which `u_k` is held: `-a_max <= a_lat(z_k, u_k) <= a_max` and
+///    `-a_max <= a_lat(F(z_k, u_k), u_k) <= a_max`; then steering rate, 1 row per `k = 0..N-1`:
 ///    `|delta_k - delta_{k-1}| <= rate dt` (for `k = 0`, `delta_0 - delta_prev` against the
 ///    previously applied steering angle; unbounded when the problem has none).
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -66,10 +67,13 @@ pub enum RowKind {
         /// Index in the step's list.
         index: usize,
     },
-    /// `a_lat(z_k, u_k)` within `±a_max`, `k = 0..N-1`.
+    /// The lateral acceleration within `±a_max` while `u_k` is held, `k = 0..N-1`: at the
+    /// start of the interval, `a_lat(z_k, u_k)`, or at its end, `a_lat(F(z_k, u_k), u_k)`.
     LateralAccel {
         /// Stage.
         k: usize,
+        /// `false`: at `t_k`; `true`: at the end of the interval, just before `u_{k+1}`.
+        end: bool,
     },
     /// `delta_k - delta_{k-1}` within `±rate dt`, `k = 0..N-1` (`k = 0`: against the
     /// previously applied steering angle).
@@ -103,7 +107,7 @@ impl Layout {
         }
     }
 
-    /// The same layout with the model-owned rows: `lateral` adds the `N`
+    /// The same layout with the model-owned rows: `lateral` adds the `2N`
     /// lateral-acceleration rows, `steer_rate` the `N` steering-rate rows, after every
     /// other row.
     pub fn with_model_rows(mut self, lateral: bool, steer_rate: bool) -> Self {
@@ -193,11 +197,16 @@ impl Layout {
     /// All lateral-acceleration rows (empty when the vehicle has no such limit).
     pub fn all_lateral_accel_rows(&self) -> Range<usize> {
         let s = self.user_start[self.horizon];
-        s..s + if self.lateral { self.horizon } else { 0 }
+        s..s + if self.lateral { 2 * self.horizon } else { 0 }
     }
-    /// The lateral-acceleration row of stage `k = 0..N-1`, if there is one.
-    pub fn lateral_accel_row(&self, k: usize) -> Option<usize> {
-        (self.lateral && k < self.horizon).then(|| self.all_lateral_accel_rows().start + k)
+    /// The two lateral-acceleration rows of stage `k = 0..N-1` (start, end of the interval
+    /// `u_k` is held), empty when there are none.
+    pub fn lateral_accel_rows(&self, k: usize) -> Range<usize> {
+        if !self.lateral || k >= self.horizon {
+            return 0..0;
+        }
+        let s = self.all_lateral_accel_rows().start + 2 * k;
+        s..s + 2
     }
     /// All steering-rate rows (empty when the vehicle has no such limit).
     pub fn all_steer_rate_rows(&self) -> Range<usize> {
@@ -242,8 +251,11 @@ impl Layout {
             return None;
         }
         if self.all_lateral_accel_rows().contains(&row) {
-            let k = row - self.all_lateral_accel_rows().start;
-            return Some(RowKind::LateralAccel { k });
+            let r = row - self.all_lateral_accel_rows().start;
+            return Some(RowKind::LateralAccel {
+                k: r / 2,
+                end: r % 2 == 1,
+            });
         }
         if self.all_steer_rate_rows().contains(&row) {
             let k = row - self.all_steer_rate_rows().start;

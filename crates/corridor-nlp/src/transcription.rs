@@ -121,8 +121,9 @@ struct Structure {
     dyn_deps: Vec<u64>,
     /// Which model states the corridor rows depend on.
     corridor_dep: u64,
-    /// Which stage inputs the model's lateral acceleration depends on (0 without the rows).
-    lateral_dep: u64,
+    /// Which stage inputs the model's lateral acceleration at the start and at the end of
+    /// the interval depend on (0 without the rows).
+    lateral_dep: [u64; 2],
 
     /// Lower Hessian pattern of the dynamics (union over outputs), local to a stage.
     dyn_hess: Vec<(usize, usize)>,
@@ -175,12 +176,17 @@ struct Scratch<const NS: usize> {
 /// When the model's [`Limits`](corridor_models::Limits) have them, two kinds of rows follow
 /// every other row (see [`Layout::with_model_rows`]):
 ///
-/// - lateral acceleration, `-a_max <= a_lat(z_k, u_k) <= a_max` for the stages with a control
-///   `k = 0..N-1`, with `a_lat` the model's own
-///   [`VehicleModel::lateral_accel`](corridor_models::VehicleModel::lateral_accel) (it needs
-///   `u_k`, so `k = N` has none; `k = 0` limits the control about to be applied from the
-///   measured state). Exact first and second derivatives from the same AD (its curvature
-///   joins the stage's Lagrangian block);
+/// - lateral acceleration within `±a_max` at both ends of every interval in which a control
+///   is held, `k = 0..N-1`: `a_lat(z_k, u_k)` and `a_lat(F(z_k, u_k), u_k)` (`F` the RK4
+///   step, i.e. `z_{k+1}` before `u_{k+1}` takes over), with `a_lat` the model's own
+///   [`VehicleModel::lateral_accel`](corridor_models::VehicleModel::lateral_accel). It needs
+///   a control, so there is no row "at" `z_N` alone; `k = 0` limits the control about to be
+///   applied from the measured state. The end row matters for a model with lateral
+///   dynamics: while the control is held, `v_y` and `r` still evolve and the dynamic
+///   bicycle's `a_lat` keeps rising (the truck overshot a start-only constraint by 6 % in
+///   closed loop). Both are functions of the stage inputs `(z_k, u_k)`, so they have exact
+///   first and second derivatives from the same AD and their curvature joins the stage's
+///   Lagrangian block;
 /// - steering rate, `|delta_k - delta_{k-1}| <= rate dt` for `k = 1..N-1`, and
 ///   `|delta_0 - delta_prev| <= rate dt` when [`ProblemData::previous_control`] is given
 ///   (without it that row is present but unbounded, so the structure does not depend on it).
@@ -824,11 +830,12 @@ fn build_structure<M: VehicleModel, const NS: usize>(
     let (_, dir_u) = state_cost(&p, vel, &st, SpeedTerm::Directional);
     let mut dyn_union = dyn_union + vv_u + dir_u;
     // The model's lateral acceleration, a stage function of (z_k, u_k), when it is limited.
-    let mut lateral_dep = 0;
-    if layout.lateral_accel_row(0).is_some() {
-        let a_lat = model.lateral_accel(&z, &u);
-        lateral_dep = a_lat.dep;
-        dyn_union = dyn_union + a_lat;
+    let mut lateral_dep = [0; 2];
+    if !layout.lateral_accel_rows(0).is_empty() {
+        let start = model.lateral_accel(&z, &u);
+        let end = model.lateral_accel(&f, &u);
+        lateral_dep = [start.dep, end.dep];
+        dyn_union = dyn_union + start + end;
     }
     // Control element over (a_{k-1}, delta_{k-1}, a_k, delta_k).
     let prev = [Trace::<4>::variable(0), Trace::variable(1)];
@@ -952,8 +959,8 @@ fn rebuild_user_structure<const NS: usize>(layout: &Layout, user: &UserSet<NS>, 
     // count): lateral acceleration of stage k over (z_k, u_k); steering rate
     // delta_k - delta_{k-1} (k = 0: delta_0 alone).
     for k in 0..layout.horizon() {
-        if let Some(row) = layout.lateral_accel_row(k) {
-            for jj in bits(s.lateral_dep) {
+        for (row, &dep) in layout.lateral_accel_rows(k).zip(&s.lateral_dep) {
+            for jj in bits(dep) {
                 rows.push(row);
                 cols.push(layout.state_index(k) + jj);
             }
@@ -1173,10 +1180,14 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
             }
         }
         for k in 0..self.layout.horizon() {
-            if let Some(row) = self.layout.lateral_accel_row(k) {
+            let rows = self.layout.lateral_accel_rows(k);
+            if !rows.is_empty() {
                 let s = self.layout.state_index(k);
                 let z = M::vector(|i| w[s + i]);
-                g[row] = self.model.lateral_accel(&z, &self.control(w, k));
+                let u = self.control(w, k);
+                let f = rk4_step(&self.model, &z, &u, self.dt);
+                g[rows.start] = self.model.lateral_accel(&z, &u);
+                g[rows.start + 1] = self.model.lateral_accel(&f, &u);
             }
             if let Some(row) = self.layout.steer_rate_row(k) {
                 g[row] = self.control(w, k)[1] - self.prev_steer(w, k);
@@ -1260,13 +1271,16 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
                 }
             }
         }
-        if self.layout.lateral_accel_row(0).is_some() {
+        if !self.layout.lateral_accel_rows(0).is_empty() {
             for k in 0..self.layout.horizon() {
                 let (z, u) = self.seed(w, k, Dual::<NS>::variable);
-                let a = self.model.lateral_accel(&z, &u);
-                for j in bits(self.structure.lateral_dep) {
-                    values[at] = a.eps[j];
-                    at += 1;
+                let f = rk4_step(&self.model, &z, &u, self.dt);
+                let ends = [self.model.lateral_accel(&z, &u), self.model.lateral_accel(&f, &u)];
+                for (a, &dep) in ends.iter().zip(&self.structure.lateral_dep) {
+                    for j in bits(dep) {
+                        values[at] = a.eps[j];
+                        at += 1;
+                    }
                 }
             }
         }
@@ -1337,9 +1351,13 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
                     // Row: z_{k+1,i} - F_i (the z_{k+1} part is linear).
                     lag = lag - *fi * lambda[rows.start + i];
                 }
-                // The steering-rate rows are linear; the lateral acceleration is not.
-                if let Some(row) = self.layout.lateral_accel_row(k) {
-                    lag = lag + self.model.lateral_accel(&z, &u) * lambda[row];
+                // The steering-rate rows are linear; the lateral acceleration is not (at the
+                // end of the interval it is taken through the RK4 step).
+                let lat = self.layout.lateral_accel_rows(k);
+                if !lat.is_empty() {
+                    lag = lag
+                        + self.model.lateral_accel(&z, &u) * lambda[lat.start]
+                        + self.model.lateral_accel(&f, &u) * lambda[lat.start + 1];
                 }
             }
             if k >= 1 {

@@ -69,22 +69,24 @@ fn model_rows_follow_every_other_row() {
     let l = plain.clone().with_model_rows(true, true);
     // The rows of the plain layout keep their indices; the model rows come after them.
     assert_eq!(l.all_user_rows(), plain.all_user_rows());
-    assert_eq!(l.num_constraints(), plain.num_constraints() + 6);
-    assert_eq!(l.all_lateral_accel_rows(), plain.num_constraints()..plain.num_constraints() + 3);
+    assert_eq!(l.num_constraints(), plain.num_constraints() + 9);
+    assert_eq!(l.all_lateral_accel_rows(), plain.num_constraints()..plain.num_constraints() + 6);
     assert_eq!(l.all_steer_rate_rows().start, l.all_lateral_accel_rows().end);
     assert_eq!(l.all_model_rows().end, l.num_constraints());
     for k in 0..3 {
-        let lat = l.lateral_accel_row(k).unwrap();
+        let lat = l.lateral_accel_rows(k);
+        assert_eq!(lat.len(), 2);
+        assert_eq!(l.row_kind(lat.start), Some(RowKind::LateralAccel { k, end: false }));
+        assert_eq!(l.row_kind(lat.start + 1), Some(RowKind::LateralAccel { k, end: true }));
         let rate = l.steer_rate_row(k).unwrap();
-        assert_eq!(l.row_kind(lat), Some(RowKind::LateralAccel { k }));
         assert_eq!(l.row_kind(rate), Some(RowKind::SteerRate { k }));
     }
-    assert_eq!(l.lateral_accel_row(3), None);
+    assert!(l.lateral_accel_rows(3).is_empty());
     assert_eq!(l.row_kind(l.num_constraints()), None);
     // One kind only, or none: no rows for a limit the vehicle does not have.
     let lat_only = plain.clone().with_model_rows(true, false);
     assert!(lat_only.all_steer_rate_rows().is_empty() && lat_only.steer_rate_row(0).is_none());
-    assert_eq!(lat_only.num_constraints(), plain.num_constraints() + 3);
+    assert_eq!(lat_only.num_constraints(), plain.num_constraints() + 6);
     assert_eq!(plain.clone().with_model_rows(false, false), plain);
-    assert!(plain.all_model_rows().is_empty() && plain.lateral_accel_row(0).is_none());
+    assert!(plain.all_model_rows().is_empty() && plain.lateral_accel_rows(0).is_empty());
 }

@@ -6,7 +6,7 @@ mod common;
 
 use common::*;
 use corridor_api::{Control, State};
-use corridor_models::{KinematicBicycle, Limits, VehicleModel};
+use corridor_models::{rk4_step, KinematicBicycle, Limits, VehicleModel};
 use corridor_nlp::{KinematicTranscription, Nlp, ProblemData, RowKind};
 
 const A_MAX: f64 = 2.0;
@@ -44,9 +44,13 @@ fn rows_hold_the_models_lateral_acceleration_and_the_steering_change() {
         for k in 0..l.horizon() {
             let z: [f64; 4] = std::array::from_fn(|i| w[l.state_index(k) + i]);
             let u = [w[l.control_index(k)], w[l.control_index(k) + 1]];
-            let row = l.lateral_accel_row(k).unwrap();
-            assert_eq!(g[row], car.lateral_accel(&z, &u));
-            assert_eq!((lo[row], up[row]), (-A_MAX, A_MAX));
+            let rows = l.lateral_accel_rows(k);
+            let end = rk4_step(&car, &z, &u, data.dt);
+            assert_eq!(g[rows.start], car.lateral_accel(&z, &u));
+            assert_eq!(g[rows.start + 1], car.lateral_accel(&end, &u));
+            for row in rows {
+                assert_eq!((lo[row], up[row]), (-A_MAX, A_MAX));
+            }
             let row = l.steer_rate_row(k).unwrap();
             let before = match (k, previous) {
                 (0, Some(p)) => p.steer,
@@ -82,7 +86,7 @@ fn derivatives_of_the_model_rows_match_finite_differences() {
         let mut nlp = KinematicTranscription::new(limited(), &data).unwrap();
         let layout = nlp.layout().clone();
         let rows = layout.all_model_rows();
-        assert_eq!(rows.len(), 2 * layout.horizon());
+        assert_eq!(rows.len(), 3 * layout.horizon());
         for seed in 1..=3 {
             let w = random_point(&layout, &data, &mut Rng::new(seed));
             let e = jacobian_error(&mut nlp, &w, Some(rows.clone()));
@@ -114,10 +118,12 @@ fn counts_with_limits_and_the_paper_problem_unchanged() {
     // The paper's car has neither limit: no rows, the same patterns entry for entry.
     assert!(paper.layout().all_model_rows().is_empty());
     assert_eq!(paper.num_constraints(), 4 + 4 * n + 2 * n);
-    // With both limits: N lateral rows on (v_k, delta_k), N steering-rate rows on delta_k
-    // and (k >= 1) delta_{k-1}.
-    assert_eq!(with.num_constraints(), paper.num_constraints() + 2 * n);
-    let jac_extra = 2 * n + (1 + 2 * (n - 1));
+    // With both limits: per stage, a_lat at the start on (v_k, delta_k) and at the end of
+    // the interval, a_lat(F(z_k, u_k), u_k) = v_{k+1}² sin(beta(delta_k)) / l_r with
+    // v_{k+1} = v_k + a_k dt, on (v_k, a_k, delta_k); N steering-rate rows on delta_k and
+    // (k >= 1) delta_{k-1}.
+    assert_eq!(with.num_constraints(), paper.num_constraints() + 3 * n);
+    let jac_extra = (2 + 3) * n + (1 + 2 * (n - 1));
     assert_eq!(
         with.jacobian_pattern().nnz(),
         paper.jacobian_pattern().nnz() + jac_extra
@@ -128,15 +134,16 @@ fn counts_with_limits_and_the_paper_problem_unchanged() {
         .jacobian_pattern()
         .iter()
         .eq(with.jacobian_pattern().iter().take(shared)));
-    // a_lat = v² sin(beta(delta)) / l_r: its (v,v), (v,delta), (delta,delta) curvature is
-    // already in the RK4 step's pattern, and the steering-rate rows are linear: no new
-    // Hessian entries.
+    // a_lat = v² sin(beta(delta)) / l_r (v = v_k or v_k + a_k dt): its curvature among
+    // (v, a, delta) is already in the RK4 step's pattern, and the steering-rate rows are
+    // linear: no new Hessian entries.
     assert_eq!(with.hessian_pattern(), paper.hessian_pattern());
     let l = with.layout();
     for (r, c) in with.jacobian_pattern().iter().skip(shared) {
         match l.row_kind(r) {
-            Some(RowKind::LateralAccel { k }) => {
-                assert!(c == l.state_index(k) + 3 || c == l.control_index(k) + 1)
+            Some(RowKind::LateralAccel { k, end }) => {
+                let a_k = end && c == l.control_index(k);
+                assert!(c == l.state_index(k) + 3 || c == l.control_index(k) + 1 || a_k)
             }
             Some(RowKind::SteerRate { k }) => {
                 assert!(c == l.control_index(k) + 1 || (k >= 1 && c == l.control_index(k - 1) + 1))

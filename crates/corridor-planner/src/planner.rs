@@ -843,10 +843,10 @@ fn shift_multipliers(
     // Model-owned rows of stage k = 0..N-1 take stage k + 1's, the last repeated.
     for k in 0..horizon {
         let from = (k + 1).min(horizon - 1);
-        for row_of in [Layout::lateral_accel_row, Layout::steer_rate_row] {
-            if let (Some(to), Some(src)) = (row_of(layout, k), row_of(layout, from)) {
-                out.g[to] = pm.g[src];
-            }
+        let (to, src) = (layout.lateral_accel_rows(k), layout.lateral_accel_rows(from));
+        out.g[to].copy_from_slice(&pm.g[src]);
+        if let (Some(to), Some(src)) = (layout.steer_rate_row(k), layout.steer_rate_row(from)) {
+            out.g[to] = pm.g[src];
         }
     }
     Some(out)

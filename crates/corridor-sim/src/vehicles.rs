@@ -21,17 +21,15 @@ use crate::plot::{Chart, PlotError, Series};
 use crate::reproduce::{ReproduceError, PLANT_SUBSTEPS};
 use crate::run::SimError;
 use crate::scenario::World;
-use corridor_api::{CorridorSample, DesiredSpeed, DriveableCorridor, State};
+use corridor_api::{CorridorSample, DesiredSpeed, DriveableCorridor};
 use corridor_models::{
-    ConfigError, DynamicBicycle, KinematicBicycle, Limits, ModelKind, Plant, VehicleConfig,
-    VehicleModel, NU,
+    ConfigError, DynamicBicycle, KinematicBicycle, ModelKind, Plant, VehicleConfig, VehicleModel,
 };
 use corridor_planner::{
     backend_from_name, Formulation, PlanError, PlannerSettings, TrajectoryPlanner,
 };
 use std::fmt::Write as _;
 use std::path::Path;
-use std::sync::{Arc, Mutex};
 
 /// Comfortable deceleration the speed cap assumes when slowing down for a bend ahead, m/s².
 pub const CAP_DECEL_MPS2: f64 = 2.0;
@@ -116,87 +114,25 @@ impl DesiredSpeed for CurvatureSpeedCap<'_> {
     }
 }
 
-/// A model whose [`VehicleModel::model_state`] returns the full measured state (with the
-/// states the API does not carry, e.g. lateral velocity and yaw rate) when asked for the
-/// measured API state.
-///
-/// [`TrajectoryPlanner::step`] takes the API [`State`] only, so a planner for the dynamic
-/// bicycle would otherwise restart every period from `v_y = r = 0`. The closed loop calls
-/// [`MeasuredState::set_measured`] before each step (the role of a state estimator); any
-/// other state maps as the inner model maps it. Replace by a planner entry point that takes
-/// the model state.
-#[derive(Clone, Debug)]
-pub struct MeasuredState<M: VehicleModel> {
-    model: M,
-    measured: Arc<Mutex<Option<Vec<f64>>>>,
+/// Maps the plant's full state to the planner's model state, when the planner's model is the
+/// plant's (the role of a state estimator that measures lateral velocity and yaw rate too).
+pub type FullState<'a, P, M> =
+    &'a dyn Fn(&<P as VehicleModel>::Vector<f64>) -> <M as VehicleModel>::Vector<f64>;
+
+/// What [`closed_loop`] measured besides the run record.
+#[derive(Clone, Debug, Default)]
+pub struct LoopMeasurements {
+    /// Per period: distance between the plan's predicted position one period ahead and the
+    /// plant's, m.
+    pub prediction_error_m: Vec<f64>,
+    /// Per period: the largest |model lateral acceleration| of the applied plan
+    /// ([`corridor_planner::Plan::lateral_accel`], all `k = 0..N-1`), m/s².
+    pub planned_lateral_accel_mps2: Vec<f64>,
+    /// Per period: the plant model's lateral acceleration
+    /// ([`VehicleModel::lateral_accel`] of the plant) with the largest magnitude over the
+    /// period's RK4 substeps, m/s² (signed).
+    pub plant_lateral_accel_mps2: Vec<f64>,
 }
-
-impl<M: VehicleModel> MeasuredState<M> {
-    /// Wraps `model` with no measurement yet.
-    pub fn new(model: M) -> Self {
-        Self {
-            model,
-            measured: Arc::new(Mutex::new(None)),
-        }
-    }
-
-    /// The inner model.
-    pub fn inner(&self) -> &M {
-        &self.model
-    }
-
-    /// Records the full measured model state (shared by every clone, so also by the
-    /// planner's copy).
-    pub fn set_measured(&self, z: &M::Vector<f64>) {
-        if let Ok(mut m) = self.measured.lock() {
-            *m = Some(z.as_ref().to_vec());
-        }
-    }
-}
-
-impl<M: VehicleModel> VehicleModel for MeasuredState<M> {
-    const NX: usize = M::NX;
-    const STATE_NAMES: &'static [&'static str] = M::STATE_NAMES;
-    type Vector<S: corridor_models::Scalar> = M::Vector<S>;
-
-    fn vector<S: corridor_models::Scalar>(f: impl FnMut(usize) -> S) -> Self::Vector<S> {
-        M::vector(f)
-    }
-
-    fn dynamics<S: corridor_models::Scalar>(
-        &self,
-        z: &Self::Vector<S>,
-        u: &[S; NU],
-    ) -> Self::Vector<S> {
-        self.model.dynamics(z, u)
-    }
-
-    fn state_bounds(&self) -> (Self::Vector<f64>, Self::Vector<f64>) {
-        self.model.state_bounds()
-    }
-
-    fn limits(&self) -> &Limits {
-        self.model.limits()
-    }
-
-    fn model_state(&self, state: &State) -> Self::Vector<f64> {
-        let measured = self.measured.lock().ok().and_then(|m| m.clone());
-        if let Some(v) = measured {
-            let z = M::vector(|i| v[i]);
-            if self.model.api_state(&z) == *state {
-                return z;
-            }
-        }
-        self.model.model_state(state)
-    }
-
-    fn api_array<S: corridor_models::Scalar>(&self, z: &Self::Vector<S>) -> [S; 4] {
-        self.model.api_array(z)
-    }
-}
-
-/// Receives the plant's full model state before every planner step (see [`MeasuredState`]).
-pub type Measure<'a, P> = &'a dyn Fn(&<P as VehicleModel>::Vector<f64>);
 
 /// A closed-loop run with a vehicle: the record and what only this comparison measures.
 #[derive(Clone, Debug)]
@@ -213,8 +149,10 @@ pub struct VehicleRun {
     /// period and where the plant took it, m.
     pub prediction_error_m: Vec<f64>,
     /// Per period: lateral acceleration of the plant's reference point, m/s² (from the
-    /// recorded positions: `|v x a| / |v|` by central differences).
+    /// recorded positions: `(v x a) / |v|` by central differences at the control period).
     pub lateral_accel_mps2: Vec<f64>,
+    /// What the closed loop measured: planned and plant-model lateral acceleration.
+    pub measured: LoopMeasurements,
     /// The lateral-acceleration limit the planner side applied, m/s², if any.
     pub lateral_accel_limit_mps2: Option<f64>,
 }
@@ -225,11 +163,19 @@ impl VehicleRun {
         rms(&self.prediction_error_m)
     }
 
-    /// Largest |lateral acceleration|, m/s².
+    /// Largest |lateral acceleration| of the recorded path (central differences), m/s².
     pub fn max_lateral_accel_mps2(&self) -> f64 {
-        self.lateral_accel_mps2
-            .iter()
-            .fold(0.0, |m, a| m.max(a.abs()))
+        max_abs(&self.lateral_accel_mps2)
+    }
+
+    /// Largest |lateral acceleration| the planner planned (over every applied plan), m/s².
+    pub fn max_planned_lateral_accel_mps2(&self) -> f64 {
+        max_abs(&self.measured.planned_lateral_accel_mps2)
+    }
+
+    /// Largest |lateral acceleration| of the plant model over every RK4 substep, m/s².
+    pub fn max_plant_lateral_accel_mps2(&self) -> f64 {
+        max_abs(&self.measured.plant_lateral_accel_mps2)
     }
 
     /// Lowest speed over the run, m/s.
@@ -248,6 +194,10 @@ impl VehicleRun {
     }
 }
 
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m, a| m.max(a.abs()))
+}
+
 fn rms(v: &[f64]) -> f64 {
     if v.is_empty() {
         return 0.0;
@@ -256,66 +206,73 @@ fn rms(v: &[f64]) -> f64 {
 }
 
 /// Runs `planner` (model `M`) in closed loop with `plant` (model `P`, possibly another one)
-/// through `world`: the plant's state is measured as the API state, `measured` (if given)
-/// also receives the plant's full state (see [`MeasuredState`]). The world's desired speed is
-/// capped by [`CurvatureSpeedCap`] when `lateral_accel_limit` is given. `progress` gets
+/// through `world`. Each period the planner gets the plant's full state through `full_state`
+/// when given ([`TrajectoryPlanner::step_model`]; planner and plant share the model), else
+/// its API state ([`TrajectoryPlanner::step`]). The plant is integrated substep by substep so
+/// that its lateral acceleration is sampled between control instants too. `progress` gets
 /// `(done, total)` periods.
 ///
 /// # Errors
-/// [`SimError::Plan`] when the planner refuses its input.
+/// [`SimError::Plan`] when the planner refuses its input; [`SimError::Plant`] for a plant
+/// that cannot be substepped.
 #[allow(clippy::too_many_arguments)]
 pub fn closed_loop<M: VehicleModel, const NS: usize, P: VehicleModel>(
     world: &World,
     planner: &mut TrajectoryPlanner<M, NS>,
     plant: &Plant<P>,
-    measured: Option<Measure<'_, P>>,
-    lateral_accel_limit: Option<f64>,
+    full_state: Option<FullState<'_, P, M>>,
     formulation: &str,
     comfort_weight: f64,
     progress: &mut dyn FnMut(usize, usize),
-) -> Result<(RunRecord, Vec<f64>), SimError> {
+) -> Result<(RunRecord, LoopMeasurements), SimError> {
     let dt = planner.settings().dt;
     let periods = (world.scenario.duration_s / dt).round() as usize;
     let model = plant.model().clone();
+    let substep = Plant::new(model.clone(), 1).map_err(|e| SimError::Plant(e.to_string()))?;
+    let h = dt / plant.substeps() as f64;
     let mut z = model.model_state(&world.initial_state());
     let mut steps = Vec::with_capacity(periods);
-    let mut prediction = Vec::with_capacity(periods);
-    let world_speed = world.desired_speed();
-    let capped = lateral_accel_limit.map(|a| CurvatureSpeedCap {
-        inner: &world_speed,
-        corridor: &world.road,
-        lateral_accel_max_mps2: a,
-    });
-    let speed: &dyn DesiredSpeed = match &capped {
-        Some(c) => c,
-        None => &world_speed,
-    };
+    let mut out = LoopMeasurements::default();
+    let speed = world.desired_speed();
     for i in 0..periods {
         let t = i as f64 * dt;
         let state = model.api_state(&z);
-        if let Some(f) = measured {
-            f(&z);
-        }
         let constraints = world.constraint_generator(t, dt);
-        let plan = planner
-            .step(&state, speed, &world.road, &constraints)
-            .map_err(|source| SimError::Plan { t, source })?;
+        let plan = match full_state {
+            Some(f) => planner.step_model(&f(&z), &speed, &world.road, &constraints),
+            None => planner.step(&state, &speed, &world.road, &constraints),
+        }
+        .map_err(|source| SimError::Plan { t, source })?;
         let d = &plan.diagnostics;
         steps.push(StepRecord {
             t,
             state,
             control: plan.control,
-            desired_speed: world_speed.desired_speed(state.x, state.y, 0),
+            desired_speed: speed.desired_speed(state.x, state.y, 0),
             lateral_error_m: world.road.project(state.x, state.y).lateral,
             solve_time_ms: d.step_time.as_secs_f64() * 1e3,
             iterations: d.iterations,
             status: d.status.label(),
             fallback: d.status.is_fallback(),
         });
-        z = plant.step(&z, &plan.control, dt);
+        out.planned_lateral_accel_mps2
+            .push(max_abs(&plan.lateral_accel));
+        // The plant, substep by substep (as `plant.step` integrates), with the control as the
+        // actuators saturate it.
+        let u = model.limits().clamp_control(&plan.control);
+        let mut peak = 0.0f64;
+        for _ in 0..plant.substeps() {
+            let a = model.lateral_accel(&z, &u.to_array());
+            if a.abs() > peak.abs() {
+                peak = a;
+            }
+            z = substep.step(&z, &u, h);
+        }
+        out.plant_lateral_accel_mps2.push(peak);
         let next = model.api_state(&z);
         if let Some(p) = plan.states.first() {
-            prediction.push(((p.x - next.x).powi(2) + (p.y - next.y).powi(2)).sqrt());
+            out.prediction_error_m
+                .push(((p.x - next.x).powi(2) + (p.y - next.y).powi(2)).sqrt());
         }
         progress(i + 1, periods);
     }
@@ -332,7 +289,7 @@ pub fn closed_loop<M: VehicleModel, const NS: usize, P: VehicleModel>(
             final_state,
             metrics,
         },
-        prediction,
+        out,
     ))
 }
 
@@ -427,7 +384,7 @@ pub fn run_vehicle(
         run: label.clone(),
         source,
     };
-    let (record, prediction) = match vehicle.model {
+    let (record, measured) = match vehicle.model {
         ModelKind::KinematicBicycle => {
             let car =
                 KinematicBicycle::from_config(vehicle).map_err(|e| config_error(&label, e))?;
@@ -438,8 +395,7 @@ pub fn run_vehicle(
                 world,
                 &mut planner,
                 &plant,
-                None,
-                limit,
+                Some(&|z: &[f64; 4]| *z),
                 formulation.name(),
                 comfort_weight,
                 progress,
@@ -448,19 +404,15 @@ pub fn run_vehicle(
         }
         ModelKind::DynamicBicycle => {
             let car = DynamicBicycle::from_config(vehicle).map_err(|e| config_error(&label, e))?;
-            let model = MeasuredState::new(car);
-            let observer = model.clone();
-            let mut planner =
-                TrajectoryPlanner::<MeasuredState<DynamicBicycle>, 8>::new(model, s, solver)
-                    .map_err(planner_error(&label))?;
+            let mut planner = TrajectoryPlanner::<DynamicBicycle, 8>::new(car, s, solver)
+                .map_err(planner_error(&label))?;
             let plant = plant_of(car, &label)?;
-            let measure = |z: &[f64; 6]| observer.set_measured(z);
+            // The full measured state (lateral velocity and yaw rate too) is the plan's z_0.
             closed_loop(
                 world,
                 &mut planner,
                 &plant,
-                Some(&measure),
-                limit,
+                Some(&|z: &[f64; 6]| *z),
                 formulation.name(),
                 comfort_weight,
                 progress,
@@ -480,7 +432,8 @@ pub fn run_vehicle(
         plant_model: vehicle.model.key(),
         lateral_accel_mps2: lateral_accel_of(&record),
         record,
-        prediction_error_m: prediction,
+        prediction_error_m: measured.prediction_error_m.clone(),
+        measured,
         lateral_accel_limit_mps2: limit,
     })
 }
@@ -515,12 +468,11 @@ pub fn run_mismatch(
     )
     .map_err(planner_error(&label))?;
     let plant = plant_of(car, &label)?;
-    let (record, prediction) = closed_loop(
+    let (record, measured) = closed_loop(
         world,
         &mut planner,
         &plant,
         None,
-        limit,
         formulation.name(),
         comfort_weight,
         progress,
@@ -535,7 +487,8 @@ pub fn run_mismatch(
         plant_model: ModelKind::DynamicBicycle.key(),
         lateral_accel_mps2: lateral_accel_of(&record),
         record,
-        prediction_error_m: prediction,
+        prediction_error_m: measured.prediction_error_m.clone(),
+        measured,
         lateral_accel_limit_mps2: limit,
     })
 }
@@ -545,9 +498,10 @@ pub fn run_mismatch(
 pub fn comparison_markdown(runs: &[VehicleRun]) -> String {
     let mut s = String::from(
         "| scenario | vehicle | planner / plant model | a_lat limit (m/s²) | min speed (m/s) | \
-         mean speed (m/s) | max a_lat (m/s²) | max lat. err (m) | rms lat. err (m) | \
-         corridor viol. (m) | min clearance (m) | rms 1-step pred. err (m) | fallbacks |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+         mean speed (m/s) | max a_lat planned / plant / path (m/s²) | max lat. err (m) | \
+         rms lat. err (m) | corridor viol. (m) | min clearance (m) | rms 1-step pred. err (m) | \
+         median step (ms) | fallbacks |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in runs {
         let m = &r.record.metrics;
@@ -558,7 +512,7 @@ pub fn comparison_markdown(runs: &[VehicleRun]) -> String {
         };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.3} | {:.3} | {:.3} | {} | {:.4} | {} |",
+            "| {} | {} | {} | {} | {:.2} | {:.2} | {:.2} / {:.2} / {:.2} | {:.3} | {:.3} | {:.3} | {} | {:.4} | {:.1} | {} |",
             r.record.scenario,
             r.vehicle,
             models,
@@ -566,6 +520,8 @@ pub fn comparison_markdown(runs: &[VehicleRun]) -> String {
                 .map_or_else(|| "–".to_string(), |a| format!("{a:.2}")),
             r.min_speed_mps(),
             r.mean_speed_mps(),
+            r.max_planned_lateral_accel_mps2(),
+            r.max_plant_lateral_accel_mps2(),
             r.max_lateral_accel_mps2(),
             m.max_lateral_error_m,
             m.rms_lateral_error_m,
@@ -573,10 +529,20 @@ pub fn comparison_markdown(runs: &[VehicleRun]) -> String {
             m.min_obstacle_clearance_m
                 .map_or_else(|| "–".to_string(), |c| format!("{c:.2}")),
             r.rms_prediction_error_m(),
+            median_step_ms(&r.record),
             m.fallbacks,
         );
     }
     s
+}
+
+fn median_step_ms(record: &RunRecord) -> f64 {
+    let mut t: Vec<f64> = record.steps.iter().map(|s| s.solve_time_ms).collect();
+    if t.is_empty() {
+        return 0.0;
+    }
+    t.sort_by(f64::total_cmp);
+    t[t.len() / 2]
 }
 
 /// The figure of the comparison: speed over arc length along the road, one line per run of
