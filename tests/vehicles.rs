@@ -4,18 +4,21 @@
 //!   (also at low speed, through the kinematic blend).
 //! - `MpcTranscription<DynamicBicycle, 8>`: gradient, Jacobian and Hessian of the Lagrangian
 //!   against central differences.
+//! - The lateral-acceleration and steering-rate rows of the dynamic bicycle: a solved MPC step
+//!   with the lateral limit active satisfies the KKT conditions.
 //! - Closed loop: the same `World` (the same three callables) drives the paper's car, the
 //!   sedan (dry, wet) and the truck through the double lane change and the obstacle
-//!   scenario; all stay in the corridor and clear of the obstacle, the wet road and the truck
-//!   drive measurably slower.
+//!   scenario; all stay in the corridor and clear of the obstacle, the planned and the
+//!   plant's lateral acceleration stay within each vehicle's limit (which binds for the wet
+//!   road and the truck) and the steering rate within the vehicle's.
 //! - Model mismatch: a kinematic planner on the dynamic sedan predicts (and tracks) worse
 //!   than the planner that knows the dynamics, at 10 and 15 m/s.
 #![allow(clippy::needless_range_loop)]
 
 use corridor::api::{CorridorSample, State};
-use corridor::models::{rk4_step, DynamicBicycle, VehicleConfig};
+use corridor::models::{rk4_step, DynamicBicycle, VehicleConfig, VehicleModel};
 use corridor::nlp::ad::{Dual, Dual2};
-use corridor::nlp::{MpcTranscription, Nlp, ProblemData, SpeedTerm, PAPER_DT};
+use corridor::nlp::{kkt, MpcTranscription, Nlp, NlpSolver, ProblemData, SpeedTerm, PAPER_DT};
 use corridor::planner::Formulation;
 use corridor::sim::vehicles::{dlc_at, run_mismatch, run_vehicle, VehicleRun};
 use corridor::sim::Scenario;
@@ -206,9 +209,13 @@ fn the_transcription_of_the_dynamic_bicycle_has_exact_derivatives() {
                 .push(corridor::api::Constraint::keep_out_circle(45.0, 2.0, 1.5));
         }
     }
+    // The sedan preset has a lateral-acceleration and a steering-rate limit: their rows
+    // (a_lat at both ends of every interval, steering changes) are checked with the others.
     let mut nlp: MpcTranscription<DynamicBicycle, 8> =
         MpcTranscription::new(sedan(), &data).unwrap();
     let layout = nlp.layout().clone();
+    assert_eq!(layout.all_lateral_accel_rows().len(), 2 * 8);
+    assert_eq!(layout.all_steer_rate_rows().len(), 8);
     let (n, m) = (nlp.num_variables(), nlp.num_constraints());
     assert_eq!(n, 9 * 6 + 8 * 2);
     let mut rng = Rng::new(5);
@@ -287,6 +294,43 @@ fn the_transcription_of_the_dynamic_bicycle_has_exact_derivatives() {
     }
 }
 
+/// One MPC step of the wet sedan in the double lane change, started in the first bend
+/// turning hard (yaw rate 0.25 rad/s at 12 m/s, i.e. `v_x r` = 3 m/s², more than the wet
+/// road's 2.45; the full model state as `z_0`): its lateral-acceleration limit binds, and
+/// Ipopt's solution satisfies the KKT conditions with those rows active.
+#[test]
+fn a_solved_step_with_the_lateral_limit_active_satisfies_kkt() {
+    let wet = DynamicBicycle::from_config(&VehicleConfig::preset("sedan-wet").unwrap()).unwrap();
+    let a_max = wet.limits().lateral_accel_limit().unwrap();
+    let road = corridor::sim::Road::double_lane_change(160.0, 2.5, 2.5).unwrap();
+    let c = road.at(20.0);
+    let start = State::new(c.x, c.y, c.heading, 12.0);
+    let mut data = ProblemData::on_road(start, &road, 12.0, 30, PAPER_DT, 1.0);
+    data.initial_model_state = Some(vec![c.x, c.y, c.heading, 12.0, 0.05, 0.25]);
+    data.previous_control = Some(corridor::api::Control::new(0.0, 0.03));
+    let mut nlp: MpcTranscription<DynamicBicycle, 8> = MpcTranscription::new(wet, &data).unwrap();
+    let layout = nlp.layout().clone();
+    let mut solver =
+        corridor::ipopt::IpoptSolver::new(corridor::ipopt::IpoptSettings::default()).unwrap();
+    let sol = solver.solve(&mut nlp, None).unwrap();
+    assert!(sol.status.is_success(), "{:?}", sol.status);
+    let r = kkt::residuals(&mut nlp, &sol).unwrap();
+    assert!(r.max() <= 1e-6, "KKT residuals {r:?}");
+    // The limit is active: some lateral row sits at ±a_max with a nonzero multiplier.
+    let active: Vec<usize> = layout
+        .all_lateral_accel_rows()
+        .filter(|&row| (sol.g[row].abs() - a_max).abs() < 1e-6 && sol.multipliers.g[row].abs() > 1e-6)
+        .collect();
+    assert!(!active.is_empty(), "no active lateral row: {:?}", &sol.g[layout.all_lateral_accel_rows()]);
+    // z_0 is the full state given, not the API state with v_y = r = 0.
+    let z0 = &sol.x[layout.state_range(0)];
+    assert!((z0[4] - 0.05).abs() < 1e-9 && (z0[5] - 0.25).abs() < 1e-9);
+    // The first steering angle moved from the previous one by at most rate * dt.
+    let rate = wet.limits().steer_rate_limit().unwrap();
+    let d0 = sol.x[layout.control_index(0) + 1];
+    assert!((d0 - 0.03).abs() <= rate * PAPER_DT + 1e-8, "{d0}");
+}
+
 fn run(world: &corridor::sim::World, name: &str) -> VehicleRun {
     let vehicle = VehicleConfig::preset(name).unwrap();
     run_vehicle(
@@ -301,7 +345,7 @@ fn run(world: &corridor::sim::World, name: &str) -> VehicleRun {
 }
 
 #[test]
-fn the_same_scenarios_drive_every_vehicle_and_slower_ones_are_slower() {
+fn the_same_scenarios_drive_every_vehicle_within_its_limits() {
     for scenario in ["double-lane-change", "obstacle"] {
         // Built once: the same three callables for every vehicle.
         let world = Scenario::paper_named(scenario).unwrap().world().unwrap();
@@ -329,22 +373,60 @@ fn the_same_scenarios_drive_every_vehicle_and_slower_ones_are_slower() {
                 m.final_speed_mps
             );
         }
+        for r in &runs {
+            let config = VehicleConfig::preset(match r.vehicle.as_str() {
+                v if v.starts_with("paper") => "paper-car",
+                v if v.contains("wet") => "sedan-wet",
+                v if v.contains("truck") => "truck",
+                _ => "sedan",
+            })
+            .unwrap();
+            let (planned, plant) = (
+                r.max_planned_lateral_accel_mps2(),
+                r.max_plant_lateral_accel_mps2(),
+            );
+            eprintln!("{scenario}, {}: a_lat planned {planned:.5}, plant {plant:.5}, limit {:?}", r.vehicle, r.lateral_accel_limit_mps2);
+            if let Some(limit) = config.lateral_accel_limit_mps2() {
+                // Planned: every applied plan is feasible to the planner's feasibility
+                // tolerance (1e-4, in the rows' units, m/s²).
+                assert!(planned <= limit + 1e-4, "{scenario}, {}: planned {planned} > {limit}", r.vehicle);
+                // Plant: the rows hold at both ends of every control interval; between them
+                // (the plant model is sampled at its 10 RK4 substeps) the held control's a_lat
+                // is not constrained, and the plant's finer integration differs from the
+                // planner's one RK4 step by its truncation error. Measured overshoot: at most
+                // 5e-4 m/s² (the truck on the double lane change); allowed: 0.5 % of the limit.
+                assert!(plant <= limit * 1.005, "{scenario}, {}: plant {plant} > {limit}", r.vehicle);
+            }
+            // Steering rate: every applied control moves from the previous one by at most
+            // rate * dt (the default formulation ties u_0 to the applied control).
+            if let Some(rate) = config.limits.steer_rate_limit() {
+                let steer: Vec<f64> = r.record.steps.iter().map(|s| s.control.steer).collect();
+                let worst = steer.windows(2).map(|w| (w[1] - w[0]).abs()).fold(0.0, f64::max);
+                assert!(
+                    worst <= rate * PAPER_DT + 1e-6,
+                    "{scenario}, {}: steering step {worst} > {}",
+                    r.vehicle,
+                    rate * PAPER_DT
+                );
+            }
+        }
         if scenario == "double-lane-change" {
             let (paper, dry, wet, truck) = (&runs[0], &runs[1], &runs[2], &runs[3]);
-            // The paper's car and the dry sedan have no binding limit: they hold 10 m/s.
+            // Nobody has to slow down: the constraint shapes the line, not the speed.
             assert!(paper.min_speed_mps() > 9.9 && dry.min_speed_mps() > 9.9);
-            // The wet road and the truck's rollover margin cap the speed through the manoeuvre.
+            // The dry sedan's limit (4 m/s²) does not bind; the wet road's (2.45) and the
+            // truck's (2.0) do: their plans corner measurably more gently than the dry one's.
+            let dry_peak = dry.max_planned_lateral_accel_mps2();
+            assert!(dry_peak < 4.0 - 0.5, "dry {dry_peak}");
+            assert!(wet.max_planned_lateral_accel_mps2() < dry_peak - 0.5);
+            assert!(truck.max_planned_lateral_accel_mps2() < wet.max_planned_lateral_accel_mps2() - 0.3);
+            // The truck spreads its lower lateral acceleration over a wider line.
             assert!(
-                wet.min_speed_mps() < dry.min_speed_mps() - 0.2,
-                "wet {} vs dry {}",
-                wet.min_speed_mps(),
-                dry.min_speed_mps()
-            );
-            assert!(
-                truck.min_speed_mps() < wet.min_speed_mps() - 0.5,
-                "truck {} vs wet {}",
-                truck.min_speed_mps(),
-                wet.min_speed_mps()
+                truck.record.metrics.max_lateral_error_m
+                    > 3.0 * dry.record.metrics.max_lateral_error_m,
+                "truck {} vs dry {}",
+                truck.record.metrics.max_lateral_error_m,
+                dry.record.metrics.max_lateral_error_m
             );
         }
     }

@@ -1,6 +1,5 @@
 //! The same higher-level software on different vehicles: runs with any vehicle file,
-//! the planner-side lateral-acceleration limit, model mismatch, and the comparison table
-//! and figure.
+//! model mismatch, and the comparison table and figure.
 //!
 //! - [`load_vehicle`]: a preset name (`paper-car`, `sedan`, `sedan-wet`, `truck`) or a file.
 //! - [`run_vehicle`]: one closed-loop run of a [`World`] with the planner and the plant both
@@ -9,11 +8,13 @@
 //! - [`run_mismatch`]: a planner with the kinematic bicycle driving a plant simulated with
 //!   the dynamic bicycle of the same vehicle.
 //! - [`closed_loop`]: the loop itself, generic over the planner's and the plant's model,
-//!   which only meet through the API state `[x, y, psi, v]`.
+//!   which meet through the API state `[x, y, psi, v]`, or through the full model state
+//!   ([`corridor_planner::TrajectoryPlanner::step_model`]) when they are the same model.
 //!
-//! The world's three callables are passed to the planner unchanged; the only vehicle-side
-//! addition is [`CurvatureSpeedCap`], which the planner side wraps around the desired speed
-//! when the vehicle has a lateral-acceleration limit (see there for why it is a speed cap).
+//! The world's three callables are passed to the planner unchanged, for every vehicle. The
+//! vehicle's limits, including its lateral-acceleration and steering-rate limits, are
+//! constraints of the planner's problem (model-owned rows of the transcription, see
+//! `corridor_nlp::MpcTranscription`); nothing on the scenario side changes with the vehicle.
 
 use crate::metrics::{Metrics, StepRecord};
 use crate::output::RunRecord;
@@ -21,7 +22,7 @@ use crate::plot::{Chart, PlotError, Series};
 use crate::reproduce::{ReproduceError, PLANT_SUBSTEPS};
 use crate::run::SimError;
 use crate::scenario::World;
-use corridor_api::{CorridorSample, DesiredSpeed, DriveableCorridor};
+use corridor_api::DesiredSpeed;
 use corridor_models::{
     ConfigError, DynamicBicycle, KinematicBicycle, ModelKind, Plant, VehicleConfig, VehicleModel,
 };
@@ -30,16 +31,6 @@ use corridor_planner::{
 };
 use std::fmt::Write as _;
 use std::path::Path;
-
-/// Comfortable deceleration the speed cap assumes when slowing down for a bend ahead, m/s².
-pub const CAP_DECEL_MPS2: f64 = 2.0;
-/// How far ahead the speed cap looks for curvature, m.
-pub const CAP_PREVIEW_M: f64 = 40.0;
-/// How far behind the speed cap still counts curvature, m (so the vehicle does not speed up
-/// again in the middle of a manoeuvre).
-pub const CAP_BEHIND_M: f64 = 20.0;
-/// Spacing of the curvature samples of the speed cap, m.
-pub const CAP_SAMPLE_M: f64 = 2.5;
 
 /// The vehicle `arg` names: an embedded preset ([`VehicleConfig::preset_names`]) or a TOML
 /// file.
@@ -62,56 +53,6 @@ pub fn load_vehicle(arg: &str) -> Result<VehicleConfig, ConfigError> {
         });
     }
     VehicleConfig::from_file(path)
-}
-
-/// The desired speed of higher-level software, capped by the planner side so that driving
-/// the corridor's centre line needs at most `a_lat_max` of lateral acceleration:
-/// `v <= sqrt(a_lat_max / |kappa(s')| + 2 b max(s' - s, 0))` for the centre-line curvature
-/// `kappa` at every `s'` from [`CAP_BEHIND_M`] behind to [`CAP_PREVIEW_M`] ahead (sampled
-/// every [`CAP_SAMPLE_M`]), `b` = [`CAP_DECEL_MPS2`] (so the car slows before the bend, not
-/// in it, and does not speed up again until the bend is behind it).
-///
-/// This is the conservative, speed-based form of a lateral-acceleration limit. The exact
-/// constraint (`v² tan(delta) / L` for the kinematic bicycle, `v_x r` for the dynamic one)
-/// involves the steering control or the yaw rate, which user constraints (expressions of
-/// `[x, y, psi, v]`) cannot name; it needs model-owned path constraints in the transcription.
-/// It does not see obstacles: a swerve is not limited by it.
-pub struct CurvatureSpeedCap<'a> {
-    /// The higher-level software's desired speed.
-    pub inner: &'a dyn DesiredSpeed,
-    /// The corridor the curvature is read from.
-    pub corridor: &'a dyn DriveableCorridor,
-    /// Lateral-acceleration limit, m/s² (> 0).
-    pub lateral_accel_max_mps2: f64,
-}
-
-impl CurvatureSpeedCap<'_> {
-    /// The cap at `(x, y)`, m/s (infinite on a straight road).
-    pub fn cap(&self, x: f64, y: f64) -> f64 {
-        let back = (CAP_BEHIND_M / CAP_SAMPLE_M).round() as usize;
-        let n = back + (CAP_PREVIEW_M / CAP_SAMPLE_M).round() as usize;
-        let at = |i: usize| (i as f64 - back as f64) * CAP_SAMPLE_M;
-        let samples: Vec<CorridorSample> = (0..=n + 1)
-            .map(|i| self.corridor.driveable_corridor(x, y, at(i)))
-            .collect();
-        let mut cap = f64::INFINITY;
-        for i in 0..=n {
-            let dh = crate::road::wrap_angle(samples[i + 1].heading - samples[i].heading);
-            let kappa = (dh / CAP_SAMPLE_M).abs();
-            if kappa > 1e-9 {
-                let ahead = at(i).max(0.0);
-                let v = (self.lateral_accel_max_mps2 / kappa + 2.0 * CAP_DECEL_MPS2 * ahead).sqrt();
-                cap = cap.min(v);
-            }
-        }
-        cap
-    }
-}
-
-impl DesiredSpeed for CurvatureSpeedCap<'_> {
-    fn desired_speed(&self, x: f64, y: f64, k: usize) -> f64 {
-        self.inner.desired_speed(x, y, k).min(self.cap(x, y))
-    }
 }
 
 /// Maps the plant's full state to the planner's model state, when the planner's model is the
@@ -153,7 +94,8 @@ pub struct VehicleRun {
     pub lateral_accel_mps2: Vec<f64>,
     /// What the closed loop measured: planned and plant-model lateral acceleration.
     pub measured: LoopMeasurements,
-    /// The lateral-acceleration limit the planner side applied, m/s², if any.
+    /// The vehicle's lateral-acceleration limit on its road (a constraint of the planner),
+    /// m/s², if any.
     pub lateral_accel_limit_mps2: Option<f64>,
 }
 
@@ -357,8 +299,8 @@ fn config_error(label: &str, e: ConfigError) -> ReproduceError {
 
 /// Runs `world` in closed loop with the vehicle `vehicle`: planner and plant of its model
 /// (kinematic or dynamic bicycle, the plant with [`PLANT_SUBSTEPS`] RK4 substeps per period),
-/// its limits on its road, its lateral-acceleration limit as a [`CurvatureSpeedCap`]; the
-/// paper's cost with comfort weight `comfort_weight`, `formulation`, on `backend`.
+/// its limits on its road (lateral acceleration and steering rate as constraints of the
+/// planner), the full plant state as the plan's `z_0`; the paper's cost with comfort weight `comfort_weight`, `formulation`, on `backend`.
 ///
 /// # Errors
 /// As [`crate::reproduce::run_scenario`]; [`ReproduceError::InvalidPlan`] for a vehicle whose
@@ -606,9 +548,13 @@ impl Comparison {
             "# The same software on different vehicles\n\n\
              Every row of one scenario uses the **same** `DesiredSpeed`, `DriveableCorridor` and \
              `ConstraintGenerator` values; only the vehicle (`--vehicle`) changes. The planner \
-             side caps the desired speed so that the centre line needs at most the vehicle's \
-             lateral-acceleration limit (`a_lat limit`, from its handling limit and \
-             0.5 mu g of the road). `max a_lat` is measured on the plant's path. The last rows \
+             limits the vehicle's lateral acceleration (`a_lat limit`: the vehicle's own limit \
+             and 0.5 mu g of the road) as a constraint on its model's `a_lat` at both ends of \
+             every control interval, and its steering rate. `max a_lat`: the largest \
+             |a_lat| of every applied plan (planned), of the plant model over every RK4 \
+             substep (plant), and of the recorded path by central differences at the \
+             control period (path; for the kinematic bicycle it includes the sideslip-rate \
+             term the model's `v psidot` leaves out). The last rows \
              drive the dynamic sedan with a planner that uses the kinematic bicycle (model \
              mismatch), against the matched planner; `rms 1-step pred. err` is the distance \
              between the plan's predicted position one period ahead and the plant's.\n\n",
