@@ -319,9 +319,15 @@ fn a_solved_step_with_the_lateral_limit_active_satisfies_kkt() {
     // The limit is active: some lateral row sits at ±a_max with a nonzero multiplier.
     let active: Vec<usize> = layout
         .all_lateral_accel_rows()
-        .filter(|&row| (sol.g[row].abs() - a_max).abs() < 1e-6 && sol.multipliers.g[row].abs() > 1e-6)
+        .filter(|&row| {
+            (sol.g[row].abs() - a_max).abs() < 1e-6 && sol.multipliers.g[row].abs() > 1e-6
+        })
         .collect();
-    assert!(!active.is_empty(), "no active lateral row: {:?}", &sol.g[layout.all_lateral_accel_rows()]);
+    assert!(
+        !active.is_empty(),
+        "no active lateral row: {:?}",
+        &sol.g[layout.all_lateral_accel_rows()]
+    );
     // z_0 is the full state given, not the API state with v_y = r = 0.
     let z0 = &sol.x[layout.state_range(0)];
     assert!((z0[4] - 0.05).abs() < 1e-9 && (z0[5] - 0.25).abs() < 1e-9);
@@ -385,23 +391,37 @@ fn the_same_scenarios_drive_every_vehicle_within_its_limits() {
                 r.max_planned_lateral_accel_mps2(),
                 r.max_plant_lateral_accel_mps2(),
             );
-            eprintln!("{scenario}, {}: a_lat planned {planned:.5}, plant {plant:.5}, limit {:?}", r.vehicle, r.lateral_accel_limit_mps2);
+            eprintln!(
+                "{scenario}, {}: a_lat planned {planned:.5}, plant {plant:.5}, limit {:?}",
+                r.vehicle, r.lateral_accel_limit_mps2
+            );
             if let Some(limit) = config.lateral_accel_limit_mps2() {
                 // Planned: every applied plan is feasible to the planner's feasibility
                 // tolerance (1e-4, in the rows' units, m/s²).
-                assert!(planned <= limit + 1e-4, "{scenario}, {}: planned {planned} > {limit}", r.vehicle);
+                assert!(
+                    planned <= limit + 1e-4,
+                    "{scenario}, {}: planned {planned} > {limit}",
+                    r.vehicle
+                );
                 // Plant: the rows hold at both ends of every control interval; between them
                 // (the plant model is sampled at its 10 RK4 substeps) the held control's a_lat
                 // is not constrained, and the plant's finer integration differs from the
                 // planner's one RK4 step by its truncation error. Measured overshoot: at most
                 // 5e-4 m/s² (the truck on the double lane change); allowed: 0.5 % of the limit.
-                assert!(plant <= limit * 1.005, "{scenario}, {}: plant {plant} > {limit}", r.vehicle);
+                assert!(
+                    plant <= limit * 1.005,
+                    "{scenario}, {}: plant {plant} > {limit}",
+                    r.vehicle
+                );
             }
             // Steering rate: every applied control moves from the previous one by at most
             // rate * dt (the default formulation ties u_0 to the applied control).
             if let Some(rate) = config.limits.steer_rate_limit() {
                 let steer: Vec<f64> = r.record.steps.iter().map(|s| s.control.steer).collect();
-                let worst = steer.windows(2).map(|w| (w[1] - w[0]).abs()).fold(0.0, f64::max);
+                let worst = steer
+                    .windows(2)
+                    .map(|w| (w[1] - w[0]).abs())
+                    .fold(0.0, f64::max);
                 assert!(
                     worst <= rate * PAPER_DT + 1e-6,
                     "{scenario}, {}: steering step {worst} > {}",
@@ -419,7 +439,9 @@ fn the_same_scenarios_drive_every_vehicle_within_its_limits() {
             let dry_peak = dry.max_planned_lateral_accel_mps2();
             assert!(dry_peak < 4.0 - 0.5, "dry {dry_peak}");
             assert!(wet.max_planned_lateral_accel_mps2() < dry_peak - 0.5);
-            assert!(truck.max_planned_lateral_accel_mps2() < wet.max_planned_lateral_accel_mps2() - 0.3);
+            assert!(
+                truck.max_planned_lateral_accel_mps2() < wet.max_planned_lateral_accel_mps2() - 0.3
+            );
             // The truck spreads its lower lateral acceleration over a wider line.
             assert!(
                 truck.record.metrics.max_lateral_error_m

@@ -43,9 +43,9 @@ mod model;
 mod scalar;
 
 pub use config::{
-    validate_limits, ConfigError, DynamicParams, Geometry, ModelKind, RoadCondition,
-    VehicleConfig, FRICTION_UTILISATION, GRAVITY_MPS2, PAPER_CAR_TOML, PRESETS, SEDAN_TOML,
-    SEDAN_WET_TOML, TRUCK_TOML,
+    validate_limits, ConfigError, DynamicParams, Geometry, ModelKind, RoadCondition, VehicleConfig,
+    FRICTION_UTILISATION, GRAVITY_MPS2, PAPER_CAR_TOML, PRESETS, SEDAN_TOML, SEDAN_WET_TOML,
+    TRUCK_TOML,
 };
 pub use dynamic::{
     DynamicBicycle, BLEND_SPEED_MPS, BLEND_WIDTH_MPS, RELAXATION_TIME_S, SLIP_SPEED_FLOOR_MPS,

@@ -286,5 +286,9 @@ fn lateral_acceleration_is_the_models_own() {
     let a = car.lateral_accel(&z, &u);
     let z_dot = car.dynamics(&z, &u);
     assert!(z_dot[4].abs() < 1e-9, "not steady: vydot = {}", z_dot[4]);
-    assert!((a - z[3] * z[5]).abs() < 1e-9 && a > 1.0, "{a} vs {}", z[3] * z[5]);
+    assert!(
+        (a - z[3] * z[5]).abs() < 1e-9 && a > 1.0,
+        "{a} vs {}",
+        z[3] * z[5]
+    );
 }

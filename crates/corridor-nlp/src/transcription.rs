@@ -716,8 +716,10 @@ fn validate_model_state<M: VehicleModel>(data: &ProblemData) -> Result<(), DataE
 /// The layout for `model`: the model-owned rows exist exactly when the model has the limit.
 fn layout_of<M: VehicleModel>(model: &M, horizon: usize, counts: &[usize]) -> Layout {
     let l = model.limits();
-    Layout::new(horizon, M::NX, NU, counts)
-        .with_model_rows(l.lateral_accel_limit().is_some(), l.steer_rate_limit().is_some())
+    Layout::new(horizon, M::NX, NU, counts).with_model_rows(
+        l.lateral_accel_limit().is_some(),
+        l.steer_rate_limit().is_some(),
+    )
 }
 
 fn variable_bounds<M: VehicleModel>(model: &M, layout: &Layout) -> (Vec<f64>, Vec<f64>) {
@@ -1275,7 +1277,10 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
             for k in 0..self.layout.horizon() {
                 let (z, u) = self.seed(w, k, Dual::<NS>::variable);
                 let f = rk4_step(&self.model, &z, &u, self.dt);
-                let ends = [self.model.lateral_accel(&z, &u), self.model.lateral_accel(&f, &u)];
+                let ends = [
+                    self.model.lateral_accel(&z, &u),
+                    self.model.lateral_accel(&f, &u),
+                ];
                 for (a, &dep) in ends.iter().zip(&self.structure.lateral_dep) {
                     for j in bits(dep) {
                         values[at] = a.eps[j];

@@ -70,14 +70,26 @@ fn model_rows_follow_every_other_row() {
     // The rows of the plain layout keep their indices; the model rows come after them.
     assert_eq!(l.all_user_rows(), plain.all_user_rows());
     assert_eq!(l.num_constraints(), plain.num_constraints() + 9);
-    assert_eq!(l.all_lateral_accel_rows(), plain.num_constraints()..plain.num_constraints() + 6);
-    assert_eq!(l.all_steer_rate_rows().start, l.all_lateral_accel_rows().end);
+    assert_eq!(
+        l.all_lateral_accel_rows(),
+        plain.num_constraints()..plain.num_constraints() + 6
+    );
+    assert_eq!(
+        l.all_steer_rate_rows().start,
+        l.all_lateral_accel_rows().end
+    );
     assert_eq!(l.all_model_rows().end, l.num_constraints());
     for k in 0..3 {
         let lat = l.lateral_accel_rows(k);
         assert_eq!(lat.len(), 2);
-        assert_eq!(l.row_kind(lat.start), Some(RowKind::LateralAccel { k, end: false }));
-        assert_eq!(l.row_kind(lat.start + 1), Some(RowKind::LateralAccel { k, end: true }));
+        assert_eq!(
+            l.row_kind(lat.start),
+            Some(RowKind::LateralAccel { k, end: false })
+        );
+        assert_eq!(
+            l.row_kind(lat.start + 1),
+            Some(RowKind::LateralAccel { k, end: true })
+        );
         let rate = l.steer_rate_row(k).unwrap();
         assert_eq!(l.row_kind(rate), Some(RowKind::SteerRate { k }));
     }

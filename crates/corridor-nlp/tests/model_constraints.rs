@@ -71,7 +71,10 @@ fn rows_hold_the_models_lateral_acceleration_and_the_steering_change() {
         let mut v = nlp.initial_guess().to_vec();
         v[l.control_index(4) + 1] = 0.08;
         let viol = nlp.max_violation(&v).unwrap();
-        assert!((viol.max - (0.08 - RATE * data.dt)).abs() < 1e-12, "{viol:?}");
+        assert!(
+            (viol.max - (0.08 - RATE * data.dt)).abs() < 1e-12,
+            "{viol:?}"
+        );
         assert_eq!(
             viol.at,
             Some(corridor_nlp::ViolationAt::Row(RowKind::SteerRate { k: 4 }))
@@ -99,12 +102,18 @@ fn derivatives_of_the_model_rows_match_finite_differences() {
                 lambda[r] = rng.uniform(-3.0, 3.0);
             }
             let (h, asym) = hessian_error(&mut nlp, &w, 0.0, &lambda);
-            assert!(h <= TOL && asym <= TOL, "Hessian error {h:e}, asymmetry {asym:e}");
+            assert!(
+                h <= TOL && asym <= TOL,
+                "Hessian error {h:e}, asymmetry {asym:e}"
+            );
             for l in lambda.iter_mut() {
                 *l = rng.uniform(-2.0, 2.0);
             }
             let (h, asym) = hessian_error(&mut nlp, &w, 1e-3, &lambda);
-            assert!(h <= TOL && asym <= TOL, "Hessian error {h:e}, asymmetry {asym:e}");
+            assert!(
+                h <= TOL && asym <= TOL,
+                "Hessian error {h:e}, asymmetry {asym:e}"
+            );
         }
     }
 }

@@ -18,6 +18,13 @@
 //! println!("apply a = {} m/s², delta = {} rad", plan.control.accel, plan.control.steer);
 //! # Ok::<(), corridor_planner::PlanError>(())
 //! ```
+//!
+//! A model with more states than the API's four (the dynamic bicycle's lateral velocity and
+//! yaw rate) is best driven with [`TrajectoryPlanner::step_model`], which takes the full
+//! measured model state as the plan's `z_0`; [`TrajectoryPlanner::step`] starts from the API
+//! state (the extra states at their straight-driving values). The vehicle's
+//! lateral-acceleration and steering-rate limits ([`corridor_models::Limits`]) are
+//! constraints of every MPC problem, and the fallback plans respect the steering rate too.
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 

@@ -221,7 +221,9 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         let started = Instant::now();
         if let Some((index, &value)) = z0.as_ref().iter().enumerate().find(|(_, v)| !v.is_finite())
         {
-            return Err(corridor_nlp::DataError::NonFiniteInitialModelState { index, value }.into());
+            return Err(
+                corridor_nlp::DataError::NonFiniteInitialModelState { index, value }.into(),
+            );
         }
         let state = &self.model.api_state(z0);
         state.validate()?;
@@ -843,7 +845,10 @@ fn shift_multipliers(
     // Model-owned rows of stage k = 0..N-1 take stage k + 1's, the last repeated.
     for k in 0..horizon {
         let from = (k + 1).min(horizon - 1);
-        let (to, src) = (layout.lateral_accel_rows(k), layout.lateral_accel_rows(from));
+        let (to, src) = (
+            layout.lateral_accel_rows(k),
+            layout.lateral_accel_rows(from),
+        );
         out.g[to].copy_from_slice(&pm.g[src]);
         if let (Some(to), Some(src)) = (layout.steer_rate_row(k), layout.steer_rate_row(from)) {
             out.g[to] = pm.g[src];
