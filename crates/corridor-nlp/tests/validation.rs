@@ -187,3 +187,30 @@ fn desired_headings_must_be_finite() {
         DataError::NonFiniteDesiredHeading { k: 3, .. }
     ));
 }
+
+#[test]
+fn initial_model_states_name_the_entry() {
+    let mut d = base();
+    d.initial_model_state = Some(vec![0.0, 0.0, 0.0]);
+    assert_eq!(
+        err(&d),
+        DataError::InitialModelStateLength {
+            expected: 4,
+            found: 3
+        }
+    );
+    d.initial_model_state = Some(vec![0.0, 0.0, f64::INFINITY, 10.0]);
+    assert!(matches!(
+        err(&d),
+        DataError::NonFiniteInitialModelState { index: 2, value } if value.is_infinite()
+    ));
+    // A valid one is z_init: the initial rows pin z_0 to it.
+    d.initial_model_state = Some(vec![0.0, 0.3, 0.0, 10.0]);
+    let mut nlp = MpcTranscription::<KinematicBicycle>::new(KinematicBicycle::paper(), &d).unwrap();
+    let mut w = nlp.initial_guess().to_vec();
+    assert_eq!(w[1], 0.3);
+    let mut g = vec![0.0; corridor_nlp::Nlp::num_constraints(&nlp)];
+    w[1] = 0.0;
+    corridor_nlp::Nlp::constraints(&mut nlp, &w, &mut g).unwrap();
+    assert!((g[1] + 0.3).abs() < 1e-15);
+}
