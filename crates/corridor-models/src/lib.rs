@@ -4,7 +4,10 @@
 //!   carries exact derivatives).
 //! - [`VehicleModel`]: state dimension, continuous dynamics written **once**, generic over
 //!   the scalar type, bounds and limits, mapping to and from the API's
-//!   [`corridor_api::State`].
+//!   [`corridor_api::State`], and the model's own lateral acceleration
+//!   ([`VehicleModel::lateral_accel`], also generic).
+//! - [`Limits`]: speed, acceleration and steering bounds, and the limits the planner enforces
+//!   as model-owned constraints: lateral acceleration (m/s²) and steering rate (rad/s).
 //! - [`KinematicBicycle`]: the paper's model (eq. 1–2), with the paper's car as a preset.
 //! - [`DynamicBicycle`]: the dynamic bicycle with linear tyres (state
 //!   `[x, y, psi, v_x, v_y, r]`), blended smoothly to the kinematic bicycle below

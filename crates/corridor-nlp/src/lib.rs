@@ -10,6 +10,9 @@
 //!   exact sparse first and second derivatives by automatic differentiation ([`ad`]). Its
 //!   data is a [`ProblemData`] (serializable: one MPC problem can be stored as JSON and
 //!   solved without the callables); where each variable and row sits is its [`Layout`].
+//!   When the vehicle's [`corridor_models::Limits`] have a lateral-acceleration or a
+//!   steering-rate limit, their rows follow every other row (see [`MpcTranscription`],
+//!   "Model-owned constraints").
 //!
 //! # Example
 //!
