@@ -13,7 +13,7 @@ mod common;
 use common::{dlc_problem, transcribe};
 use corridor_ipopt::{IpoptSettings, IpoptSolver};
 use corridor_nlp::{KinematicTranscription, Multipliers, NlpSolver};
-use corridor_sqp::{SqpSettings, SqpSolver};
+use corridor_sqp::{QpSolver, SqpSettings, SqpSolver};
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::time::Duration;
 
@@ -50,6 +50,10 @@ fn bench(c: &mut Criterion) {
     let mut ipopt = IpoptSolver::new(IpoptSettings::default()).expect("settings");
     let mut sqp = SqpSolver::new(SqpSettings::default()).expect("settings");
     let mut rti = SqpSolver::new(SqpSettings::rti()).expect("settings");
+    let mut sqp_c = SqpSolver::new(SqpSettings::default().with_qp_solver(QpSolver::Clarabel))
+        .expect("settings");
+    let mut rti_c =
+        SqpSolver::new(SqpSettings::rti().with_qp_solver(QpSolver::Clarabel)).expect("settings");
 
     let mut group = c.benchmark_group("dlc_step_n30");
     group
@@ -73,27 +77,55 @@ fn bench(c: &mut Criterion) {
             rti.solve(&mut nlp, Some(&warm)).expect("solve")
         })
     });
+    group.bench_function("sqp_clarabel", |b| {
+        b.iter(|| {
+            nlp.set_initial_guess(&guess).expect("guess");
+            sqp_c.solve(&mut nlp, Some(&warm)).expect("solve")
+        })
+    });
+    group.bench_function("sqp_rti_clarabel", |b| {
+        b.iter(|| {
+            nlp.set_initial_guess(&guess).expect("guess");
+            rti_c.solve(&mut nlp, Some(&warm)).expect("solve")
+        })
+    });
     group.finish();
 
-    let (mut prep, mut feed) = (Vec::new(), Vec::new());
-    let mut qp_iters = 0;
-    for _ in 0..200 {
-        nlp.set_initial_guess(&guess).expect("guess");
-        rti.solve(&mut nlp, Some(&warm)).expect("solve");
-        let r = rti.last_report();
-        prep.push(r.preparation);
-        feed.push(r.feedback);
-        qp_iters = r.qp_iterations;
+    for (name, solver) in [("banded", &mut rti), ("clarabel", &mut rti_c)] {
+        let (mut prep, mut feed) = (Vec::new(), Vec::new());
+        for _ in 0..200 {
+            nlp.set_initial_guess(&guess).expect("guess");
+            solver.solve(&mut nlp, Some(&warm)).expect("solve");
+            let r = solver.last_report();
+            prep.push(r.preparation);
+            feed.push(r.feedback);
+        }
+        let r = *solver.last_report();
+        eprintln!(
+            "RTI step ({name} QP): median preparation {:?}, median feedback {:?}; {} QP iterations, QPs banded/Clarabel {}/{}",
+            median(prep),
+            median(feed),
+            r.qp_iterations,
+            r.banded_qps,
+            r.clarabel_qps
+        );
     }
-    nlp.set_initial_guess(&guess).expect("guess");
-    let s = sqp.solve(&mut nlp, Some(&warm)).expect("solve");
-    eprintln!(
-        "RTI step: median preparation {:?}, median feedback {:?} ({qp_iters} Clarabel iterations); full SQP: {} iterations, {} Clarabel iterations",
-        median(prep),
-        median(feed),
-        s.iterations,
-        sqp.last_report().qp_iterations
-    );
+    for (name, solver) in [("banded", &mut sqp), ("clarabel", &mut sqp_c)] {
+        nlp.set_initial_guess(&guess).expect("guess");
+        let s = solver.solve(&mut nlp, Some(&warm)).expect("solve");
+        let r = *solver.last_report();
+        eprintln!(
+            "full SQP ({name} QP): {:?}, {} iterations, f = {:.12e}, {} QP iterations, QPs banded/Clarabel {}/{}, preparation {:?}, feedback {:?}",
+            s.status,
+            s.iterations,
+            s.objective,
+            r.qp_iterations,
+            r.banded_qps,
+            r.clarabel_qps,
+            r.preparation,
+            r.feedback
+        );
+    }
 }
 
 criterion_group!(benches, bench);

@@ -62,10 +62,11 @@
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
+pub mod banded;
 mod chol;
 mod qp;
 mod settings;
 mod solver;
 
-pub use settings::{HessianMode, SqpSettings};
+pub use settings::{HessianMode, QpSolver, SqpSettings};
 pub use solver::{SolveReport, SqpSolver};

@@ -10,6 +10,7 @@
 //! nonnegative cone. The sparsity of `A` and of `B` (upper triangle) is fixed by the problem's
 //! patterns and bounds, so the Clarabel solver is set up once and then only updated.
 
+use crate::banded::{BandedQp, BandedQpSettings, BandedQpStatus};
 use crate::chol::Envelope;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -84,6 +85,10 @@ pub(crate) struct Qp {
     cones: Vec<SupportedConeT<f64>>,
     solver: Option<DefaultSolver<f64>>,
     settings: DefaultSettings<f64>,
+    /// The banded interior-point solver, when the structure is banded and it is enabled.
+    banded: Option<BandedQp>,
+    /// Which solver answered the last solve: `true` for the banded one.
+    pub(crate) last_banded: bool,
     /// The step `d` and the multipliers of the last solve, in the NLP's convention.
     pub(crate) d: Vec<f64>,
     pub(crate) lambda: Vec<f64>,
@@ -163,6 +168,7 @@ impl Qp {
         tolerance: f64,
         max_iter: u32,
         equilibrate: bool,
+        banded: bool,
     ) -> Self {
         let (mut eq_rows, mut up_rows, mut lo_rows) = (Vec::new(), Vec::new(), Vec::new());
         let mut row_kind = vec![(usize::MAX, usize::MAX); m]; // (up or eq qp row, lo qp row)
@@ -283,6 +289,19 @@ impl Qp {
         if m_qp > ne {
             cones.push(SupportedConeT::NonnegativeConeT(m_qp - ne));
         }
+        let banded = if banded {
+            let settings = BandedQpSettings {
+                tolerance,
+                max_iterations: max_iter,
+                ..BandedQpSettings::default()
+            };
+            BandedQp::new(
+                n, m_qp, ne, &p_colptr, &p_rowval, &a_colptr, &a_rowval, settings,
+            )
+            .ok()
+        } else {
+            None
+        };
         Self {
             n,
             eq_rows,
@@ -315,6 +334,8 @@ impl Qp {
             cones,
             solver: None,
             settings: qp_settings(tolerance, max_iter, equilibrate, None),
+            banded,
+            last_banded: false,
             d: vec![0.0; n],
             lambda: vec![0.0; m],
             z_lower: vec![0.0; n],
@@ -414,6 +435,37 @@ impl Qp {
 
     /// Solves the QP with the current data; on success `d` and the multipliers are set.
     pub(crate) fn solve(&mut self) -> QpOutcome {
+        self.last_banded = false;
+        self.iterations = 0;
+        if let Some(bq) = self.banded.as_mut() {
+            let status = bq.solve(&self.p_val, &self.a_val, &self.q, &self.b);
+            self.iterations = bq.iterations();
+            match status {
+                Ok(BandedQpStatus::Solved) => {
+                    self.last_banded = true;
+                    self.d.copy_from_slice(bq.x());
+                    scatter(
+                        bq.y(),
+                        &self.eq_rows,
+                        &self.up_rows,
+                        &self.lo_rows,
+                        &self.xup,
+                        &self.xlo,
+                        &mut self.lambda,
+                        &mut self.z_lower,
+                        &mut self.z_upper,
+                    );
+                    return QpOutcome::Solved;
+                }
+                Ok(BandedQpStatus::Infeasible) => {
+                    self.last_banded = true;
+                    return QpOutcome::Infeasible;
+                }
+                // Anything else: let Clarabel try the same QP.
+                _ => {}
+            }
+        }
+        let banded_iterations = self.iterations;
         // Clarabel's own time limit is fixed when it is set up (its settings cannot be changed
         // afterwards); the SQP loop checks the overall limit between QPs.
         let fresh = match self.solver.as_mut() {
@@ -451,7 +503,7 @@ impl Qp {
         };
         solver.solve();
         let sol = &solver.solution;
-        self.iterations = sol.iterations;
+        self.iterations = banded_iterations + sol.iterations;
         match sol.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => {}
             SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
@@ -463,31 +515,17 @@ impl Qp {
             return QpOutcome::Failed;
         }
         self.d.copy_from_slice(&sol.x);
-        self.lambda.fill(0.0);
-        self.z_lower.fill(0.0);
-        self.z_upper.fill(0.0);
-        let z = &sol.z;
-        let mut k = 0;
-        for &j in &self.eq_rows {
-            self.lambda[j] = z[k];
-            k += 1;
-        }
-        for &j in &self.up_rows {
-            self.lambda[j] += z[k];
-            k += 1;
-        }
-        for &j in &self.lo_rows {
-            self.lambda[j] -= z[k];
-            k += 1;
-        }
-        for &i in &self.xup {
-            self.z_upper[i] = z[k];
-            k += 1;
-        }
-        for &i in &self.xlo {
-            self.z_lower[i] = z[k];
-            k += 1;
-        }
+        scatter(
+            &sol.z,
+            &self.eq_rows,
+            &self.up_rows,
+            &self.lo_rows,
+            &self.xup,
+            &self.xlo,
+            &mut self.lambda,
+            &mut self.z_lower,
+            &mut self.z_upper,
+        );
         QpOutcome::Solved
     }
 
@@ -559,32 +597,57 @@ impl Qp {
         }
         self.d.copy_from_slice(&sol.x[..n]);
         let violation = sol.x[n..].iter().map(|v| v.max(0.0)).sum();
-        self.lambda.fill(0.0);
-        self.z_lower.fill(0.0);
-        self.z_upper.fill(0.0);
-        let z = &sol.z;
-        let mut k = 0;
-        for &j in &self.eq_rows {
-            self.lambda[j] = z[k];
-            k += 1;
-        }
-        for &j in &self.up_rows {
-            self.lambda[j] += z[k];
-            k += 1;
-        }
-        for &j in &self.lo_rows {
-            self.lambda[j] -= z[k];
-            k += 1;
-        }
-        for &i in &self.xup {
-            self.z_upper[i] = z[k];
-            k += 1;
-        }
-        for &i in &self.xlo {
-            self.z_lower[i] = z[k];
-            k += 1;
-        }
+        scatter(
+            &sol.z,
+            &self.eq_rows,
+            &self.up_rows,
+            &self.lo_rows,
+            &self.xup,
+            &self.xlo,
+            &mut self.lambda,
+            &mut self.z_lower,
+            &mut self.z_upper,
+        );
         Some(violation)
+    }
+}
+
+/// Maps the QP multipliers `z` (Clarabel's row order) to the NLP's `lambda`, `z_L`, `z_U`.
+#[allow(clippy::too_many_arguments)]
+fn scatter(
+    z: &[f64],
+    eq_rows: &[usize],
+    up_rows: &[usize],
+    lo_rows: &[usize],
+    xup: &[usize],
+    xlo: &[usize],
+    lambda: &mut [f64],
+    z_lower: &mut [f64],
+    z_upper: &mut [f64],
+) {
+    lambda.fill(0.0);
+    z_lower.fill(0.0);
+    z_upper.fill(0.0);
+    let mut k = 0;
+    for &j in eq_rows {
+        lambda[j] = z[k];
+        k += 1;
+    }
+    for &j in up_rows {
+        lambda[j] += z[k];
+        k += 1;
+    }
+    for &j in lo_rows {
+        lambda[j] -= z[k];
+        k += 1;
+    }
+    for &i in xup {
+        z_upper[i] = z[k];
+        k += 1;
+    }
+    for &i in xlo {
+        z_lower[i] = z[k];
+        k += 1;
     }
 }
 

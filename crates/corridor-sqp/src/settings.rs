@@ -17,6 +17,18 @@ pub enum HessianMode {
     GaussNewton,
 }
 
+/// Which QP solver the SQP iterations use.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum QpSolver {
+    /// [`crate::banded::BandedQp`] (interior point on the banded KKT system, `O(N)`) when
+    /// the problem's KKT structure is banded in the given variable order; Clarabel otherwise,
+    /// and for any QP the banded solver does not finish (iteration limit, numerical trouble).
+    #[default]
+    Banded,
+    /// Clarabel (general sparse interior point) for every QP.
+    Clarabel,
+}
+
 /// Settings of [`crate::SqpSolver`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct SqpSettings {
@@ -51,6 +63,8 @@ pub struct SqpSettings {
     /// interior-point iterations (one DLC step, N = 30: 11 → 7 per RTI QP, 22 → 15 per full
     /// SQP solve, same solution; `benches/qp_tuning.rs`).
     pub qp_equilibration: bool,
+    /// Which QP solver to use (the elastic QPs always use Clarabel).
+    pub qp_solver: QpSolver,
 }
 
 impl Default for SqpSettings {
@@ -70,6 +84,7 @@ impl Default for SqpSettings {
             qp_tolerance: 1e-10,
             qp_max_iterations: 200,
             qp_equilibration: false,
+            qp_solver: QpSolver::Banded,
         }
     }
 }
@@ -98,6 +113,12 @@ impl SqpSettings {
     /// Sets [`SqpSettings::hessian`].
     pub fn with_hessian(mut self, mode: HessianMode) -> Self {
         self.hessian = mode;
+        self
+    }
+
+    /// Sets [`SqpSettings::qp_solver`].
+    pub fn with_qp_solver(mut self, solver: QpSolver) -> Self {
+        self.qp_solver = solver;
         self
     }
 

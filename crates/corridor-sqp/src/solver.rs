@@ -2,7 +2,7 @@
 //! iteration), over the QP subproblems of [`crate::qp`].
 
 use crate::qp::{Qp, QpOutcome, Shape};
-use crate::settings::{HessianMode, SqpSettings};
+use crate::settings::{HessianMode, QpSolver, SqpSettings};
 use corridor_nlp::{Multipliers, Nlp, NlpSolver, Solution, SolveStatus, SolverError};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::{Duration, Instant};
@@ -26,12 +26,17 @@ pub struct SolveReport {
     /// Feedback: the QP solves and the step, summed over the iterations. In RTI mode this is
     /// the latency from "the linearisation is ready" to "the new plan is known".
     pub feedback: Duration,
-    /// Total Clarabel (interior-point) iterations over all QPs.
+    /// Total interior-point iterations over all QPs (banded solver and Clarabel).
     pub qp_iterations: u32,
     /// The equality penalty `rho` and the identity shift `delta` of the last QP Hessian.
     pub regularisation: (f64, f64),
     /// Whether any QP was replaced by its elastic version.
     pub elastic: bool,
+    /// QPs answered by the banded solver ([`crate::banded::BandedQp`]).
+    pub banded_qps: u32,
+    /// QPs answered by Clarabel (banded solver off, not applicable or not finished; elastic
+    /// QPs).
+    pub clarabel_qps: u32,
 }
 
 /// The SQP backend: full SQP, or real-time iteration with [`SqpSettings::rti`].
@@ -88,6 +93,7 @@ impl Workspace {
             settings.qp_tolerance,
             settings.qp_max_iterations,
             settings.qp_equilibration,
+            settings.qp_solver == QpSolver::Banded,
         );
         let nj = shape.jacobian.nnz();
         let nh = shape.hessian.nnz();
@@ -429,6 +435,14 @@ fn elastic_penalty(w: &Workspace, mu: f64) -> f64 {
     (10.0 * mu).max(1e3 * inf_norm(&w.grad).max(1.0))
 }
 
+fn count_qp(report: &mut SolveReport, banded: bool) {
+    if banded {
+        report.banded_qps += 1;
+    } else {
+        report.clarabel_qps += 1;
+    }
+}
+
 fn time_left(start: Instant, limit: Option<Duration>) -> Option<f64> {
     limit.map(|l| l.saturating_sub(start.elapsed()).as_secs_f64())
 }
@@ -446,6 +460,7 @@ fn solve_qp(
     let t = Instant::now();
     let outcome = w.qp.solve();
     report.qp_iterations += w.qp.iterations;
+    count_qp(report, w.qp.last_banded);
     let degenerate = outcome == QpOutcome::Solved
         && inf_norm(&w.qp.lambda) > DEGENERATE_MULTIPLIER * inf_norm(&w.grad).max(1.0);
     let result = match outcome {
@@ -465,6 +480,7 @@ fn solve_qp(
                 None => Err(SolveStatus::NumericalError),
                 Some(theta_lin) => {
                     report.qp_iterations += w.qp.iterations;
+                    report.clarabel_qps += 1;
                     if theta - theta_lin <= 1e-6 * theta.max(1.0) {
                         // The linearised constraints cannot be made less violated: a
                         // stationary point of the violation, locally infeasible.
@@ -653,6 +669,7 @@ impl SqpSolver {
                     w.set_qp_vectors(true);
                     let outcome = w.qp.solve();
                     report.qp_iterations += w.qp.iterations;
+                    count_qp(report, w.qp.last_banded);
                     if outcome == QpOutcome::Solved {
                         std::mem::swap(&mut w.step, &mut w.qp.d);
                         w.trial_point(1.0);

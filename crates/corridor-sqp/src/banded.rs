@@ -1,0 +1,900 @@
+//! [`BandedQp`]: a primal-dual interior-point QP solver that exploits a banded KKT system.
+//!
+//! # Problem
+//!
+//! In Clarabel's convention,
+//!
+//! ```text
+//! minimise 1/2 x^T P x + q^T x   subject to  A x + s = b,  s_E = 0,  s_I >= 0
+//! ```
+//!
+//! with `P` symmetric positive semidefinite given by its upper triangle (column-compressed),
+//! `A` column-compressed with the `ne` equality rows first, then the inequality rows.
+//! Multipliers `y` (one per row of `A`) satisfy `P x + q + A^T y = 0`, `y_I >= 0`, `s_I y_I = 0`.
+//!
+//! # Method
+//!
+//! Mehrotra predictor–corrector on the inequalities. Each iteration eliminates the slacks and
+//! the inequality multipliers, which leaves the quasi-definite system
+//!
+//! ```text
+//! [ P + A_I^T W A_I + delta I   A_E^T     ] [dx]   [r_x]
+//! [ A_E                         -eps I    ] [dy] = [r_y],   W = diag(y_I / s_I)
+//! ```
+//!
+//! It is factorised by an `LDL^T` in envelope (profile) storage, no pivoting, in an order
+//! found from the sparsity alone: the variables in their own order, each equality row placed
+//! right after the last variable it touches. For an optimal-control problem whose variables
+//! are ordered by stage (multiple shooting: dynamics rows couple `(z_k, u_k, z_{k+1})`, other
+//! rows and the cost couple neighbouring stages), every row of that matrix reaches back a
+//! bounded number of positions, so the envelope, the factorisation and each iteration cost
+//! `O(N)`. No knowledge of the problem is used beyond that order; [`BandedQp::new`] refuses
+//! structures whose envelope is too wide ([`BandedQpError::NotBanded`]) so the caller can use
+//! a general sparse solver instead.
+//!
+//! The regularisation `delta`, `eps` ([`BandedQpSettings::regularisation`]) keeps the pivots'
+//! signs; iterative refinement against the unregularised matrix removes its effect on the
+//! step. Pivots of the wrong sign or tiny size are replaced by a small one of the right sign
+//! (dynamic regularisation) and refinement repairs the step.
+//!
+//! Everything is allocated in [`BandedQp::new`]; [`BandedQp::solve`] does not allocate.
+//!
+//! The start point is the one of CVXOPT: the solution of the QP with the inequality rows
+//! penalised quadratically, its slacks and multipliers shifted into the interior. A primal
+//! infeasible QP is detected by an approximate Farkas certificate `A^T y ~ 0`, `b^T y < 0`,
+//! `y_I >= 0` among the diverging multipliers.
+
+use thiserror::Error;
+
+/// Why a [`BandedQp`] could not be built or run.
+#[derive(Clone, Debug, Error, PartialEq, Eq)]
+pub enum BandedQpError {
+    /// An input slice has the wrong length.
+    #[error("{what} has length {got}, expected {expected}")]
+    Length {
+        /// Which input.
+        what: &'static str,
+        /// Its length.
+        got: usize,
+        /// The expected length.
+        expected: usize,
+    },
+    /// A column-compressed structure is malformed.
+    #[error("{what}: {reason}")]
+    Structure {
+        /// Which matrix.
+        what: &'static str,
+        /// What is wrong with it.
+        reason: &'static str,
+    },
+    /// More equality rows than rows.
+    #[error("{ne} equality rows but only {m} rows")]
+    EqualityRows {
+        /// Equality rows asked for.
+        ne: usize,
+        /// Rows of `A`.
+        m: usize,
+    },
+    /// The permuted KKT matrix is not narrow enough for the banded factorisation.
+    #[error(
+        "the permuted KKT matrix (dimension {dim}) has an envelope of {envelope} entries, above the limit {limit}"
+    )]
+    NotBanded {
+        /// Dimension of the reduced KKT matrix (variables plus equality rows).
+        dim: usize,
+        /// Entries of its lower envelope.
+        envelope: usize,
+        /// The largest envelope accepted.
+        limit: usize,
+    },
+    /// A value is NaN or infinite.
+    #[error("{what}[{index}] is not finite")]
+    NotFinite {
+        /// Which input.
+        what: &'static str,
+        /// Index of the first bad entry.
+        index: usize,
+    },
+}
+
+/// Settings of [`BandedQp`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct BandedQpSettings {
+    /// Relative tolerance of the primal and dual residuals and of the complementarity gap
+    /// (dimensionless, `> 0`).
+    pub tolerance: f64,
+    /// Interior-point iteration limit (count, `>= 1`).
+    pub max_iterations: u32,
+    /// Static regularisation `delta = eps` of the KKT matrix (in the units of `P`, `> 0`).
+    pub regularisation: f64,
+    /// Iterative refinement steps per KKT solve at most (count).
+    pub refinement_steps: u32,
+    /// Accept a structure whose lower envelope holds at most this many entries per row of the
+    /// KKT matrix on average (or any structure of dimension at most 64, where the envelope
+    /// is a small dense matrix).
+    pub max_mean_row_width: usize,
+}
+
+impl Default for BandedQpSettings {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-10,
+            max_iterations: 100,
+            regularisation: 1e-10,
+            refinement_steps: 3,
+            max_mean_row_width: 96,
+        }
+    }
+}
+
+/// How a [`BandedQp::solve`] ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BandedQpStatus {
+    /// Residuals and gap below the tolerance.
+    Solved,
+    /// An approximate Farkas certificate of primal infeasibility was found.
+    Infeasible,
+    /// The iteration limit was reached first.
+    MaxIterations,
+    /// The step became NaN or the iteration stalled (a step length of zero).
+    NumericalError,
+}
+
+/// Lower envelope storage: row `i` holds columns `first[i]..i` (strictly below the
+/// diagonal) contiguously from `start[i]`; the diagonal is separate.
+#[derive(Clone, Debug)]
+struct Profile {
+    first: Vec<usize>,
+    start: Vec<usize>,
+    lower: Vec<f64>,
+    diag: Vec<f64>,
+}
+
+impl Profile {
+    fn new(dim: usize, entries: &[(usize, usize)]) -> Self {
+        let mut first: Vec<usize> = (0..dim).collect();
+        for &(r, c) in entries {
+            first[r] = first[r].min(c);
+        }
+        let mut start = Vec::with_capacity(dim + 1);
+        let mut len = 0;
+        for (i, &f) in first.iter().enumerate() {
+            start.push(len);
+            len += i - f;
+        }
+        start.push(len);
+        Self {
+            first,
+            start,
+            lower: vec![0.0; len],
+            diag: vec![0.0; dim],
+        }
+    }
+
+    /// Storage index of `(r, c)`: `r > c` in `lower`, `r == c` as `usize::MAX - r`
+    /// (decoded by [`Profile::add`]).
+    fn index(&self, r: usize, c: usize) -> usize {
+        if r == c {
+            usize::MAX - r
+        } else {
+            self.start[r] + (c - self.first[r])
+        }
+    }
+
+    fn add(values: &mut [f64], diag: &mut [f64], idx: usize, v: f64) {
+        if idx >= values.len() {
+            diag[usize::MAX - idx] += v;
+        } else {
+            values[idx] += v;
+        }
+    }
+
+    /// `LDL^T` in place; `sign[i]` is the expected sign of pivot `i`. Pivots with the wrong
+    /// sign or below `tiny` in size become `sign * replace`. Returns `false` on a non-finite
+    /// pivot.
+    fn factor(&mut self, sign: &[f64], tiny: f64, replace: f64) -> bool {
+        let n = self.diag.len();
+        for i in 0..n {
+            let fi = self.first[i];
+            let ri = self.start[i];
+            let len_i = i - fi;
+            // Row i holds s_j = L_ij D_j while it is computed.
+            for j in fi..i {
+                let fj = self.first[j];
+                let k0 = fi.max(fj);
+                let rj = self.start[j];
+                let mut s = self.lower[ri + (j - fi)];
+                let (a, b) = (
+                    &self.lower[ri + (k0 - fi)..ri + (j - fi)],
+                    &self.lower[rj + (k0 - fj)..rj + (j - fj)],
+                );
+                s -= a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+                self.lower[ri + (j - fi)] = s;
+            }
+            let mut d = self.diag[i];
+            for t in 0..len_i {
+                let s = self.lower[ri + t];
+                let l = s / self.diag[fi + t];
+                self.lower[ri + t] = l;
+                d -= s * l;
+            }
+            if !d.is_finite() {
+                return false;
+            }
+            if d * sign[i] < tiny {
+                d = sign[i] * replace;
+            }
+            self.diag[i] = d;
+        }
+        true
+    }
+
+    /// Solves `L D L^T v = r` in place.
+    fn solve(&self, v: &mut [f64]) {
+        let n = self.diag.len();
+        for i in 0..n {
+            let fi = self.first[i];
+            let ri = self.start[i];
+            let row = &self.lower[ri..ri + (i - fi)];
+            let s: f64 = row.iter().zip(&v[fi..i]).map(|(l, x)| l * x).sum();
+            v[i] -= s;
+        }
+        for i in 0..n {
+            v[i] /= self.diag[i];
+        }
+        for i in (0..n).rev() {
+            let fi = self.first[i];
+            let ri = self.start[i];
+            let vi = v[i];
+            let row = &self.lower[ri..ri + (i - fi)];
+            for (x, l) in v[fi..i].iter_mut().zip(row) {
+                *x -= l * vi;
+            }
+        }
+    }
+}
+
+fn check_csc(
+    what: &'static str,
+    nrows: usize,
+    ncols: usize,
+    colptr: &[usize],
+    rowval: &[usize],
+    upper: bool,
+) -> Result<(), BandedQpError> {
+    if colptr.len() != ncols + 1 {
+        return Err(BandedQpError::Length {
+            what,
+            got: colptr.len(),
+            expected: ncols + 1,
+        });
+    }
+    let bad = |reason| Err(BandedQpError::Structure { what, reason });
+    if colptr[0] != 0 || colptr[ncols] != rowval.len() {
+        return bad("column pointers must start at 0 and end at the entry count");
+    }
+    for c in 0..ncols {
+        if colptr[c] > colptr[c + 1] {
+            return bad("column pointers decrease");
+        }
+        let rows = &rowval[colptr[c]..colptr[c + 1]];
+        if rows.iter().any(|&r| r >= nrows) {
+            return bad("row index out of range");
+        }
+        if upper && rows.iter().any(|&r| r > c) {
+            return bad("entry below the diagonal (give the upper triangle)");
+        }
+        if rows.windows(2).any(|w| w[0] >= w[1]) {
+            return bad("row indices in a column must be strictly increasing");
+        }
+    }
+    Ok(())
+}
+
+fn first_non_finite(v: &[f64]) -> Option<usize> {
+    v.iter().position(|x| !x.is_finite())
+}
+
+/// A banded interior-point QP solver, set up once for a fixed sparsity structure (see the
+/// module docs for the problem and the method).
+#[derive(Clone, Debug)]
+pub struct BandedQp {
+    settings: BandedQpSettings,
+    n: usize,
+    m: usize,
+    ne: usize,
+    p_colptr: Vec<usize>,
+    p_rowval: Vec<usize>,
+    a_colptr: Vec<usize>,
+    a_rowval: Vec<usize>,
+    /// KKT position of natural index `i` (`0..n` variables, `n..n+ne` equality rows).
+    perm: Vec<usize>,
+    /// Expected pivot sign per KKT position.
+    sign: Vec<f64>,
+    /// Storage index of each `P` entry.
+    p_idx: Vec<usize>,
+    /// Storage index of each `A` entry in an equality row, `None` for the others.
+    ae_idx: Vec<Option<usize>>,
+    /// `(storage index, A entry a, A entry b, inequality row)`: `K += w_row A_a A_b`.
+    pairs: Vec<(usize, usize, usize, usize)>,
+    /// Storage index of each KKT diagonal, by natural index.
+    diag_idx: Vec<usize>,
+    profile: Profile,
+    base_lower: Vec<f64>,
+    base_diag: Vec<f64>,
+    // Iterates and work vectors.
+    x: Vec<f64>,
+    y: Vec<f64>,
+    s: Vec<f64>,
+    w: Vec<f64>,
+    rd: Vec<f64>,
+    rp: Vec<f64>,
+    rc: Vec<f64>,
+    dx: Vec<f64>,
+    dy: Vec<f64>,
+    ds: Vec<f64>,
+    ds_aff: Vec<f64>,
+    dy_aff: Vec<f64>,
+    tmp_m: Vec<f64>,
+    t_m: Vec<f64>,
+    tmp_n: Vec<f64>,
+    rhs: Vec<f64>,
+    sol: Vec<f64>,
+    res: Vec<f64>,
+    kv: Vec<f64>,
+    perm_buf: Vec<f64>,
+    iterations: u32,
+}
+
+impl BandedQp {
+    /// Sets up the solver for `P` (`n x n`, upper triangle, column-compressed `p_colptr`,
+    /// `p_rowval`) and `A` (`m x n`, `a_colptr`, `a_rowval`) whose first `ne` rows are
+    /// equalities.
+    ///
+    /// # Errors
+    /// [`BandedQpError`] naming a malformed structure, or [`BandedQpError::NotBanded`] when
+    /// the KKT matrix's envelope is wider than [`BandedQpSettings::max_mean_row_width`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        n: usize,
+        m: usize,
+        ne: usize,
+        p_colptr: &[usize],
+        p_rowval: &[usize],
+        a_colptr: &[usize],
+        a_rowval: &[usize],
+        settings: BandedQpSettings,
+    ) -> Result<Self, BandedQpError> {
+        if ne > m {
+            return Err(BandedQpError::EqualityRows { ne, m });
+        }
+        check_csc("P", n, n, p_colptr, p_rowval, true)?;
+        check_csc("A", m, n, a_colptr, a_rowval, false)?;
+        // Last column of each equality row (None: empty row).
+        let mut last: Vec<Option<usize>> = vec![None; ne];
+        let mut rows_of: Vec<Vec<(usize, usize)>> = vec![Vec::new(); m]; // (entry, col)
+        for c in 0..n {
+            for k in a_colptr[c]..a_colptr[c + 1] {
+                let r = a_rowval[k];
+                if r < ne {
+                    last[r] = Some(c);
+                }
+                rows_of[r].push((k, c));
+            }
+        }
+        // Order: empty equality rows, then each variable followed by the rows ending at it.
+        let dim = n + ne;
+        let mut perm = vec![0usize; dim];
+        let mut sign = vec![1.0; dim];
+        let mut ending: Vec<Vec<usize>> = vec![Vec::new(); n];
+        let mut pos = 0;
+        for (r, l) in last.iter().enumerate() {
+            match l {
+                None => {
+                    perm[n + r] = pos;
+                    sign[pos] = -1.0;
+                    pos += 1;
+                }
+                Some(c) => ending[*c].push(r),
+            }
+        }
+        for (c, rows) in ending.iter().enumerate() {
+            perm[c] = pos;
+            pos += 1;
+            for &r in rows {
+                perm[n + r] = pos;
+                sign[pos] = -1.0;
+                pos += 1;
+            }
+        }
+        let lower = |a: usize, b: usize| (a.max(b), a.min(b));
+        let mut entries = Vec::new();
+        for c in 0..n {
+            for k in p_colptr[c]..p_colptr[c + 1] {
+                entries.push(lower(perm[p_rowval[k]], perm[c]));
+            }
+            for k in a_colptr[c]..a_colptr[c + 1] {
+                let r = a_rowval[k];
+                if r < ne {
+                    entries.push(lower(perm[n + r], perm[c]));
+                }
+            }
+        }
+        for row in &rows_of[ne..] {
+            for (a, &(_, ca)) in row.iter().enumerate() {
+                for &(_, cb) in &row[..=a] {
+                    entries.push(lower(perm[ca], perm[cb]));
+                }
+            }
+        }
+        let profile = Profile::new(dim, &entries);
+        let envelope = profile.lower.len() + dim;
+        let limit = settings.max_mean_row_width.saturating_mul(dim).max(64 * 65 / 2);
+        if envelope > limit {
+            return Err(BandedQpError::NotBanded {
+                dim,
+                envelope,
+                limit,
+            });
+        }
+        let mut p_idx = Vec::with_capacity(p_rowval.len());
+        let mut ae_idx = vec![None; a_rowval.len()];
+        for c in 0..n {
+            for k in p_colptr[c]..p_colptr[c + 1] {
+                let (r, cc) = lower(perm[p_rowval[k]], perm[c]);
+                p_idx.push(profile.index(r, cc));
+            }
+            for (k, slot) in ae_idx
+                .iter_mut()
+                .enumerate()
+                .take(a_colptr[c + 1])
+                .skip(a_colptr[c])
+            {
+                let r = a_rowval[k];
+                if r < ne {
+                    let (rr, cc) = lower(perm[n + r], perm[c]);
+                    *slot = Some(profile.index(rr, cc));
+                }
+            }
+        }
+        let mut pairs = Vec::new();
+        for (r, row) in rows_of.iter().enumerate().skip(ne) {
+            for (a, &(ka, ca)) in row.iter().enumerate() {
+                for &(kb, cb) in &row[..=a] {
+                    let (rr, cc) = lower(perm[ca], perm[cb]);
+                    pairs.push((profile.index(rr, cc), ka, kb, r));
+                }
+            }
+        }
+        let diag_idx = (0..dim).map(|i| profile.index(perm[i], perm[i])).collect();
+        let len = profile.lower.len();
+        Ok(Self {
+            settings,
+            n,
+            m,
+            ne,
+            p_colptr: p_colptr.to_vec(),
+            p_rowval: p_rowval.to_vec(),
+            a_colptr: a_colptr.to_vec(),
+            a_rowval: a_rowval.to_vec(),
+            perm,
+            sign,
+            p_idx,
+            ae_idx,
+            pairs,
+            diag_idx,
+            profile,
+            base_lower: vec![0.0; len],
+            base_diag: vec![0.0; dim],
+            x: vec![0.0; n],
+            y: vec![0.0; m],
+            s: vec![0.0; m],
+            w: vec![0.0; m],
+            rd: vec![0.0; n],
+            rp: vec![0.0; m],
+            rc: vec![0.0; m],
+            dx: vec![0.0; n],
+            dy: vec![0.0; m],
+            ds: vec![0.0; m],
+            ds_aff: vec![0.0; m],
+            dy_aff: vec![0.0; m],
+            tmp_m: vec![0.0; m],
+            t_m: vec![0.0; m],
+            tmp_n: vec![0.0; n],
+            rhs: vec![0.0; dim],
+            sol: vec![0.0; dim],
+            res: vec![0.0; dim],
+            kv: vec![0.0; dim],
+            perm_buf: vec![0.0; dim],
+            iterations: 0,
+        })
+    }
+
+    /// Entries of the lower envelope of the permuted KKT matrix (diagonal included): the
+    /// factorisation's storage, `O(N)` for a stage-ordered optimal-control problem.
+    pub fn envelope_size(&self) -> usize {
+        self.profile.lower.len() + self.profile.diag.len()
+    }
+
+    /// Largest number of positions any KKT row reaches back (the half bandwidth).
+    pub fn bandwidth(&self) -> usize {
+        self.profile
+            .first
+            .iter()
+            .enumerate()
+            .map(|(i, &f)| i - f)
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// The primal solution `x` of the last solve.
+    pub fn x(&self) -> &[f64] {
+        &self.x
+    }
+
+    /// The multipliers `y` of the last solve, one per row of `A` (Clarabel's `z`).
+    pub fn y(&self) -> &[f64] {
+        &self.y
+    }
+
+    /// The slacks `s = b - A x` of the last solve (zero on the equality rows).
+    pub fn s(&self) -> &[f64] {
+        &self.s
+    }
+
+    /// Interior-point iterations of the last solve.
+    pub fn iterations(&self) -> u32 {
+        self.iterations
+    }
+
+    /// `out = A v` (`tmp` style: overwrites `out`).
+    fn a_mul(colptr: &[usize], rowval: &[usize], a: &[f64], v: &[f64], out: &mut [f64]) {
+        out.fill(0.0);
+        for (c, &vc) in v.iter().enumerate() {
+            for k in colptr[c]..colptr[c + 1] {
+                out[rowval[k]] += a[k] * vc;
+            }
+        }
+    }
+
+    /// `out += A^T v`.
+    fn at_mul_add(colptr: &[usize], rowval: &[usize], a: &[f64], v: &[f64], out: &mut [f64]) {
+        for (c, o) in out.iter_mut().enumerate() {
+            let mut acc = 0.0;
+            for k in colptr[c]..colptr[c + 1] {
+                acc += a[k] * v[rowval[k]];
+            }
+            *o += acc;
+        }
+    }
+
+    /// `out += P v` with `P` symmetric from its upper triangle.
+    fn p_mul_add(colptr: &[usize], rowval: &[usize], p: &[f64], v: &[f64], out: &mut [f64]) {
+        for c in 0..v.len() {
+            for k in colptr[c]..colptr[c + 1] {
+                let r = rowval[k];
+                out[r] += p[k] * v[c];
+                if r != c {
+                    out[c] += p[k] * v[r];
+                }
+            }
+        }
+    }
+
+    /// Writes the W-independent part of the KKT matrix: `P + delta I`, `A_E`, `-eps I`.
+    fn assemble_base(&mut self, p: &[f64], a: &[f64]) {
+        self.base_lower.fill(0.0);
+        self.base_diag.fill(0.0);
+        for (&idx, &v) in self.p_idx.iter().zip(p) {
+            Profile::add(&mut self.base_lower, &mut self.base_diag, idx, v);
+        }
+        for (idx, &v) in self.ae_idx.iter().zip(a) {
+            if let Some(idx) = *idx {
+                Profile::add(&mut self.base_lower, &mut self.base_diag, idx, v);
+            }
+        }
+        let reg = self.settings.regularisation;
+        for i in 0..self.n + self.ne {
+            let pos = self.perm[i];
+            let idx = self.diag_idx[i];
+            Profile::add(
+                &mut self.base_lower,
+                &mut self.base_diag,
+                idx,
+                self.sign[pos] * reg,
+            );
+        }
+    }
+
+    /// Factorises the KKT matrix at the current `w`.
+    fn factor(&mut self, a: &[f64]) -> bool {
+        self.profile.lower.copy_from_slice(&self.base_lower);
+        self.profile.diag.copy_from_slice(&self.base_diag);
+        for &(idx, ka, kb, r) in &self.pairs {
+            Profile::add(
+                &mut self.profile.lower,
+                &mut self.profile.diag,
+                idx,
+                self.w[r] * a[ka] * a[kb],
+            );
+        }
+        let reg = self.settings.regularisation;
+        self.profile.factor(&self.sign, 1e-3 * reg, reg.sqrt())
+    }
+
+    /// `kv = K v` for the unregularised KKT matrix at the current `w` (natural order).
+    fn kkt_mul(&mut self, p: &[f64], a: &[f64]) {
+        let (n, ne) = (self.n, self.ne);
+        let (vx, vy) = self.sol.split_at(n);
+        let (kx, ky) = self.kv.split_at_mut(n);
+        kx.fill(0.0);
+        Self::p_mul_add(&self.p_colptr, &self.p_rowval, p, vx, kx);
+        Self::a_mul(&self.a_colptr, &self.a_rowval, a, vx, &mut self.tmp_m);
+        ky.copy_from_slice(&self.tmp_m[..ne]);
+        for j in 0..self.m {
+            if j < ne {
+                self.tmp_m[j] = vy[j];
+            } else {
+                self.tmp_m[j] *= self.w[j];
+            }
+        }
+        Self::at_mul_add(&self.a_colptr, &self.a_rowval, a, &self.tmp_m, kx);
+    }
+
+    /// Solves `K sol = rhs` (natural order) with the current factorisation and refinement.
+    fn kkt_solve(&mut self, p: &[f64], a: &[f64]) {
+        let dim = self.n + self.ne;
+        for i in 0..dim {
+            self.perm_buf[self.perm[i]] = self.rhs[i];
+        }
+        self.profile.solve(&mut self.perm_buf);
+        for i in 0..dim {
+            self.sol[i] = self.perm_buf[self.perm[i]];
+        }
+        let scale = 1.0 + self.rhs.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
+        for _ in 0..self.settings.refinement_steps {
+            self.kkt_mul(p, a);
+            let mut err = 0.0f64;
+            for i in 0..dim {
+                self.res[i] = self.rhs[i] - self.kv[i];
+                err = err.max(self.res[i].abs());
+            }
+            if err <= 1e-14 * scale {
+                break;
+            }
+            for i in 0..dim {
+                self.perm_buf[self.perm[i]] = self.res[i];
+            }
+            self.profile.solve(&mut self.perm_buf);
+            for i in 0..dim {
+                self.sol[i] += self.perm_buf[self.perm[i]];
+            }
+        }
+    }
+
+    /// Newton direction for the complementarity target in `rc` (`rc_j = s_j y_j - target`):
+    /// writes `dx`, `dy` (all rows) and `ds`.
+    fn direction(&mut self, p: &[f64], a: &[f64]) {
+        let (n, ne, m) = (self.n, self.ne, self.m);
+        // t_j = (y_j rp_j - rc_j) / s_j on the inequality rows.
+        for j in 0..m {
+            self.t_m[j] = if j < ne {
+                0.0
+            } else {
+                (self.y[j] * self.rp[j] - self.rc[j]) / self.s[j]
+            };
+        }
+        for i in 0..n {
+            self.tmp_n[i] = -self.rd[i];
+        }
+        // rhs_x = -rd - A_I^T t
+        for (c, t) in self.tmp_n.iter_mut().enumerate() {
+            for k in self.a_colptr[c]..self.a_colptr[c + 1] {
+                *t -= a[k] * self.t_m[self.a_rowval[k]];
+            }
+        }
+        self.rhs[..n].copy_from_slice(&self.tmp_n);
+        for j in 0..ne {
+            self.rhs[n + j] = -self.rp[j];
+        }
+        self.kkt_solve(p, a);
+        self.dx.copy_from_slice(&self.sol[..n]);
+        Self::a_mul(&self.a_colptr, &self.a_rowval, a, &self.dx, &mut self.ds);
+        for j in 0..m {
+            if j < ne {
+                self.dy[j] = self.sol[n + j];
+                self.ds[j] = 0.0;
+            } else {
+                let adx = self.ds[j];
+                self.dy[j] = self.w[j] * adx + self.t_m[j];
+                self.ds[j] = -self.rp[j] - adx;
+            }
+        }
+    }
+
+    /// Largest `alpha <= 1` with `s + alpha ds >= 0` and `y_I + alpha dy_I >= 0`.
+    fn max_step(&self) -> f64 {
+        let mut alpha = 1.0f64;
+        for j in self.ne..self.m {
+            if self.ds[j] < 0.0 {
+                alpha = alpha.min(-self.s[j] / self.ds[j]);
+            }
+            if self.dy[j] < 0.0 {
+                alpha = alpha.min(-self.y[j] / self.dy[j]);
+            }
+        }
+        alpha
+    }
+
+    fn check_inputs(&self, p: &[f64], a: &[f64], q: &[f64], b: &[f64]) -> Result<(), BandedQpError> {
+        for (what, got, expected) in [
+            ("P values", p.len(), self.p_rowval.len()),
+            ("A values", a.len(), self.a_rowval.len()),
+            ("q", q.len(), self.n),
+            ("b", b.len(), self.m),
+        ] {
+            if got != expected {
+                return Err(BandedQpError::Length {
+                    what,
+                    got,
+                    expected,
+                });
+            }
+        }
+        for (what, v) in [("P values", p), ("A values", a), ("q", q), ("b", b)] {
+            if let Some(index) = first_non_finite(v) {
+                return Err(BandedQpError::NotFinite { what, index });
+            }
+        }
+        Ok(())
+    }
+
+    /// Solves the QP with values `p` (of the `P` structure), `a` (of the `A` structure), `q`
+    /// and `b`. The solution is in [`BandedQp::x`], [`BandedQp::y`], [`BandedQp::s`].
+    ///
+    /// # Errors
+    /// [`BandedQpError::Length`] or [`BandedQpError::NotFinite`] on bad input.
+    pub fn solve(
+        &mut self,
+        p: &[f64],
+        a: &[f64],
+        q: &[f64],
+        b: &[f64],
+    ) -> Result<BandedQpStatus, BandedQpError> {
+        self.check_inputs(p, a, q, b)?;
+        let (n, ne, m) = (self.n, self.ne, self.m);
+        let mi = m - ne;
+        let tol = self.settings.tolerance;
+        self.iterations = 0;
+        self.assemble_base(p, a);
+
+        // Start: W = I, rhs = (-q + A_I^T b_I, b_E).
+        for j in 0..m {
+            self.w[j] = if j < ne { 0.0 } else { 1.0 };
+            self.tmp_m[j] = if j < ne { 0.0 } else { b[j] };
+        }
+        for (i, v) in self.tmp_n.iter_mut().enumerate() {
+            *v = -q[i];
+        }
+        Self::at_mul_add(&self.a_colptr, &self.a_rowval, a, &self.tmp_m, &mut self.tmp_n);
+        self.rhs[..n].copy_from_slice(&self.tmp_n);
+        self.rhs[n..].copy_from_slice(&b[..ne]);
+        if !self.factor(a) {
+            return Ok(BandedQpStatus::NumericalError);
+        }
+        self.kkt_solve(p, a);
+        self.x.copy_from_slice(&self.sol[..n]);
+        Self::a_mul(&self.a_colptr, &self.a_rowval, a, &self.x, &mut self.tmp_m);
+        for j in 0..m {
+            if j < ne {
+                self.y[j] = self.sol[n + j];
+                self.s[j] = 0.0;
+            } else {
+                self.y[j] = self.tmp_m[j] - b[j];
+                self.s[j] = -self.y[j];
+            }
+        }
+        if mi > 0 {
+            let min_s = self.s[ne..].iter().fold(f64::INFINITY, |acc, &v| acc.min(v));
+            let min_y = self.y[ne..].iter().fold(f64::INFINITY, |acc, &v| acc.min(v));
+            let shift_s = if min_s < 1e-8 { 1.0 - min_s } else { 0.0 };
+            let shift_y = if min_y < 1e-8 { 1.0 - min_y } else { 0.0 };
+            for j in ne..m {
+                self.s[j] += shift_s;
+                self.y[j] += shift_y;
+            }
+        }
+
+        let q_norm = q.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
+        let b_norm = b.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
+        loop {
+            // Residuals: rd = P x + q + A^T y, rp = A x + s - b.
+            self.rd.copy_from_slice(q);
+            Self::p_mul_add(&self.p_colptr, &self.p_rowval, p, &self.x, &mut self.rd);
+            self.tmp_n.fill(0.0);
+            Self::at_mul_add(&self.a_colptr, &self.a_rowval, a, &self.y, &mut self.tmp_n);
+            let aty_norm = self.tmp_n.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
+            for (r, t) in self.rd.iter_mut().zip(&self.tmp_n) {
+                *r += t;
+            }
+            Self::a_mul(&self.a_colptr, &self.a_rowval, a, &self.x, &mut self.rp);
+            let mut bty = 0.0;
+            for j in 0..m {
+                self.rp[j] += self.s[j] - b[j];
+                bty += b[j] * self.y[j];
+            }
+            let gap: f64 = (ne..m).map(|j| self.s[j] * self.y[j]).sum();
+            let x_norm = self.x.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
+            let y_norm = self.y.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
+            let rd_norm = self.rd.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
+            let rp_norm = self.rp.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
+            if !(rd_norm.is_finite() && rp_norm.is_finite() && gap.is_finite()) {
+                return Ok(BandedQpStatus::NumericalError);
+            }
+            self.tmp_n.fill(0.0);
+            Self::p_mul_add(&self.p_colptr, &self.p_rowval, p, &self.x, &mut self.tmp_n);
+            let xpx: f64 = self.x.iter().zip(&self.tmp_n).map(|(a, b)| a * b).sum();
+            let px_norm = self.tmp_n.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
+            let qx: f64 = q.iter().zip(&self.x).map(|(a, b)| a * b).sum();
+            let pobj = 0.5 * xpx + qx;
+            if rp_norm <= tol * (1.0 + b_norm.max(x_norm))
+                && rd_norm <= tol * (1.0 + q_norm.max(px_norm).max(aty_norm))
+                && gap <= tol * (1.0 + pobj.abs())
+            {
+                return Ok(BandedQpStatus::Solved);
+            }
+            // Farkas: A^T y ~ 0 with b^T y < 0 among large multipliers.
+            if y_norm > 1e6 * (1.0 + q_norm) && bty < 0.0 && aty_norm * (1.0 + x_norm) <= 1e-6 * -bty
+            {
+                return Ok(BandedQpStatus::Infeasible);
+            }
+            if self.iterations >= self.settings.max_iterations {
+                return Ok(BandedQpStatus::MaxIterations);
+            }
+            self.iterations += 1;
+            let mu = if mi > 0 { gap / mi as f64 } else { 0.0 };
+            for j in ne..m {
+                self.w[j] = self.y[j] / self.s[j];
+            }
+            if !self.factor(a) {
+                return Ok(BandedQpStatus::NumericalError);
+            }
+            // Predictor.
+            for j in 0..m {
+                self.rc[j] = if j < ne { 0.0 } else { self.s[j] * self.y[j] };
+            }
+            self.direction(p, a);
+            let alpha_aff = self.max_step();
+            let mut sigma = 0.0;
+            if mi > 0 {
+                let mut gap_aff = 0.0;
+                for j in ne..m {
+                    gap_aff += (self.s[j] + alpha_aff * self.ds[j])
+                        * (self.y[j] + alpha_aff * self.dy[j]);
+                }
+                sigma = (gap_aff / gap).clamp(0.0, 1.0).powi(3);
+            }
+            // Corrector.
+            self.ds_aff.copy_from_slice(&self.ds);
+            self.dy_aff.copy_from_slice(&self.dy);
+            for j in ne..m {
+                self.rc[j] = self.s[j] * self.y[j] + self.ds_aff[j] * self.dy_aff[j] - sigma * mu;
+            }
+            self.direction(p, a);
+            let alpha = (0.99 * self.max_step()).min(1.0);
+            if !(alpha > 0.0) || self.dx.iter().chain(&self.dy).any(|v| !v.is_finite()) {
+                return Ok(BandedQpStatus::NumericalError);
+            }
+            for i in 0..n {
+                self.x[i] += alpha * self.dx[i];
+            }
+            for j in 0..m {
+                self.y[j] += alpha * self.dy[j];
+                if j >= ne {
+                    self.s[j] = (self.s[j] + alpha * self.ds[j]).max(1e-300);
+                    self.y[j] = self.y[j].max(1e-300);
+                }
+            }
+        }
+    }
+}
