@@ -92,17 +92,20 @@ fn bench(c: &mut Criterion) {
     group.finish();
 
     for (name, solver) in [("banded", &mut rti), ("clarabel", &mut rti_c)] {
-        let (mut prep, mut feed) = (Vec::new(), Vec::new());
+        let (mut prep, mut feed, mut total) = (Vec::new(), Vec::new(), Vec::new());
         for _ in 0..200 {
             nlp.set_initial_guess(&guess).expect("guess");
+            let t = std::time::Instant::now();
             solver.solve(&mut nlp, Some(&warm)).expect("solve");
+            total.push(t.elapsed());
             let r = solver.last_report();
             prep.push(r.preparation);
             feed.push(r.feedback);
         }
         let r = *solver.last_report();
         eprintln!(
-            "RTI step ({name} QP): median preparation {:?}, median feedback {:?}; {} QP iterations, QPs banded/Clarabel {}/{}",
+            "RTI step ({name} QP): median total {:?}, preparation {:?}, feedback {:?}; {} QP iterations, QPs banded/Clarabel {}/{}",
+            median(total),
             median(prep),
             median(feed),
             r.qp_iterations,

@@ -107,6 +107,9 @@ pub struct BandedQpSettings {
     pub max_iterations: u32,
     /// Static regularisation `delta = eps` of the KKT matrix (in the units of `P`, `> 0`).
     pub regularisation: f64,
+    /// Looser tolerance accepted when the iteration stops early
+    /// ([`BandedQpStatus::AlmostSolved`]; dimensionless, `>= tolerance`).
+    pub reduced_tolerance: f64,
     /// Iterative refinement steps per KKT solve at most (count).
     pub refinement_steps: u32,
     /// Accept a structure whose lower envelope holds at most this many entries per row of the
@@ -119,6 +122,7 @@ impl Default for BandedQpSettings {
     fn default() -> Self {
         Self {
             tolerance: 1e-10,
+            reduced_tolerance: 1e-7,
             max_iterations: 100,
             regularisation: 1e-10,
             refinement_steps: 3,
@@ -132,6 +136,9 @@ impl Default for BandedQpSettings {
 pub enum BandedQpStatus {
     /// Residuals and gap below the tolerance.
     Solved,
+    /// The iteration could not continue (iteration limit or numerical trouble) at a point
+    /// whose residuals and gap are below [`BandedQpSettings::reduced_tolerance`].
+    AlmostSolved,
     /// An approximate Farkas certificate of primal infeasibility was found.
     Infeasible,
     /// The iteration limit was reached first.
@@ -338,6 +345,7 @@ pub struct BandedQp {
     tmp_m: Vec<f64>,
     t_m: Vec<f64>,
     tmp_n: Vec<f64>,
+    px: Vec<f64>,
     rhs: Vec<f64>,
     sol: Vec<f64>,
     res: Vec<f64>,
@@ -429,7 +437,10 @@ impl BandedQp {
         }
         let profile = Profile::new(dim, &entries);
         let envelope = profile.lower.len() + dim;
-        let limit = settings.max_mean_row_width.saturating_mul(dim).max(64 * 65 / 2);
+        let limit = settings
+            .max_mean_row_width
+            .saturating_mul(dim)
+            .max(64 * 65 / 2);
         if envelope > limit {
             return Err(BandedQpError::NotBanded {
                 dim,
@@ -501,6 +512,7 @@ impl BandedQp {
             tmp_m: vec![0.0; m],
             t_m: vec![0.0; m],
             tmp_n: vec![0.0; n],
+            px: vec![0.0; n],
             rhs: vec![0.0; dim],
             sol: vec![0.0; dim],
             res: vec![0.0; dim],
@@ -642,7 +654,7 @@ impl BandedQp {
     }
 
     /// Solves `K sol = rhs` (natural order) with the current factorisation and refinement.
-    fn kkt_solve(&mut self, p: &[f64], a: &[f64]) {
+    fn kkt_solve(&mut self, p: &[f64], a: &[f64], refine: bool) {
         let dim = self.n + self.ne;
         for i in 0..dim {
             self.perm_buf[self.perm[i]] = self.rhs[i];
@@ -651,7 +663,11 @@ impl BandedQp {
         for i in 0..dim {
             self.sol[i] = self.perm_buf[self.perm[i]];
         }
+        if !refine {
+            return;
+        }
         let scale = 1.0 + self.rhs.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
+        let mut last_err = f64::INFINITY;
         for _ in 0..self.settings.refinement_steps {
             self.kkt_mul(p, a);
             let mut err = 0.0f64;
@@ -659,9 +675,11 @@ impl BandedQp {
                 self.res[i] = self.rhs[i] - self.kv[i];
                 err = err.max(self.res[i].abs());
             }
-            if err <= 1e-14 * scale {
+            // Stop when accurate, or when refinement no longer helps (rounding level).
+            if err <= 1e-13 * scale || err > 0.5 * last_err {
                 break;
             }
+            last_err = err;
             for i in 0..dim {
                 self.perm_buf[self.perm[i]] = self.res[i];
             }
@@ -674,7 +692,7 @@ impl BandedQp {
 
     /// Newton direction for the complementarity target in `rc` (`rc_j = s_j y_j - target`):
     /// writes `dx`, `dy` (all rows) and `ds`.
-    fn direction(&mut self, p: &[f64], a: &[f64]) {
+    fn direction(&mut self, p: &[f64], a: &[f64], refine: bool) {
         let (n, ne, m) = (self.n, self.ne, self.m);
         // t_j = (y_j rp_j - rc_j) / s_j on the inequality rows.
         for j in 0..m {
@@ -697,7 +715,7 @@ impl BandedQp {
         for j in 0..ne {
             self.rhs[n + j] = -self.rp[j];
         }
-        self.kkt_solve(p, a);
+        self.kkt_solve(p, a, refine);
         self.dx.copy_from_slice(&self.sol[..n]);
         Self::a_mul(&self.a_colptr, &self.a_rowval, a, &self.dx, &mut self.ds);
         for j in 0..m {
@@ -726,7 +744,13 @@ impl BandedQp {
         alpha
     }
 
-    fn check_inputs(&self, p: &[f64], a: &[f64], q: &[f64], b: &[f64]) -> Result<(), BandedQpError> {
+    fn check_inputs(
+        &self,
+        p: &[f64],
+        a: &[f64],
+        q: &[f64],
+        b: &[f64],
+    ) -> Result<(), BandedQpError> {
         for (what, got, expected) in [
             ("P values", p.len(), self.p_rowval.len()),
             ("A values", a.len(), self.a_rowval.len()),
@@ -776,13 +800,19 @@ impl BandedQp {
         for (i, v) in self.tmp_n.iter_mut().enumerate() {
             *v = -q[i];
         }
-        Self::at_mul_add(&self.a_colptr, &self.a_rowval, a, &self.tmp_m, &mut self.tmp_n);
+        Self::at_mul_add(
+            &self.a_colptr,
+            &self.a_rowval,
+            a,
+            &self.tmp_m,
+            &mut self.tmp_n,
+        );
         self.rhs[..n].copy_from_slice(&self.tmp_n);
         self.rhs[n..].copy_from_slice(&b[..ne]);
         if !self.factor(a) {
             return Ok(BandedQpStatus::NumericalError);
         }
-        self.kkt_solve(p, a);
+        self.kkt_solve(p, a, true);
         self.x.copy_from_slice(&self.sol[..n]);
         Self::a_mul(&self.a_colptr, &self.a_rowval, a, &self.x, &mut self.tmp_m);
         for j in 0..m {
@@ -795,8 +825,12 @@ impl BandedQp {
             }
         }
         if mi > 0 {
-            let min_s = self.s[ne..].iter().fold(f64::INFINITY, |acc, &v| acc.min(v));
-            let min_y = self.y[ne..].iter().fold(f64::INFINITY, |acc, &v| acc.min(v));
+            let min_s = self.s[ne..]
+                .iter()
+                .fold(f64::INFINITY, |acc, &v| acc.min(v));
+            let min_y = self.y[ne..]
+                .iter()
+                .fold(f64::INFINITY, |acc, &v| acc.min(v));
             let shift_s = if min_s < 1e-8 { 1.0 - min_s } else { 0.0 };
             let shift_y = if min_y < 1e-8 { 1.0 - min_y } else { 0.0 };
             for j in ne..m {
@@ -809,8 +843,11 @@ impl BandedQp {
         let b_norm = b.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
         loop {
             // Residuals: rd = P x + q + A^T y, rp = A x + s - b.
-            self.rd.copy_from_slice(q);
-            Self::p_mul_add(&self.p_colptr, &self.p_rowval, p, &self.x, &mut self.rd);
+            self.px.fill(0.0);
+            Self::p_mul_add(&self.p_colptr, &self.p_rowval, p, &self.x, &mut self.px);
+            for ((r, &qi), &pxi) in self.rd.iter_mut().zip(q).zip(&self.px) {
+                *r = qi + pxi;
+            }
             self.tmp_n.fill(0.0);
             Self::at_mul_add(&self.a_colptr, &self.a_rowval, a, &self.y, &mut self.tmp_n);
             let aty_norm = self.tmp_n.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
@@ -831,25 +868,36 @@ impl BandedQp {
             if !(rd_norm.is_finite() && rp_norm.is_finite() && gap.is_finite()) {
                 return Ok(BandedQpStatus::NumericalError);
             }
-            self.tmp_n.fill(0.0);
-            Self::p_mul_add(&self.p_colptr, &self.p_rowval, p, &self.x, &mut self.tmp_n);
-            let xpx: f64 = self.x.iter().zip(&self.tmp_n).map(|(a, b)| a * b).sum();
-            let px_norm = self.tmp_n.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
+            let xpx: f64 = self.x.iter().zip(&self.px).map(|(a, b)| a * b).sum();
+            let px_norm = self.px.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
             let qx: f64 = q.iter().zip(&self.x).map(|(a, b)| a * b).sum();
             let pobj = 0.5 * xpx + qx;
-            if rp_norm <= tol * (1.0 + b_norm.max(x_norm))
-                && rd_norm <= tol * (1.0 + q_norm.max(px_norm).max(aty_norm))
-                && gap <= tol * (1.0 + pobj.abs())
-            {
+            let within = |tol: f64| {
+                rp_norm <= tol * (1.0 + b_norm.max(x_norm))
+                    && rd_norm <= tol * (1.0 + q_norm.max(px_norm).max(aty_norm))
+                    && gap <= tol * (1.0 + pobj.abs())
+            };
+            if within(tol) {
                 return Ok(BandedQpStatus::Solved);
             }
+            let failed = if within(self.settings.reduced_tolerance) {
+                BandedQpStatus::AlmostSolved
+            } else {
+                BandedQpStatus::NumericalError
+            };
             // Farkas: A^T y ~ 0 with b^T y < 0 among large multipliers.
-            if y_norm > 1e6 * (1.0 + q_norm) && bty < 0.0 && aty_norm * (1.0 + x_norm) <= 1e-6 * -bty
+            if y_norm > 1e6 * (1.0 + q_norm)
+                && bty < 0.0
+                && aty_norm * (1.0 + x_norm) <= 1e-6 * -bty
             {
                 return Ok(BandedQpStatus::Infeasible);
             }
             if self.iterations >= self.settings.max_iterations {
-                return Ok(BandedQpStatus::MaxIterations);
+                return Ok(if failed == BandedQpStatus::AlmostSolved {
+                    failed
+                } else {
+                    BandedQpStatus::MaxIterations
+                });
             }
             self.iterations += 1;
             let mu = if mi > 0 { gap / mi as f64 } else { 0.0 };
@@ -857,20 +905,21 @@ impl BandedQp {
                 self.w[j] = self.y[j] / self.s[j];
             }
             if !self.factor(a) {
-                return Ok(BandedQpStatus::NumericalError);
+                return Ok(failed);
             }
             // Predictor.
             for j in 0..m {
                 self.rc[j] = if j < ne { 0.0 } else { self.s[j] * self.y[j] };
             }
-            self.direction(p, a);
+            // The predictor only sets the centring: no refinement.
+            self.direction(p, a, false);
             let alpha_aff = self.max_step();
             let mut sigma = 0.0;
             if mi > 0 {
                 let mut gap_aff = 0.0;
                 for j in ne..m {
-                    gap_aff += (self.s[j] + alpha_aff * self.ds[j])
-                        * (self.y[j] + alpha_aff * self.dy[j]);
+                    gap_aff +=
+                        (self.s[j] + alpha_aff * self.ds[j]) * (self.y[j] + alpha_aff * self.dy[j]);
                 }
                 sigma = (gap_aff / gap).clamp(0.0, 1.0).powi(3);
             }
@@ -880,10 +929,10 @@ impl BandedQp {
             for j in ne..m {
                 self.rc[j] = self.s[j] * self.y[j] + self.ds_aff[j] * self.dy_aff[j] - sigma * mu;
             }
-            self.direction(p, a);
+            self.direction(p, a, true);
             let alpha = (0.99 * self.max_step()).min(1.0);
             if !(alpha > 0.0) || self.dx.iter().chain(&self.dy).any(|v| !v.is_finite()) {
-                return Ok(BandedQpStatus::NumericalError);
+                return Ok(failed);
             }
             for i in 0..n {
                 self.x[i] += alpha * self.dx[i];
@@ -891,8 +940,11 @@ impl BandedQp {
             for j in 0..m {
                 self.y[j] += alpha * self.dy[j];
                 if j >= ne {
-                    self.s[j] = (self.s[j] + alpha * self.ds[j]).max(1e-300);
-                    self.y[j] = self.y[j].max(1e-300);
+                    // In exact arithmetic the step keeps 1 % of each slack and multiplier;
+                    // rounding must not take them to zero.
+                    let s_old = self.s[j];
+                    self.s[j] = (s_old + alpha * self.ds[j]).max(1e-4 * s_old);
+                    self.y[j] = self.y[j].max(1e-4 * (self.y[j] - alpha * self.dy[j]));
                 }
             }
         }

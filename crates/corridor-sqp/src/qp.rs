@@ -441,7 +441,7 @@ impl Qp {
             let status = bq.solve(&self.p_val, &self.a_val, &self.q, &self.b);
             self.iterations = bq.iterations();
             match status {
-                Ok(BandedQpStatus::Solved) => {
+                Ok(BandedQpStatus::Solved | BandedQpStatus::AlmostSolved) => {
                     self.last_banded = true;
                     self.d.copy_from_slice(bq.x());
                     scatter(
