@@ -13,7 +13,7 @@ mod common;
 use common::transcribe;
 use corridor_ipopt::{IpoptSettings, IpoptSolver};
 use corridor_nlp::{KinematicTranscription, Multipliers, NlpSolver, ProblemData, PAPER_DT};
-use corridor_sqp::{SqpSettings, SqpSolver};
+use corridor_sqp::{QpSolver, SqpSettings, SqpSolver};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::time::Duration;
 
@@ -67,6 +67,50 @@ fn bench(c: &mut Criterion) {
         }
     }
     group.finish();
+    // Medians (robust on a busy machine): whole step and the QP part (feedback) of the SQP
+    // variants, banded QP vs Clarabel, Ipopt in the same run.
+    eprintln!(
+        "N | ipopt | sqp (QP) | sqp clarabel (QP) | rti (QP) | rti clarabel (QP)  [median us]"
+    );
+    for n in HORIZONS {
+        let (mut nlp, guess, warm) = next_step(n);
+        let mut ipopt = IpoptSolver::new(IpoptSettings::default()).expect("settings");
+        let mut t_ipopt = Vec::new();
+        for _ in 0..30 {
+            nlp.set_initial_guess(&guess).expect("guess");
+            let t = std::time::Instant::now();
+            ipopt.solve(&mut nlp, Some(&warm)).expect("solve");
+            t_ipopt.push(t.elapsed());
+        }
+        let mut line = format!("{n} | {:.0}", median(t_ipopt).as_secs_f64() * 1e6);
+        for settings in [
+            SqpSettings::default(),
+            SqpSettings::default().with_qp_solver(QpSolver::Clarabel),
+            SqpSettings::rti(),
+            SqpSettings::rti().with_qp_solver(QpSolver::Clarabel),
+        ] {
+            let mut solver = SqpSolver::new(settings).expect("settings");
+            let (mut total, mut feed) = (Vec::new(), Vec::new());
+            for _ in 0..30 {
+                nlp.set_initial_guess(&guess).expect("guess");
+                let t = std::time::Instant::now();
+                solver.solve(&mut nlp, Some(&warm)).expect("solve");
+                total.push(t.elapsed());
+                feed.push(solver.last_report().feedback);
+            }
+            line += &format!(
+                " | {:.0} ({:.0})",
+                median(total).as_secs_f64() * 1e6,
+                median(feed).as_secs_f64() * 1e6
+            );
+        }
+        eprintln!("{line}");
+    }
+}
+
+fn median(mut v: Vec<Duration>) -> Duration {
+    v.sort();
+    v[v.len() / 2]
 }
 
 criterion_group!(benches, bench);

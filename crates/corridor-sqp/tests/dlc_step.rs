@@ -5,7 +5,7 @@ mod common;
 use common::{active_corridor_rows, dlc_narrow, relative, transcribe};
 use corridor_ipopt::{IpoptSettings, IpoptSolver};
 use corridor_nlp::{kkt, NlpSolver, SolveStatus};
-use corridor_sqp::{HessianMode, SqpSettings, SqpSolver};
+use corridor_sqp::{HessianMode, QpSolver, SqpSettings, SqpSolver};
 
 /// `(x0 along the road, lateral offset, heading offset, comfort weight a, half width of the
 /// road)`: the paper's 2.5 m road, and narrower roads with the car pointing off them so that
@@ -26,8 +26,19 @@ fn compare(settings: SqpSettings, case: (f64, f64, f64, f64, f64)) -> usize {
     let mut ipopt = IpoptSolver::new(IpoptSettings::default()).unwrap();
     let reference = ipopt.solve(&mut nlp, None).unwrap();
     assert_eq!(reference.status, SolveStatus::Solved);
+    let banded = settings.qp_solver == QpSolver::Banded;
     let mut sqp = SqpSolver::new(settings).unwrap();
     let s = sqp.solve(&mut nlp, None).unwrap();
+    let report = *sqp.last_report();
+    if banded {
+        // The MPC's KKT system is banded: every QP was answered by the banded solver.
+        assert!(
+            report.banded_qps > 0 && report.clarabel_qps == 0,
+            "{report:?}"
+        );
+    } else {
+        assert_eq!(report.banded_qps, 0, "{report:?}");
+    }
     assert_eq!(
         s.status,
         SolveStatus::Solved,
@@ -80,6 +91,16 @@ fn gauss_newton_sqp_matches_ipopt_on_dlc_steps() {
     for &case in CASES.iter().filter(|c| c.3 <= 10.0) {
         compare(
             SqpSettings::default().with_hessian(HessianMode::GaussNewton),
+            case,
+        );
+    }
+}
+
+#[test]
+fn clarabel_qp_sqp_matches_ipopt_on_dlc_steps() {
+    for &case in &CASES {
+        compare(
+            SqpSettings::default().with_qp_solver(QpSolver::Clarabel),
             case,
         );
     }
