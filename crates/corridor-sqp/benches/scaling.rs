@@ -98,10 +98,13 @@ fn bench(c: &mut Criterion) {
                 total.push(t.elapsed());
                 feed.push(solver.last_report().feedback);
             }
+            let iters = solver.last_report().qp_iterations.max(1);
+            let feed = median(feed).as_secs_f64() * 1e6;
             line += &format!(
-                " | {:.0} ({:.0})",
+                " | {:.0} ({:.0}; {iters} it, {:.1}/it)",
                 median(total).as_secs_f64() * 1e6,
-                median(feed).as_secs_f64() * 1e6
+                feed,
+                feed / f64::from(iters)
             );
         }
         eprintln!("{line}");

@@ -356,6 +356,11 @@ pub struct BandedQp {
     iterations: u32,
     /// Pivots replaced by the dynamic regularisation in the last factorisation.
     replaced_pivots: usize,
+    /// A start point for the next solve (`set_start`): `x`, `y`, and the floor of the
+    /// slacks and inequality multipliers.
+    start_x: Vec<f64>,
+    start_y: Vec<f64>,
+    start_floor: Option<f64>,
 }
 
 impl BandedQp {
@@ -524,6 +529,9 @@ impl BandedQp {
             perm_buf: vec![0.0; dim],
             iterations: 0,
             replaced_pivots: 0,
+            start_x: vec![0.0; n],
+            start_y: vec![0.0; m],
+            start_floor: None,
         })
     }
 
@@ -557,6 +565,33 @@ impl BandedQp {
     /// The slacks `s = b - A x` of the last solve (zero on the equality rows).
     pub fn s(&self) -> &[f64] {
         &self.s
+    }
+
+    /// Starts the next [`BandedQp::solve`] (only that one) from `x` and multipliers `y`
+    /// instead of the default start: slacks `b - A x` and inequality multipliers are raised
+    /// to at least `floor` (`> 0`) to be interior.
+    ///
+    /// # Errors
+    /// [`BandedQpError::Length`] or [`BandedQpError::NotFinite`] on bad input.
+    pub fn set_start(&mut self, x: &[f64], y: &[f64], floor: f64) -> Result<(), BandedQpError> {
+        for (what, got, expected) in [("x", x.len(), self.n), ("y", y.len(), self.m)] {
+            if got != expected {
+                return Err(BandedQpError::Length {
+                    what,
+                    got,
+                    expected,
+                });
+            }
+        }
+        for (what, v) in [("x", x), ("y", y), ("floor", std::slice::from_ref(&floor))] {
+            if let Some(index) = first_non_finite(v) {
+                return Err(BandedQpError::NotFinite { what, index });
+            }
+        }
+        self.start_x.copy_from_slice(x);
+        self.start_y.copy_from_slice(y);
+        self.start_floor = Some(floor.max(f64::MIN_POSITIVE));
+        Ok(())
     }
 
     /// Interior-point iterations of the last solve.
@@ -784,25 +819,11 @@ impl BandedQp {
         Ok(())
     }
 
-    /// Solves the QP with values `p` (of the `P` structure), `a` (of the `A` structure), `q`
-    /// and `b`. The solution is in [`BandedQp::x`], [`BandedQp::y`], [`BandedQp::s`].
-    ///
-    /// # Errors
-    /// [`BandedQpError::Length`] or [`BandedQpError::NotFinite`] on bad input.
-    pub fn solve(
-        &mut self,
-        p: &[f64],
-        a: &[f64],
-        q: &[f64],
-        b: &[f64],
-    ) -> Result<BandedQpStatus, BandedQpError> {
-        self.check_inputs(p, a, q, b)?;
+    /// CVXOPT's start: the QP with the inequalities penalised quadratically (`W = I`), its
+    /// slacks and multipliers shifted into the interior. `false` on a failed factorisation.
+    fn default_start(&mut self, p: &[f64], a: &[f64], q: &[f64], b: &[f64]) -> bool {
         let (n, ne, m) = (self.n, self.ne, self.m);
         let mi = m - ne;
-        let tol = self.settings.tolerance;
-        self.iterations = 0;
-        self.assemble_base(p, a);
-
         // Start: W = I, rhs = (-q + A_I^T b_I, b_E).
         for j in 0..m {
             self.w[j] = if j < ne { 0.0 } else { 1.0 };
@@ -821,7 +842,7 @@ impl BandedQp {
         self.rhs[..n].copy_from_slice(&self.tmp_n);
         self.rhs[n..].copy_from_slice(&b[..ne]);
         if !self.factor(a) {
-            return Ok(BandedQpStatus::NumericalError);
+            return false;
         }
         self.kkt_solve(p, a, true);
         self.x.copy_from_slice(&self.sol[..n]);
@@ -850,6 +871,45 @@ impl BandedQp {
             }
         }
 
+        true
+    }
+
+    /// Solves the QP with values `p` (of the `P` structure), `a` (of the `A` structure), `q`
+    /// and `b`. The solution is in [`BandedQp::x`], [`BandedQp::y`], [`BandedQp::s`].
+    ///
+    /// # Errors
+    /// [`BandedQpError::Length`] or [`BandedQpError::NotFinite`] on bad input.
+    pub fn solve(
+        &mut self,
+        p: &[f64],
+        a: &[f64],
+        q: &[f64],
+        b: &[f64],
+    ) -> Result<BandedQpStatus, BandedQpError> {
+        self.check_inputs(p, a, q, b)?;
+        let (n, ne, m) = (self.n, self.ne, self.m);
+        let mi = m - ne;
+        let tol = self.settings.tolerance;
+        self.iterations = 0;
+        self.assemble_base(p, a);
+
+        if let Some(floor) = self.start_floor.take() {
+            self.x.copy_from_slice(&self.start_x);
+            self.y.copy_from_slice(&self.start_y);
+            Self::a_mul(&self.a_colptr, &self.a_rowval, a, &self.x, &mut self.tmp_m);
+            for j in 0..m {
+                if j < ne {
+                    self.s[j] = 0.0;
+                } else {
+                    self.s[j] = (b[j] - self.tmp_m[j]).max(floor);
+                    self.y[j] = self.y[j].max(floor);
+                }
+            }
+        } else {
+            if !self.default_start(p, a, q, b) {
+                return Ok(BandedQpStatus::NumericalError);
+            }
+        }
         let q_norm = q.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
         let b_norm = b.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
         loop {

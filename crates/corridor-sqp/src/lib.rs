@@ -10,11 +10,17 @@
 //! minimise 1/2 d^T B d + grad f(x)^T d  s.t.  g_L <= g(x) + J(x) d <= g_U,  x_L <= x + d <= x_U
 //! ```
 //!
-//! with Clarabel (sparse interior point, set up once per problem shape and then only updated).
+//! with the banded interior-point solver of [`banded`] when the problem's KKT system is banded
+//! in its own variable order (the multiple-shooting MPC: `O(N)` per QP, no allocation after
+//! setup), and with Clarabel (sparse interior point, set up once per problem shape and then
+//! only updated) otherwise, for any QP the banded solver does not finish, and for the elastic
+//! QPs ([`SqpSettings::qp_solver`], [`QpSolver`]). Both solve the same QP data in the same
+//! convention; [`SolveReport`] counts which one answered.
 //!
 //! - **Hessian.** `B` is the exact Hessian of the Lagrangian `f + lambda^T g` at the current
 //!   multipliers ([`HessianMode::Exact`]) or the objective's Hessian alone
-//!   ([`HessianMode::GaussNewton`]). Clarabel needs `B` positive semidefinite, so it is
+//!   ([`HessianMode::GaussNewton`]). Both QP solvers need `B` positive semidefinite (the
+//!   banded one factorises without pivoting), so it is
 //!   convexified in two stages, each checked by a Cholesky factorisation of `B` in envelope
 //!   storage (a band for the multiple-shooting MPC, so `O(N)`):
 //!   1. add `rho J_E^T J_E` (and `rho J_E^T c_E` to the linear term), where `J_E`, `c_E` are the
@@ -29,7 +35,7 @@
 //! - **Globalisation.** Backtracking (Armijo) line search on `f + mu ||violation||_1`, `mu`
 //!   kept above `1.1 (||lambda_QP||_inf + rho ||c_E||_inf)`, with one second-order correction
 //!   when the full step is rejected. Multipliers move with the step length.
-//! - **Infeasible QPs.** When Clarabel certifies the QP infeasible (or its multipliers blow up,
+//! - **Infeasible QPs.** When the QP solver certifies the QP infeasible (or its multipliers blow up,
 //!   a nearly inconsistent linearisation), the elastic QP is solved instead: every constraint
 //!   row may be violated at a linear cost; the variable bounds stay hard. If the elastic QP
 //!   cannot reduce the linearised l1 violation, the point is a stationary point of the

@@ -1,4 +1,6 @@
-//! The QP subproblem of one SQP iteration, solved with Clarabel.
+//! The QP subproblem of one SQP iteration, solved by the banded interior point
+//! ([`crate::banded`]) when its structure allows and it is enabled, else (or when it does not
+//! finish) by Clarabel.
 //!
 //! ```text
 //! minimise 1/2 d^T B d + q^T d   subject to  g_L <= g + J d <= g_U,  x_L <= x + d <= x_U
@@ -8,7 +10,8 @@
 //! finite upper constraint bounds (`J d + s = g_U - g`), the finite lower ones
 //! (`-J d + s = g - g_L`), the finite upper variable bounds, the finite lower ones, all in the
 //! nonnegative cone. The sparsity of `A` and of `B` (upper triangle) is fixed by the problem's
-//! patterns and bounds, so the Clarabel solver is set up once and then only updated.
+//! patterns and bounds, so both solvers are set up once and then only updated. The banded
+//! solver takes exactly the same `P`, `A`, `q`, `b` and cone split (equality rows first).
 
 use crate::banded::{BandedQp, BandedQpSettings, BandedQpStatus};
 use crate::chol::Envelope;
@@ -89,6 +92,9 @@ pub(crate) struct Qp {
     banded: Option<BandedQp>,
     /// Which solver answered the last solve: `true` for the banded one.
     pub(crate) last_banded: bool,
+    /// Work buffers of the banded solver's warm start (zero step, multipliers by QP row).
+    start_d: Vec<f64>,
+    start_y: Vec<f64>,
     /// The step `d` and the multipliers of the last solve, in the NLP's convention.
     pub(crate) d: Vec<f64>,
     pub(crate) lambda: Vec<f64>,
@@ -336,6 +342,8 @@ impl Qp {
             settings: qp_settings(tolerance, max_iter, equilibrate, None),
             banded,
             last_banded: false,
+            start_d: vec![0.0; n],
+            start_y: vec![0.0; m_qp],
             d: vec![0.0; n],
             lambda: vec![0.0; m],
             z_lower: vec![0.0; n],
@@ -431,6 +439,43 @@ impl Qp {
             self.b[k] = x[i] - xl[i];
             k += 1;
         }
+    }
+
+    /// Starts the next banded solve from the step `d = 0` and the NLP multipliers
+    /// (`lambda`, `z_L`, `z_U`, mapped to the QP rows; inequality ones raised to `floor`).
+    pub(crate) fn warm_start(
+        &mut self,
+        lambda: &[f64],
+        z_lower: &[f64],
+        z_upper: &[f64],
+        floor: f64,
+    ) {
+        let Some(bq) = self.banded.as_mut() else {
+            return;
+        };
+        let mut k = 0;
+        for &j in &self.eq_rows {
+            self.start_y[k] = lambda[j];
+            k += 1;
+        }
+        for &j in &self.up_rows {
+            self.start_y[k] = lambda[j].max(0.0);
+            k += 1;
+        }
+        for &j in &self.lo_rows {
+            self.start_y[k] = (-lambda[j]).max(0.0);
+            k += 1;
+        }
+        for &i in &self.xup {
+            self.start_y[k] = z_upper[i];
+            k += 1;
+        }
+        for &i in &self.xlo {
+            self.start_y[k] = z_lower[i];
+            k += 1;
+        }
+        // Lengths match by construction; a non-finite multiplier just keeps the default start.
+        let _ = bq.set_start(&self.start_d, &self.start_y, floor);
     }
 
     /// Solves the QP with the current data; on success `d` and the multipliers are set.

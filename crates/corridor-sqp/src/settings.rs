@@ -54,9 +54,10 @@ pub struct SqpSettings {
     pub second_order_correction: bool,
     /// Real-time iteration: one QP per solve, full step, no line search (see the crate docs for what it returns).
     pub rti: bool,
-    /// Tolerance of the QP solver (Clarabel's gap and feasibility tolerances, dimensionless, `> 0`).
+    /// Tolerance of the QP solvers (the banded solver's relative residual and gap tolerance,
+    /// Clarabel's gap and feasibility tolerances; dimensionless, `> 0`).
     pub qp_tolerance: f64,
-    /// Iteration limit of one QP solve (count, `>= 1`).
+    /// Iteration limit of one QP solve, per QP solver (count, `>= 1`).
     pub qp_max_iterations: u32,
     /// Let Clarabel equilibrate (rescale) each QP before solving it. Off by default: on the
     /// MPC QPs (already scaled by the equality penalty of the convexification) it cost
@@ -65,6 +66,13 @@ pub struct SqpSettings {
     pub qp_equilibration: bool,
     /// Which QP solver to use (the elastic QPs always use Clarabel).
     pub qp_solver: QpSolver,
+    /// Warm start of the banded QP solver: start each QP from the step `d = 0` and the current
+    /// multipliers (in RTI the planner's shifted ones), slacks and inequality multipliers
+    /// raised to this floor (in the QP's units, `> 0`); `None`: CVXOPT's cold start. Measured
+    /// on one DLC step (N = 30, `benches/dlc_step.rs`), interior-point iterations cold → with
+    /// floor 1e-2 / 1e-3 / 1e-4 / 1e-6: RTI 7 → 6 / 5 / 5 / 5, full SQP (2 QPs) 15 → 12 / 11 /
+    /// 10 / 9. Clarabel ignores it.
+    pub qp_warm_start: Option<f64>,
 }
 
 impl Default for SqpSettings {
@@ -85,6 +93,7 @@ impl Default for SqpSettings {
             qp_max_iterations: 200,
             qp_equilibration: false,
             qp_solver: QpSolver::Banded,
+            qp_warm_start: Some(1e-4),
         }
     }
 }
@@ -165,6 +174,11 @@ impl SqpSettings {
         }
         if self.qp_max_iterations == 0 {
             return bad("qp_max_iterations", "0".into());
+        }
+        if let Some(floor) = self.qp_warm_start {
+            if !positive(floor) {
+                return bad("qp_warm_start", floor.to_string());
+            }
         }
         Ok(())
     }

@@ -591,6 +591,9 @@ impl SqpSolver {
             report.preparation += t_prep.elapsed();
 
             // Feedback: the QP.
+            if let Some(floor) = settings.qp_warm_start {
+                w.qp.warm_start(&w.lambda, &w.z_lower, &w.z_upper, floor);
+            }
             let theta_lin = match solve_qp(w, report, mu, start, limit) {
                 Ok(t) => t,
                 Err(status) => {

@@ -224,6 +224,7 @@ fn kkt(qp: &RandomQp, x: &[f64], y: &[f64]) -> (f64, f64, f64, f64) {
 fn random_banded_qps_match_clarabel() {
     let mut solved = 0;
     let mut almost = 0;
+    let (mut warm_iterations, mut cold_iterations) = (0, 0);
     for seed in 1..=20u64 {
         let (stages, nv, ne_per, ni_per) = match seed % 4 {
             0 => (10, 3, 2, 1),
@@ -290,9 +291,34 @@ fn random_banded_qps_match_clarabel() {
             .unwrap();
         assert_eq!(st2, st);
         assert_eq!(solver.x(), &x1[..]);
+        // Warm started from the solution (multipliers raised to the floor): same answer.
+        let (y1, cold) = (solver.y().to_vec(), solver.iterations());
+        solver.set_start(&x1, &y1, 1e-4).unwrap();
+        let st3 = solver
+            .solve(&qp.p.nzval, &qp.a.nzval, &qp.q, &qp.b)
+            .unwrap();
+        assert!(matches!(
+            st3,
+            BandedQpStatus::Solved | BandedQpStatus::AlmostSolved
+        ));
+        let dxw = solver
+            .x()
+            .iter()
+            .zip(&x1)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            dxw <= 1e-8 * inf(&x1).max(1.0),
+            "seed {seed}: warm start moved x by {dxw:e}"
+        );
+        warm_iterations += solver.iterations();
+        cold_iterations += cold;
     }
     assert_eq!(solved, 20);
-    eprintln!("{almost} of 20 stopped at the reduced tolerance");
+    eprintln!(
+        "{almost} of 20 stopped at the reduced tolerance; iterations cold {cold_iterations}, warm started at the solution {warm_iterations}"
+    );
+    assert!(warm_iterations < cold_iterations);
     assert!(almost <= 2, "{almost} of 20 only almost solved");
 }
 
