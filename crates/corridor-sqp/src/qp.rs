@@ -95,6 +95,8 @@ pub(crate) struct Qp {
     /// Work buffers of the banded solver's warm start (zero step, multipliers by QP row).
     start_d: Vec<f64>,
     start_y: Vec<f64>,
+    /// Work buffer of `diagonal_scales`.
+    col_scale: Vec<f64>,
     /// The step `d` and the multipliers of the last solve, in the NLP's convention.
     pub(crate) d: Vec<f64>,
     pub(crate) lambda: Vec<f64>,
@@ -344,6 +346,7 @@ impl Qp {
             last_banded: false,
             start_d: vec![0.0; n],
             start_y: vec![0.0; m_qp],
+            col_scale: vec![0.0; n],
             d: vec![0.0; n],
             lambda: vec![0.0; m],
             z_lower: vec![0.0; n],
@@ -385,12 +388,13 @@ impl Qp {
     }
 
     /// Largest `|H_ii|` and largest `(J_E^T J_E)_ii` (for scaling the regularisation).
-    pub(crate) fn diagonal_scales(&self, hess: &[f64], jac: &[f64]) -> (f64, f64) {
+    pub(crate) fn diagonal_scales(&mut self, hess: &[f64], jac: &[f64]) -> (f64, f64) {
         let h = self
             .hess_diag
             .iter()
             .fold(0.0f64, |acc, &e| acc.max(hess[e].abs()));
-        let mut col = vec![0.0; self.n];
+        let col = &mut self.col_scale;
+        col.fill(0.0);
         for &(e, _, c) in &self.eq_entries {
             col[c] += jac[e] * jac[e];
         }

@@ -204,21 +204,29 @@ impl Workspace {
         let threshold = 1e-10 * scale;
         let has_eq = !self.qp.eq_rows.is_empty() && j_scale > 0.0;
         let rho_unit = if has_eq { scale / j_scale } else { 0.0 };
-        let mut rhos: Vec<f64> = Vec::with_capacity(12);
+        // At most 2 + 7 candidates (a fixed array: no allocation per iteration).
+        let mut rhos = [0.0f64; 10];
+        let mut count = 0;
+        let mut push = |r: f64| {
+            if count < rhos.len() {
+                rhos[count] = r;
+                count += 1;
+            }
+        };
         if self.rho > 0.0 && has_eq {
-            rhos.push(self.rho / 10.0);
+            push(self.rho / 10.0);
         }
-        rhos.push(if has_eq { self.rho } else { 0.0 });
+        push(if has_eq { self.rho } else { 0.0 });
         if has_eq {
             let mut r = rho_unit * 1e-2;
             while r <= rho_unit * 1e4 {
                 if r > self.rho {
-                    rhos.push(r);
+                    push(r);
                 }
                 r *= 10.0;
             }
         }
-        for &rho in &rhos {
+        for &rho in &rhos[..count] {
             self.qp.set_hessian(&self.hess, &self.jac, rho, 0.0);
             if self.qp.is_positive_definite(threshold) {
                 self.rho = rho;
@@ -361,16 +369,16 @@ impl SqpSolver {
         m: usize,
         warm: Option<&Multipliers>,
     ) -> Result<(), SolverError> {
-        let (mut xl, mut xu) = (vec![0.0; n], vec![0.0; n]);
-        let (mut gl, mut gu) = (vec![0.0; m], vec![0.0; m]);
-        if let Some(w) = self.work.as_mut() {
-            if w.xl.len() == n && w.gl.len() == m {
-                std::mem::swap(&mut xl, &mut w.xl);
-                std::mem::swap(&mut xu, &mut w.xu);
-                std::mem::swap(&mut gl, &mut w.gl);
-                std::mem::swap(&mut gu, &mut w.gu);
-            }
-        }
+        // Reuse the workspace's bound vectors (no allocation per step when the size holds).
+        let (mut xl, mut xu, mut gl, mut gu) = match self.work.as_mut() {
+            Some(w) if w.xl.len() == n && w.gl.len() == m => (
+                std::mem::take(&mut w.xl),
+                std::mem::take(&mut w.xu),
+                std::mem::take(&mut w.gl),
+                std::mem::take(&mut w.gu),
+            ),
+            _ => (vec![0.0; n], vec![0.0; n], vec![0.0; m], vec![0.0; m]),
+        };
         nlp.variable_bounds(&mut xl, &mut xu);
         nlp.constraint_bounds(&mut gl, &mut gu);
         for (i, (&l, &u)) in xl.iter().zip(&xu).enumerate() {
