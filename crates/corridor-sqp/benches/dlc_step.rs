@@ -1,6 +1,8 @@
 //! One double-lane-change MPC step (N = 30, 10 m/s, paper weights a = 1) warm started from the
 //! previous step's solution shifted by one step: Ipopt vs full SQP vs one RTI step, in the
-//! same run. Also prints the median preparation and feedback times of the RTI step.
+//! same run, each with the banded QP solver (default) and with Clarabel. Also prints the RTI
+//! step's preparation and feedback times, and medians and minima of all five interleaved in
+//! one loop (with the ratios to Ipopt).
 //!
 //! ```text
 //! cargo bench -p corridor-sqp --bench dlc_step
@@ -104,13 +106,44 @@ fn bench(c: &mut Criterion) {
         }
         let r = *solver.last_report();
         eprintln!(
-            "RTI step ({name} QP): median total {:?}, preparation {:?}, feedback {:?}; {} QP iterations, QPs banded/Clarabel {}/{}",
-            median(total),
+            "RTI step ({name} QP): median total {:?} (min {:?}), preparation {:?}, feedback {:?} (min {:?}); {} QP iterations, QPs banded/Clarabel {}/{}",
+            median(total.clone()),
+            total.iter().min().copied().unwrap_or_default(),
             median(prep),
-            median(feed),
+            median(feed.clone()),
+            feed.iter().min().copied().unwrap_or_default(),
             r.qp_iterations,
             r.banded_qps,
             r.clarabel_qps
+        );
+    }
+    // Whole-step times of all five in one loop (median and minimum of 100, interleaved so
+    // that the machine's load hits them alike).
+    let mut times: [Vec<Duration>; 5] = Default::default();
+    for _ in 0..100 {
+        let solvers: [&mut dyn NlpSolver; 5] =
+            [&mut ipopt, &mut sqp, &mut rti, &mut sqp_c, &mut rti_c];
+        for (t, solver) in times.iter_mut().zip(solvers) {
+            nlp.set_initial_guess(&guess).expect("guess");
+            let start = std::time::Instant::now();
+            solver.solve(&mut nlp, Some(&warm)).expect("solve");
+            t.push(start.elapsed());
+        }
+    }
+    let names = [
+        "ipopt",
+        "sqp",
+        "sqp_rti",
+        "sqp_clarabel",
+        "sqp_rti_clarabel",
+    ];
+    let ipopt_median = median(times[0].clone());
+    for (name, t) in names.iter().zip(times) {
+        let min = t.iter().min().copied().unwrap_or_default();
+        let med = median(t);
+        eprintln!(
+            "{name}: median {med:?} (min {min:?}), Ipopt / this = {:.2}",
+            ipopt_median.as_secs_f64() / med.as_secs_f64()
         );
     }
     for (name, solver) in [("banded", &mut sqp), ("clarabel", &mut sqp_c)] {

@@ -1,6 +1,8 @@
 //! Per-step time against the horizon: one double-lane-change MPC step (10 m/s, a = 1,
 //! dt = 0.075 s) for N = 10, 20, 50, 100, 200, warm started from the previous step's solution
-//! shifted by one step, solved by Ipopt, full SQP and one RTI step, in the same run.
+//! shifted by one step, solved by Ipopt, full SQP and one RTI step, in the same run; then a
+//! table of minima (whole step, QP time, interior-point iterations and time per iteration)
+//! for both QP solvers.
 //!
 //! ```text
 //! cargo bench -p corridor-sqp --bench scaling
@@ -70,7 +72,7 @@ fn bench(c: &mut Criterion) {
     // Medians (robust on a busy machine): whole step and the QP part (feedback) of the SQP
     // variants, banded QP vs Clarabel, Ipopt in the same run.
     eprintln!(
-        "N | ipopt | sqp (QP) | sqp clarabel (QP) | rti (QP) | rti clarabel (QP)  [median us]"
+        "N | ipopt | sqp (QP) | sqp clarabel (QP) | rti (QP) | rti clarabel (QP)  [min us of 30; QP = feedback; QP iterations, us per QP iteration, preparation]"
     );
     for n in HORIZONS {
         let (mut nlp, guess, warm) = next_step(n);
@@ -82,7 +84,7 @@ fn bench(c: &mut Criterion) {
             ipopt.solve(&mut nlp, Some(&warm)).expect("solve");
             t_ipopt.push(t.elapsed());
         }
-        let mut line = format!("{n} | {:.0}", median(t_ipopt).as_secs_f64() * 1e6);
+        let mut line = format!("{n} | {:.0}", minimum(t_ipopt).as_secs_f64() * 1e6);
         for settings in [
             SqpSettings::default(),
             SqpSettings::default().with_qp_solver(QpSolver::Clarabel),
@@ -90,30 +92,34 @@ fn bench(c: &mut Criterion) {
             SqpSettings::rti().with_qp_solver(QpSolver::Clarabel),
         ] {
             let mut solver = SqpSolver::new(settings).expect("settings");
-            let (mut total, mut feed) = (Vec::new(), Vec::new());
+            let (mut total, mut feed, mut prep) = (Vec::new(), Vec::new(), Vec::new());
             for _ in 0..30 {
                 nlp.set_initial_guess(&guess).expect("guess");
                 let t = std::time::Instant::now();
                 solver.solve(&mut nlp, Some(&warm)).expect("solve");
                 total.push(t.elapsed());
                 feed.push(solver.last_report().feedback);
+                prep.push(solver.last_report().preparation);
             }
-            let iters = solver.last_report().qp_iterations.max(1);
-            let feed = median(feed).as_secs_f64() * 1e6;
+            let r = *solver.last_report();
+            let iters = r.qp_iterations.max(1);
+            let feed = minimum(feed).as_secs_f64() * 1e6;
             line += &format!(
-                " | {:.0} ({:.0}; {iters} it, {:.1}/it)",
-                median(total).as_secs_f64() * 1e6,
+                " | {:.0} ({:.0}; {iters} it, {:.1}/it; prep {:.0}; banded/Clarabel QPs {}/{})",
+                minimum(total).as_secs_f64() * 1e6,
                 feed,
-                feed / f64::from(iters)
+                feed / f64::from(iters),
+                minimum(prep).as_secs_f64() * 1e6,
+                r.banded_qps,
+                r.clarabel_qps
             );
         }
         eprintln!("{line}");
     }
 }
 
-fn median(mut v: Vec<Duration>) -> Duration {
-    v.sort();
-    v[v.len() / 2]
+fn minimum(v: Vec<Duration>) -> Duration {
+    v.into_iter().min().unwrap_or_default()
 }
 
 criterion_group!(benches, bench);
