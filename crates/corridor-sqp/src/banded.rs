@@ -44,6 +44,10 @@
 //! infeasible QP is detected by an approximate Farkas certificate `A^T y ~ 0`, `b^T y < 0`,
 //! `y_I >= 0` among the diverging multipliers.
 
+// Index loops over several parallel arrays (CSC pointers, rows, values, permutations) read
+// as the formulas; iterator chains over four slices would not.
+#![allow(clippy::needless_range_loop)]
+
 use thiserror::Error;
 
 /// Why a [`BandedQp`] could not be built or run.
@@ -1006,7 +1010,10 @@ impl BandedQp {
             }
             self.direction(p, a, refine);
             let alpha = (0.99 * self.max_step()).min(1.0);
-            if !(alpha > 0.0) || self.dx.iter().chain(&self.dy).any(|v| !v.is_finite()) {
+            if alpha.is_nan()
+                || alpha <= 0.0
+                || self.dx.iter().chain(&self.dy).any(|v| !v.is_finite())
+            {
                 return Ok(failed);
             }
             for i in 0..n {

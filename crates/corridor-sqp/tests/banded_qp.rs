@@ -1,5 +1,7 @@
 //! The banded interior-point QP solver against Clarabel on random stage-structured convex QPs,
 //! against a dense solve on an equality-only QP, on infeasible QPs, and on bad input.
+// Dense and CSC loops index several arrays at once.
+#![allow(clippy::needless_range_loop)]
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{

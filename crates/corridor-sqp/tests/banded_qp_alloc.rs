@@ -33,9 +33,8 @@ static GLOBAL: Counting = Counting;
 
 /// A chain QP: `stages` blocks `(x_k, u_k)`, `x_{k+1} = x_k + h u_k`, `|u_k| <= 1`,
 /// `x_k <= cap`, cost `sum (x_k - target)^2 + r u_k^2 + (u_k - u_{k-1})^2`.
-fn structure(
-    stages: usize,
-) -> (
+/// `(n, m, ne, P column pointers, P rows, A column pointers, A rows)`.
+type Structure = (
     usize,
     usize,
     usize,
@@ -43,7 +42,9 @@ fn structure(
     Vec<usize>,
     Vec<usize>,
     Vec<usize>,
-) {
+);
+
+fn structure(stages: usize) -> Structure {
     let n = 2 * stages;
     let ne = stages - 1;
     let m = ne + 3 * stages;
