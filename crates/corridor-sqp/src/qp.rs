@@ -1,4 +1,6 @@
-//! The QP subproblem of one SQP iteration, solved with Clarabel.
+//! The QP subproblem of one SQP iteration, solved by the banded interior point
+//! ([`crate::banded`]) when its structure allows and it is enabled, else (or when it does not
+//! finish) by Clarabel.
 //!
 //! ```text
 //! minimise 1/2 d^T B d + q^T d   subject to  g_L <= g + J d <= g_U,  x_L <= x + d <= x_U
@@ -8,8 +10,10 @@
 //! finite upper constraint bounds (`J d + s = g_U - g`), the finite lower ones
 //! (`-J d + s = g - g_L`), the finite upper variable bounds, the finite lower ones, all in the
 //! nonnegative cone. The sparsity of `A` and of `B` (upper triangle) is fixed by the problem's
-//! patterns and bounds, so the Clarabel solver is set up once and then only updated.
+//! patterns and bounds, so both solvers are set up once and then only updated. The banded
+//! solver takes exactly the same `P`, `A`, `q`, `b` and cone split (equality rows first).
 
+use crate::banded::{BandedQp, BandedQpSettings, BandedQpStatus};
 use crate::chol::Envelope;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -84,6 +88,15 @@ pub(crate) struct Qp {
     cones: Vec<SupportedConeT<f64>>,
     solver: Option<DefaultSolver<f64>>,
     settings: DefaultSettings<f64>,
+    /// The banded interior-point solver, when the structure is banded and it is enabled.
+    banded: Option<BandedQp>,
+    /// Which solver answered the last solve: `true` for the banded one.
+    pub(crate) last_banded: bool,
+    /// Work buffers of the banded solver's warm start (zero step, multipliers by QP row).
+    start_d: Vec<f64>,
+    start_y: Vec<f64>,
+    /// Work buffer of `diagonal_scales`.
+    col_scale: Vec<f64>,
     /// The step `d` and the multipliers of the last solve, in the NLP's convention.
     pub(crate) d: Vec<f64>,
     pub(crate) lambda: Vec<f64>,
@@ -163,6 +176,7 @@ impl Qp {
         tolerance: f64,
         max_iter: u32,
         equilibrate: bool,
+        banded: bool,
     ) -> Self {
         let (mut eq_rows, mut up_rows, mut lo_rows) = (Vec::new(), Vec::new(), Vec::new());
         let mut row_kind = vec![(usize::MAX, usize::MAX); m]; // (up or eq qp row, lo qp row)
@@ -283,6 +297,19 @@ impl Qp {
         if m_qp > ne {
             cones.push(SupportedConeT::NonnegativeConeT(m_qp - ne));
         }
+        let banded = if banded {
+            let settings = BandedQpSettings {
+                tolerance,
+                max_iterations: max_iter,
+                ..BandedQpSettings::default()
+            };
+            BandedQp::new(
+                n, m_qp, ne, &p_colptr, &p_rowval, &a_colptr, &a_rowval, settings,
+            )
+            .ok()
+        } else {
+            None
+        };
         Self {
             n,
             eq_rows,
@@ -315,6 +342,11 @@ impl Qp {
             cones,
             solver: None,
             settings: qp_settings(tolerance, max_iter, equilibrate, None),
+            banded,
+            last_banded: false,
+            start_d: vec![0.0; n],
+            start_y: vec![0.0; m_qp],
+            col_scale: vec![0.0; n],
             d: vec![0.0; n],
             lambda: vec![0.0; m],
             z_lower: vec![0.0; n],
@@ -356,12 +388,13 @@ impl Qp {
     }
 
     /// Largest `|H_ii|` and largest `(J_E^T J_E)_ii` (for scaling the regularisation).
-    pub(crate) fn diagonal_scales(&self, hess: &[f64], jac: &[f64]) -> (f64, f64) {
+    pub(crate) fn diagonal_scales(&mut self, hess: &[f64], jac: &[f64]) -> (f64, f64) {
         let h = self
             .hess_diag
             .iter()
             .fold(0.0f64, |acc, &e| acc.max(hess[e].abs()));
-        let mut col = vec![0.0; self.n];
+        let col = &mut self.col_scale;
+        col.fill(0.0);
         for &(e, _, c) in &self.eq_entries {
             col[c] += jac[e] * jac[e];
         }
@@ -412,8 +445,76 @@ impl Qp {
         }
     }
 
+    /// Starts the next banded solve from the step `d = 0` and the NLP multipliers
+    /// (`lambda`, `z_L`, `z_U`, mapped to the QP rows; inequality ones raised to `floor`).
+    pub(crate) fn warm_start(
+        &mut self,
+        lambda: &[f64],
+        z_lower: &[f64],
+        z_upper: &[f64],
+        floor: f64,
+    ) {
+        let Some(bq) = self.banded.as_mut() else {
+            return;
+        };
+        let mut k = 0;
+        for &j in &self.eq_rows {
+            self.start_y[k] = lambda[j];
+            k += 1;
+        }
+        for &j in &self.up_rows {
+            self.start_y[k] = lambda[j].max(0.0);
+            k += 1;
+        }
+        for &j in &self.lo_rows {
+            self.start_y[k] = (-lambda[j]).max(0.0);
+            k += 1;
+        }
+        for &i in &self.xup {
+            self.start_y[k] = z_upper[i];
+            k += 1;
+        }
+        for &i in &self.xlo {
+            self.start_y[k] = z_lower[i];
+            k += 1;
+        }
+        // Lengths match by construction; a non-finite multiplier just keeps the default start.
+        let _ = bq.set_start(&self.start_d, &self.start_y, floor);
+    }
+
     /// Solves the QP with the current data; on success `d` and the multipliers are set.
     pub(crate) fn solve(&mut self) -> QpOutcome {
+        self.last_banded = false;
+        self.iterations = 0;
+        if let Some(bq) = self.banded.as_mut() {
+            let status = bq.solve(&self.p_val, &self.a_val, &self.q, &self.b);
+            self.iterations = bq.iterations();
+            match status {
+                Ok(BandedQpStatus::Solved | BandedQpStatus::AlmostSolved) => {
+                    self.last_banded = true;
+                    self.d.copy_from_slice(bq.x());
+                    scatter(
+                        bq.y(),
+                        &self.eq_rows,
+                        &self.up_rows,
+                        &self.lo_rows,
+                        &self.xup,
+                        &self.xlo,
+                        &mut self.lambda,
+                        &mut self.z_lower,
+                        &mut self.z_upper,
+                    );
+                    return QpOutcome::Solved;
+                }
+                Ok(BandedQpStatus::Infeasible) => {
+                    self.last_banded = true;
+                    return QpOutcome::Infeasible;
+                }
+                // Anything else: let Clarabel try the same QP.
+                _ => {}
+            }
+        }
+        let banded_iterations = self.iterations;
         // Clarabel's own time limit is fixed when it is set up (its settings cannot be changed
         // afterwards); the SQP loop checks the overall limit between QPs.
         let fresh = match self.solver.as_mut() {
@@ -451,7 +552,7 @@ impl Qp {
         };
         solver.solve();
         let sol = &solver.solution;
-        self.iterations = sol.iterations;
+        self.iterations = banded_iterations + sol.iterations;
         match sol.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => {}
             SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
@@ -463,31 +564,17 @@ impl Qp {
             return QpOutcome::Failed;
         }
         self.d.copy_from_slice(&sol.x);
-        self.lambda.fill(0.0);
-        self.z_lower.fill(0.0);
-        self.z_upper.fill(0.0);
-        let z = &sol.z;
-        let mut k = 0;
-        for &j in &self.eq_rows {
-            self.lambda[j] = z[k];
-            k += 1;
-        }
-        for &j in &self.up_rows {
-            self.lambda[j] += z[k];
-            k += 1;
-        }
-        for &j in &self.lo_rows {
-            self.lambda[j] -= z[k];
-            k += 1;
-        }
-        for &i in &self.xup {
-            self.z_upper[i] = z[k];
-            k += 1;
-        }
-        for &i in &self.xlo {
-            self.z_lower[i] = z[k];
-            k += 1;
-        }
+        scatter(
+            &sol.z,
+            &self.eq_rows,
+            &self.up_rows,
+            &self.lo_rows,
+            &self.xup,
+            &self.xlo,
+            &mut self.lambda,
+            &mut self.z_lower,
+            &mut self.z_upper,
+        );
         QpOutcome::Solved
     }
 
@@ -559,32 +646,57 @@ impl Qp {
         }
         self.d.copy_from_slice(&sol.x[..n]);
         let violation = sol.x[n..].iter().map(|v| v.max(0.0)).sum();
-        self.lambda.fill(0.0);
-        self.z_lower.fill(0.0);
-        self.z_upper.fill(0.0);
-        let z = &sol.z;
-        let mut k = 0;
-        for &j in &self.eq_rows {
-            self.lambda[j] = z[k];
-            k += 1;
-        }
-        for &j in &self.up_rows {
-            self.lambda[j] += z[k];
-            k += 1;
-        }
-        for &j in &self.lo_rows {
-            self.lambda[j] -= z[k];
-            k += 1;
-        }
-        for &i in &self.xup {
-            self.z_upper[i] = z[k];
-            k += 1;
-        }
-        for &i in &self.xlo {
-            self.z_lower[i] = z[k];
-            k += 1;
-        }
+        scatter(
+            &sol.z,
+            &self.eq_rows,
+            &self.up_rows,
+            &self.lo_rows,
+            &self.xup,
+            &self.xlo,
+            &mut self.lambda,
+            &mut self.z_lower,
+            &mut self.z_upper,
+        );
         Some(violation)
+    }
+}
+
+/// Maps the QP multipliers `z` (Clarabel's row order) to the NLP's `lambda`, `z_L`, `z_U`.
+#[allow(clippy::too_many_arguments)]
+fn scatter(
+    z: &[f64],
+    eq_rows: &[usize],
+    up_rows: &[usize],
+    lo_rows: &[usize],
+    xup: &[usize],
+    xlo: &[usize],
+    lambda: &mut [f64],
+    z_lower: &mut [f64],
+    z_upper: &mut [f64],
+) {
+    lambda.fill(0.0);
+    z_lower.fill(0.0);
+    z_upper.fill(0.0);
+    let mut k = 0;
+    for &j in eq_rows {
+        lambda[j] = z[k];
+        k += 1;
+    }
+    for &j in up_rows {
+        lambda[j] += z[k];
+        k += 1;
+    }
+    for &j in lo_rows {
+        lambda[j] -= z[k];
+        k += 1;
+    }
+    for &i in xup {
+        z_upper[i] = z[k];
+        k += 1;
+    }
+    for &i in xlo {
+        z_lower[i] = z[k];
+        k += 1;
     }
 }
 

@@ -17,6 +17,18 @@ pub enum HessianMode {
     GaussNewton,
 }
 
+/// Which QP solver the SQP iterations use.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum QpSolver {
+    /// [`crate::banded::BandedQp`] (interior point on the banded KKT system, `O(N)`) when
+    /// the problem's KKT structure is banded in the given variable order; Clarabel otherwise,
+    /// and for any QP the banded solver does not finish (iteration limit, numerical trouble).
+    #[default]
+    Banded,
+    /// Clarabel (general sparse interior point) for every QP.
+    Clarabel,
+}
+
 /// Settings of [`crate::SqpSolver`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct SqpSettings {
@@ -42,15 +54,25 @@ pub struct SqpSettings {
     pub second_order_correction: bool,
     /// Real-time iteration: one QP per solve, full step, no line search (see the crate docs for what it returns).
     pub rti: bool,
-    /// Tolerance of the QP solver (Clarabel's gap and feasibility tolerances, dimensionless, `> 0`).
+    /// Tolerance of the QP solvers (the banded solver's relative residual and gap tolerance,
+    /// Clarabel's gap and feasibility tolerances; dimensionless, `> 0`).
     pub qp_tolerance: f64,
-    /// Iteration limit of one QP solve (count, `>= 1`).
+    /// Iteration limit of one QP solve, per QP solver (count, `>= 1`).
     pub qp_max_iterations: u32,
     /// Let Clarabel equilibrate (rescale) each QP before solving it. Off by default: on the
     /// MPC QPs (already scaled by the equality penalty of the convexification) it cost
     /// interior-point iterations (one DLC step, N = 30: 11 → 7 per RTI QP, 22 → 15 per full
     /// SQP solve, same solution; `benches/qp_tuning.rs`).
     pub qp_equilibration: bool,
+    /// Which QP solver to use (the elastic QPs always use Clarabel).
+    pub qp_solver: QpSolver,
+    /// Warm start of the banded QP solver: start each QP from the step `d = 0` and the current
+    /// multipliers (in RTI the planner's shifted ones), slacks and inequality multipliers
+    /// raised to this floor (in the QP's units, `> 0`); `None`: CVXOPT's cold start. Measured
+    /// on one DLC step (N = 30, `benches/dlc_step.rs`), interior-point iterations cold → with
+    /// floor 1e-2 / 1e-3 / 1e-4 / 1e-6: RTI 7 → 6 / 5 / 5 / 5, full SQP (2 QPs) 15 → 12 / 11 /
+    /// 10 / 9. Clarabel ignores it.
+    pub qp_warm_start: Option<f64>,
 }
 
 impl Default for SqpSettings {
@@ -70,6 +92,8 @@ impl Default for SqpSettings {
             qp_tolerance: 1e-10,
             qp_max_iterations: 200,
             qp_equilibration: false,
+            qp_solver: QpSolver::Banded,
+            qp_warm_start: Some(1e-4),
         }
     }
 }
@@ -98,6 +122,12 @@ impl SqpSettings {
     /// Sets [`SqpSettings::hessian`].
     pub fn with_hessian(mut self, mode: HessianMode) -> Self {
         self.hessian = mode;
+        self
+    }
+
+    /// Sets [`SqpSettings::qp_solver`].
+    pub fn with_qp_solver(mut self, solver: QpSolver) -> Self {
+        self.qp_solver = solver;
         self
     }
 
@@ -144,6 +174,11 @@ impl SqpSettings {
         }
         if self.qp_max_iterations == 0 {
             return bad("qp_max_iterations", "0".into());
+        }
+        if let Some(floor) = self.qp_warm_start {
+            if !positive(floor) {
+                return bad("qp_warm_start", floor.to_string());
+            }
         }
         Ok(())
     }

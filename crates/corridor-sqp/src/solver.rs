@@ -2,7 +2,7 @@
 //! iteration), over the QP subproblems of [`crate::qp`].
 
 use crate::qp::{Qp, QpOutcome, Shape};
-use crate::settings::{HessianMode, SqpSettings};
+use crate::settings::{HessianMode, QpSolver, SqpSettings};
 use corridor_nlp::{Multipliers, Nlp, NlpSolver, Solution, SolveStatus, SolverError};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::{Duration, Instant};
@@ -26,12 +26,17 @@ pub struct SolveReport {
     /// Feedback: the QP solves and the step, summed over the iterations. In RTI mode this is
     /// the latency from "the linearisation is ready" to "the new plan is known".
     pub feedback: Duration,
-    /// Total Clarabel (interior-point) iterations over all QPs.
+    /// Total interior-point iterations over all QPs (banded solver and Clarabel).
     pub qp_iterations: u32,
     /// The equality penalty `rho` and the identity shift `delta` of the last QP Hessian.
     pub regularisation: (f64, f64),
     /// Whether any QP was replaced by its elastic version.
     pub elastic: bool,
+    /// QPs answered by the banded solver ([`crate::banded::BandedQp`]).
+    pub banded_qps: u32,
+    /// QPs answered by Clarabel (banded solver off, not applicable or not finished; elastic
+    /// QPs).
+    pub clarabel_qps: u32,
 }
 
 /// The SQP backend: full SQP, or real-time iteration with [`SqpSettings::rti`].
@@ -88,6 +93,7 @@ impl Workspace {
             settings.qp_tolerance,
             settings.qp_max_iterations,
             settings.qp_equilibration,
+            settings.qp_solver == QpSolver::Banded,
         );
         let nj = shape.jacobian.nnz();
         let nh = shape.hessian.nnz();
@@ -198,21 +204,29 @@ impl Workspace {
         let threshold = 1e-10 * scale;
         let has_eq = !self.qp.eq_rows.is_empty() && j_scale > 0.0;
         let rho_unit = if has_eq { scale / j_scale } else { 0.0 };
-        let mut rhos: Vec<f64> = Vec::with_capacity(12);
+        // At most 2 + 7 candidates (a fixed array: no allocation per iteration).
+        let mut rhos = [0.0f64; 10];
+        let mut count = 0;
+        let mut push = |r: f64| {
+            if count < rhos.len() {
+                rhos[count] = r;
+                count += 1;
+            }
+        };
         if self.rho > 0.0 && has_eq {
-            rhos.push(self.rho / 10.0);
+            push(self.rho / 10.0);
         }
-        rhos.push(if has_eq { self.rho } else { 0.0 });
+        push(if has_eq { self.rho } else { 0.0 });
         if has_eq {
             let mut r = rho_unit * 1e-2;
             while r <= rho_unit * 1e4 {
                 if r > self.rho {
-                    rhos.push(r);
+                    push(r);
                 }
                 r *= 10.0;
             }
         }
-        for &rho in &rhos {
+        for &rho in &rhos[..count] {
             self.qp.set_hessian(&self.hess, &self.jac, rho, 0.0);
             if self.qp.is_positive_definite(threshold) {
                 self.rho = rho;
@@ -355,16 +369,16 @@ impl SqpSolver {
         m: usize,
         warm: Option<&Multipliers>,
     ) -> Result<(), SolverError> {
-        let (mut xl, mut xu) = (vec![0.0; n], vec![0.0; n]);
-        let (mut gl, mut gu) = (vec![0.0; m], vec![0.0; m]);
-        if let Some(w) = self.work.as_mut() {
-            if w.xl.len() == n && w.gl.len() == m {
-                std::mem::swap(&mut xl, &mut w.xl);
-                std::mem::swap(&mut xu, &mut w.xu);
-                std::mem::swap(&mut gl, &mut w.gl);
-                std::mem::swap(&mut gu, &mut w.gu);
-            }
-        }
+        // Reuse the workspace's bound vectors (no allocation per step when the size holds).
+        let (mut xl, mut xu, mut gl, mut gu) = match self.work.as_mut() {
+            Some(w) if w.xl.len() == n && w.gl.len() == m => (
+                std::mem::take(&mut w.xl),
+                std::mem::take(&mut w.xu),
+                std::mem::take(&mut w.gl),
+                std::mem::take(&mut w.gu),
+            ),
+            _ => (vec![0.0; n], vec![0.0; n], vec![0.0; m], vec![0.0; m]),
+        };
         nlp.variable_bounds(&mut xl, &mut xu);
         nlp.constraint_bounds(&mut gl, &mut gu);
         for (i, (&l, &u)) in xl.iter().zip(&xu).enumerate() {
@@ -429,6 +443,14 @@ fn elastic_penalty(w: &Workspace, mu: f64) -> f64 {
     (10.0 * mu).max(1e3 * inf_norm(&w.grad).max(1.0))
 }
 
+fn count_qp(report: &mut SolveReport, banded: bool) {
+    if banded {
+        report.banded_qps += 1;
+    } else {
+        report.clarabel_qps += 1;
+    }
+}
+
 fn time_left(start: Instant, limit: Option<Duration>) -> Option<f64> {
     limit.map(|l| l.saturating_sub(start.elapsed()).as_secs_f64())
 }
@@ -446,6 +468,7 @@ fn solve_qp(
     let t = Instant::now();
     let outcome = w.qp.solve();
     report.qp_iterations += w.qp.iterations;
+    count_qp(report, w.qp.last_banded);
     let degenerate = outcome == QpOutcome::Solved
         && inf_norm(&w.qp.lambda) > DEGENERATE_MULTIPLIER * inf_norm(&w.grad).max(1.0);
     let result = match outcome {
@@ -465,6 +488,7 @@ fn solve_qp(
                 None => Err(SolveStatus::NumericalError),
                 Some(theta_lin) => {
                     report.qp_iterations += w.qp.iterations;
+                    report.clarabel_qps += 1;
                     if theta - theta_lin <= 1e-6 * theta.max(1.0) {
                         // The linearised constraints cannot be made less violated: a
                         // stationary point of the violation, locally infeasible.
@@ -575,6 +599,9 @@ impl SqpSolver {
             report.preparation += t_prep.elapsed();
 
             // Feedback: the QP.
+            if let Some(floor) = settings.qp_warm_start {
+                w.qp.warm_start(&w.lambda, &w.z_lower, &w.z_upper, floor);
+            }
             let theta_lin = match solve_qp(w, report, mu, start, limit) {
                 Ok(t) => t,
                 Err(status) => {
@@ -653,6 +680,7 @@ impl SqpSolver {
                     w.set_qp_vectors(true);
                     let outcome = w.qp.solve();
                     report.qp_iterations += w.qp.iterations;
+                    count_qp(report, w.qp.last_banded);
                     if outcome == QpOutcome::Solved {
                         std::mem::swap(&mut w.step, &mut w.qp.d);
                         w.trial_point(1.0);
