@@ -17,8 +17,9 @@ pub use output::{RunRecord, RunSummary};
 pub mod run;
 mod staged;
 
-pub use run::{simulate, SimError};
+pub use run::{simulate, simulate_measured, SimError};
 pub mod bench;
+pub mod campaign;
 pub mod compare;
 pub mod figures;
 pub mod reproduce;

@@ -10,7 +10,8 @@ use std::collections::BTreeMap;
 pub struct StepRecord {
     /// Time at the start of the period, s.
     pub t: f64,
-    /// Plant state at `t` (what the planner measured).
+    /// True plant state at `t` (what the planner measured, unless the loop added a
+    /// measurement model: see [`crate::simulate_measured`]).
     pub state: State,
     /// Control applied during the period.
     pub control: Control,

@@ -3,7 +3,7 @@
 use crate::metrics::{Metrics, StepRecord};
 use crate::output::RunRecord;
 use crate::scenario::{ScenarioError, World};
-use corridor_api::DesiredSpeed;
+use corridor_api::{DesiredSpeed, State};
 use corridor_models::{Plant, VehicleModel};
 use corridor_planner::{PlanError, TrajectoryPlanner};
 use thiserror::Error;
@@ -44,6 +44,34 @@ pub fn simulate<M: VehicleModel, const NS: usize>(
     comfort_weight: f64,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<RunRecord, SimError> {
+    simulate_measured(
+        world,
+        planner,
+        plant,
+        formulation,
+        comfort_weight,
+        &mut |_, state| *state,
+        progress,
+    )
+}
+
+/// As [`simulate`], with a measurement in between: in period `i` the planner is given
+/// `measure(i, &true_state)` (e.g. the true state plus sensor noise) instead of the plant's
+/// state. The plant may have another model of the same type (model mismatch). Everything
+/// recorded and every metric is about the *true* plant state ([`StepRecord::state`],
+/// lateral error, desired speed at the true position).
+///
+/// # Errors
+/// As [`simulate`].
+pub fn simulate_measured<M: VehicleModel, const NS: usize>(
+    world: &World,
+    planner: &mut TrajectoryPlanner<M, NS>,
+    plant: &Plant<M>,
+    formulation: &str,
+    comfort_weight: f64,
+    measure: &mut dyn FnMut(usize, &State) -> State,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<RunRecord, SimError> {
     let dt = planner.settings().dt;
     let periods = (world.scenario.duration_s / dt).round() as usize;
     let model = plant.model().clone();
@@ -53,9 +81,10 @@ pub fn simulate<M: VehicleModel, const NS: usize>(
     for i in 0..periods {
         let t = i as f64 * dt;
         let state = model.api_state(&z);
+        let measured = measure(i, &state);
         let constraints = world.constraint_generator(t, dt);
         let plan = planner
-            .step(&state, &speed, &world.road, &constraints)
+            .step(&measured, &speed, &world.road, &constraints)
             .map_err(|source| SimError::Plan { t, source })?;
         let d = &plan.diagnostics;
         steps.push(StepRecord {
