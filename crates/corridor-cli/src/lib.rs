@@ -9,6 +9,9 @@
 //! corridor solve PROBLEM.json [--backend B]
 //! corridor bench [--backend B] [--formulation paper|default] [--repeats R] [--quick] [--out FILE.json]
 //! corridor compare [--out DIR] [--max-duration SECONDS]
+//! corridor campaign [--runs N] [--seed S] [--backend B] [--out DIR] [--shard K/N] [--jobs J] [--max-duration SECONDS]
+//! corridor campaign --replay SEED:INDEX [--backend B] [--out DIR] [--max-duration SECONDS]
+//! corridor campaign merge DIR... [--out DIR]
 //! ```
 //!
 //! - `reproduce` runs the paper's set in closed loop — the double lane change for comfort
@@ -35,6 +38,37 @@
 //!   `sqp-rti`, re-solves 20 sampled MPC steps per scenario with every backend against Ipopt's
 //!   objective, writes `compare.json`, `compare.md` and path/speed overlay plots (PNG and SVG)
 //!   into DIR (default `compare/`, replaced as a whole like `reproduce`'s) and prints the table.
+//! - `campaign` runs a robustness campaign (see `corridor_sim::campaign`): N random scenarios
+//!   generated feasible by construction from `(seed, run index)` (roads, corridor widths
+//!   3–8 m, speeds 2–20 m/s, obstacles, lead cars, stop signs, ±30 % plant `l_f`/`l_r`
+//!   mismatch, measurement noise), each run in closed loop under `catch_unwind`; writes
+//!   `campaign.json` and `campaign.md` into DIR (default `campaign/`) and prints the Markdown.
+//!   `--shard K/N` runs only the runs `i` with `i % N == K` (K counts from 0);
+//!   `corridor campaign merge DIR...` combines shard directories into the whole campaign's
+//!   report, equal to a single-process run (wall-clock times aside), and refuses shards of
+//!   different campaigns (seed, runs, backend, duration cap, generator version), duplicates
+//!   and gaps. `--jobs J` runs J shards as child processes of this executable (Ipopt solves
+//!   are serialized within a process) into `DIR/shards/` and merges them into DIR.
+//!   `--replay SEED:INDEX` re-runs one case and writes `replay_SEED_INDEX.csv`,
+//!   `.summary.json`, `.result.json`, `.case.json`, `.toml` and a path figure
+//!   (`_path.png`/`.svg`). Exits with 1 if any run panicked.
+//!
+//!   Spreading a campaign over a batch system (each task writes its shard; one merge at the
+//!   end):
+//!
+//!   ```text
+//!   # Slurm job array, 16 tasks (task ids 0..15):
+//!   #SBATCH --array=0-15
+//!   corridor campaign --runs 2000 --seed 7 --shard ${SLURM_ARRAY_TASK_ID}/16 --out shards/$SLURM_ARRAY_TASK_ID
+//!   # afterwards: corridor campaign merge shards/* --out campaign
+//!
+//!   # Kubernetes Indexed Job (completionMode: Indexed, completions: 16), container command:
+//!   corridor campaign --runs 2000 --seed 7 --shard $(JOB_COMPLETION_INDEX)/16 --out /results/$(JOB_COMPLETION_INDEX)
+//!
+//!   # GNU parallel, 8 at a time (add --sshlogin for more hosts):
+//!   seq 0 15 | parallel -j 8 corridor campaign --runs 2000 --seed 7 --shard {}/16 --out shards/{}
+//!   corridor campaign merge shards/* --out campaign
+//!   ```
 //!
 //! # Exit status
 //!
@@ -48,6 +82,7 @@
 #![forbid(unsafe_code)]
 
 mod bench_cmd;
+mod campaign_cmd;
 mod compare_cmd;
 mod reproduce_cmd;
 mod run_cmd;
@@ -169,6 +204,17 @@ enum Command {
         #[arg(long, value_name = "FILE.json")]
         out: Option<PathBuf>,
     },
+    /// Robustness campaign: random feasible scenarios, counted outcomes; shards, jobs, merge, replay.
+    ///
+    /// Runs N random scenarios, each generated feasible by construction from (seed, run index)
+    /// alone: straight or curved roads (curvature bounded so the lateral acceleration at the
+    /// desired speed is at most 2 m/s²), corridor widths 3–8 m, desired speeds 2–20 m/s,
+    /// keep-out circles with a free band, lead cars, stop signs; the plant's l_f, l_r off by up
+    /// to ±30 %; measurement noise on the planner's state. Writes campaign.json and
+    /// campaign.md into DIR: statuses, fallbacks, corridor violations > 1 cm, collisions,
+    /// overshoots, steps over dt, panics, worst cases with their replay commands.
+    /// Exits with 1 if a run panicked.
+    Campaign(CampaignArgs),
     /// Compare ipopt, sqp and sqp-rti on every paper scenario; write compare.json, compare.md, plots.
     ///
     /// Each paper scenario (default formulation, a = 1) is driven in closed loop by each backend:
@@ -186,6 +232,65 @@ enum Command {
               allow_negative_numbers = true)]
         max_duration: Option<f64>,
     },
+}
+
+/// The options of `corridor campaign`.
+#[derive(Debug, clap::Args)]
+#[command(args_conflicts_with_subcommands = true)]
+struct CampaignArgs {
+    #[command(subcommand)]
+    merge: Option<CampaignCommand>,
+    /// Number of runs (indices 0..N).
+    #[arg(long, value_name = "N", default_value_t = 100)]
+    runs: u64,
+    /// Campaign seed: run i is generated from (seed, i) alone.
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    seed: u64,
+    /// Solver backend.
+    #[arg(long, value_name = "NAME", default_value = "ipopt", value_parser = parse_backend)]
+    backend: String,
+    /// Output directory for campaign.json and campaign.md (created if needed).
+    #[arg(long, value_name = "DIR", default_value = "campaign")]
+    out: PathBuf,
+    /// Run only shard K of N: the runs i with i % N == K (K counts from 0).
+    #[arg(long, value_name = "K/N", conflicts_with = "jobs")]
+    shard: Option<String>,
+    /// Run J shards as separate processes (Ipopt solves are serialized within a process)
+    /// into DIR/shards/, then merge them into DIR.
+    #[arg(long, value_name = "J", value_parser = parse_jobs)]
+    jobs: Option<usize>,
+    /// Cap every run's simulated time, in seconds (generated: 8–15 s).
+    #[arg(long, value_name = "SECONDS", value_parser = parse_duration,
+          allow_negative_numbers = true)]
+    max_duration: Option<f64>,
+    /// Re-run one case (SEED:INDEX, as listed under the worst cases) and write its CSV,
+    /// summary, case, scenario file and path figure into DIR.
+    #[arg(long, value_name = "SEED:INDEX", conflicts_with_all = ["shard", "jobs"])]
+    replay: Option<String>,
+}
+
+#[derive(Debug, Subcommand)]
+enum CampaignCommand {
+    /// Combine shard directories (each with a campaign.json) into the whole campaign.
+    ///
+    /// Refuses shards of different campaigns (seed, runs, backend, duration cap, generator
+    /// version), a run in two shards, and missing runs.
+    Merge {
+        /// Shard directories.
+        #[arg(value_name = "DIR", required = true, num_args = 1..)]
+        dirs: Vec<PathBuf>,
+        /// Output directory for the merged campaign.json and campaign.md.
+        #[arg(long, value_name = "DIR", default_value = "campaign")]
+        out: PathBuf,
+    },
+}
+
+fn parse_jobs(text: &str) -> Result<usize, String> {
+    match text.trim().parse::<usize>() {
+        Ok(j) if (1..=256).contains(&j) => Ok(j),
+        Ok(j) => Err(format!("must be in 1..=256, got {j}")),
+        Err(_) => Err(format!("`{text}` is not a whole number")),
+    }
 }
 
 /// The planner formulation, as a command-line value.
@@ -348,6 +453,19 @@ pub fn run(cli: Cli) -> ExitCode {
             out,
         } => bench_cmd::run(&backend, formulation.into(), repeats, quick, out.as_deref()),
         Command::Compare { out, max_duration } => compare_cmd::run(&out, max_duration),
+        Command::Campaign(args) => match &args.merge {
+            Some(CampaignCommand::Merge { dirs, out }) => campaign_cmd::merge_dirs(dirs, out),
+            None => campaign_cmd::run(&campaign_cmd::CampaignOptions {
+                runs: args.runs,
+                seed: args.seed,
+                backend: &args.backend,
+                out: &args.out,
+                shard: args.shard.as_deref(),
+                jobs: args.jobs,
+                max_duration: args.max_duration,
+                replay: args.replay.as_deref(),
+            }),
+        },
     };
     match result {
         Ok(code) => code,

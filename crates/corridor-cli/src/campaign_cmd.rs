@@ -1,0 +1,284 @@
+//! `corridor campaign`: run, shard, spread over local processes, merge, replay.
+
+use crate::{emit, progress_bar, CliError};
+use corridor_sim::campaign::{
+    merge, parse_replay, run_campaign, run_case, write_replay_chart, CampaignConfig, CampaignError,
+    CampaignReport, Outcome, Shard,
+};
+use corridor_sim::output::write_atomic;
+use corridor_sim::RunSummary;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode, Stdio};
+
+/// File name of a campaign's (or a shard's) results in its directory.
+const REPORT_JSON: &str = "campaign.json";
+/// File name of its Markdown summary.
+const REPORT_MD: &str = "campaign.md";
+
+fn input(e: CampaignError) -> CliError {
+    CliError::Input(e.to_string())
+}
+
+fn create_out(out: &Path) -> Result<(), CliError> {
+    std::fs::create_dir_all(out)
+        .map_err(|e| CliError::Input(format!("cannot create --out {}: {e}", out.display())))
+}
+
+fn write_report(report: &CampaignReport, out: &Path) -> Result<(), CliError> {
+    let json = report.to_json().map_err(CliError::Failed)?;
+    write_atomic(&out.join(REPORT_JSON), json.as_bytes())
+        .map_err(|e| CliError::Failed(e.to_string()))?;
+    write_atomic(&out.join(REPORT_MD), report.to_markdown().as_bytes())
+        .map_err(|e| CliError::Failed(e.to_string()))
+}
+
+/// Exit status of a finished campaign: 1 if any run panicked (the count must be 0).
+fn finish(report: &CampaignReport, out: &Path) -> Result<ExitCode, CliError> {
+    let mut text = report.to_markdown();
+    let _ = writeln!(
+        text,
+        "\nwrote {} and {}",
+        out.join(REPORT_JSON).display(),
+        out.join(REPORT_MD).display()
+    );
+    emit(&text)?;
+    if report.totals.panics > 0 {
+        return Err(CliError::Failed(format!(
+            "{} run(s) panicked (see {})",
+            report.totals.panics,
+            out.join(REPORT_MD).display()
+        )));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The options of `corridor campaign` (without `merge`).
+pub(crate) struct CampaignOptions<'a> {
+    pub runs: u64,
+    pub seed: u64,
+    pub backend: &'a str,
+    pub out: &'a Path,
+    pub shard: Option<&'a str>,
+    pub jobs: Option<usize>,
+    pub max_duration: Option<f64>,
+    pub replay: Option<&'a str>,
+}
+
+pub(crate) fn run(o: &CampaignOptions<'_>) -> Result<ExitCode, CliError> {
+    let mut config = CampaignConfig::new(o.seed, o.runs, o.backend);
+    if let Some(cap) = o.max_duration {
+        config = config.with_max_duration(cap);
+    }
+    if let Some(reference) = o.replay {
+        return replay(reference, &config, o.out);
+    }
+    if o.runs == 0 {
+        return Err(CliError::Input("--runs must be at least 1".into()));
+    }
+    let shard = o.shard.map(Shard::parse).transpose().map_err(input)?;
+    create_out(o.out)?;
+    match o.jobs {
+        Some(jobs) if jobs > 1 => run_jobs(&config, jobs, o.out),
+        _ => {
+            let total = match shard {
+                Some(sh) => sh.indices(config.runs).count(),
+                None => config.runs as usize,
+            };
+            let bar = progress_bar(total);
+            bar.set_message(format!("campaign seed {}, {}", config.seed, config.backend));
+            let report = run_campaign(&config, shard, &mut |done, _| {
+                bar.set_position(done as u64);
+            });
+            bar.finish_and_clear();
+            let report = report.map_err(input)?;
+            write_report(&report, o.out)?;
+            finish(&report, o.out)
+        }
+    }
+}
+
+/// Runs `jobs` shards as child processes of this executable, then merges them into `out`.
+fn run_jobs(config: &CampaignConfig, jobs: usize, out: &Path) -> Result<ExitCode, CliError> {
+    let exe = std::env::current_exe()
+        .map_err(|e| CliError::Failed(format!("cannot find this executable: {e}")))?;
+    let jobs = jobs.min(config.runs as usize).max(1);
+    let shard_dir = |k: usize| out.join("shards").join(format!("shard-{k}-of-{jobs}"));
+    let mut children = Vec::with_capacity(jobs);
+    for k in 0..jobs {
+        let dir = shard_dir(k);
+        // No stale report from an earlier campaign may stand in for this shard's.
+        match std::fs::remove_file(dir.join(REPORT_JSON)) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(CliError::Failed(format!(
+                    "cannot clear {}: {e}",
+                    dir.display()
+                )))
+            }
+            _ => {}
+        }
+        let mut cmd = Command::new(&exe);
+        cmd.arg("campaign")
+            .arg("--runs")
+            .arg(config.runs.to_string())
+            .arg("--seed")
+            .arg(config.seed.to_string())
+            .arg("--backend")
+            .arg(&config.backend)
+            .arg("--shard")
+            .arg(format!("{k}/{jobs}"))
+            .arg("--out")
+            .arg(&dir);
+        if let Some(cap) = config.max_duration_s {
+            cmd.arg("--max-duration").arg(cap.to_string());
+        }
+        cmd.stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped());
+        let child = cmd
+            .spawn()
+            .map_err(|e| CliError::Failed(format!("cannot start shard {k}/{jobs}: {e}")))?;
+        children.push((k, child));
+    }
+    let mut failures = Vec::new();
+    for (k, child) in children {
+        match child.wait_with_output() {
+            Ok(output) if output.status.success() => {}
+            Ok(output) => failures.push(format!(
+                "shard {k}/{jobs} exited with {}: {}",
+                output.status,
+                String::from_utf8_lossy(&output.stderr).trim()
+            )),
+            Err(e) => failures.push(format!("shard {k}/{jobs}: {e}")),
+        }
+    }
+    let dirs: Vec<PathBuf> = (0..jobs).map(shard_dir).collect();
+    // A shard whose runs panicked exits with 1 but has written its report: merge so the
+    // panics are counted. A shard without a report is a failure of the whole campaign.
+    let reports = match read_reports(&dirs) {
+        Ok(r) => r,
+        Err(_) if !failures.is_empty() => return Err(CliError::Failed(failures.join("\n"))),
+        Err(e) => return Err(e),
+    };
+    let report = merge(reports).map_err(|e| CliError::Failed(e.to_string()))?;
+    write_report(&report, out)?;
+    finish(&report, out)
+}
+
+fn read_reports(dirs: &[PathBuf]) -> Result<Vec<CampaignReport>, CliError> {
+    dirs.iter()
+        .map(|dir| {
+            let path = dir.join(REPORT_JSON);
+            let text = std::fs::read_to_string(&path)
+                .map_err(|e| CliError::Input(format!("cannot read {}: {e}", path.display())))?;
+            CampaignReport::from_json(&text)
+                .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))
+        })
+        .collect()
+}
+
+/// `corridor campaign merge DIR... [--out DIR]`.
+pub(crate) fn merge_dirs(dirs: &[PathBuf], out: &Path) -> Result<ExitCode, CliError> {
+    let reports = read_reports(dirs)?;
+    let report = merge(reports).map_err(input)?;
+    create_out(out)?;
+    write_report(&report, out)?;
+    finish(&report, out)
+}
+
+/// `corridor campaign --replay SEED:INDEX`: re-runs one case and writes its CSV, summary,
+/// case, scenario and path figure into `out`.
+fn replay(reference: &str, config: &CampaignConfig, out: &Path) -> Result<ExitCode, CliError> {
+    let (seed, index) = parse_replay(reference).map_err(input)?;
+    let config = CampaignConfig {
+        seed,
+        ..config.clone()
+    };
+    let case = config.case(index);
+    let world = case
+        .scenario
+        .world()
+        .map_err(|e| CliError::Failed(format!("generated scenario {seed}:{index}: {e}")))?;
+    create_out(out)?;
+    let (record, result) = run_case(&case, &config.backend);
+    let stem = format!("replay_{seed}_{index}");
+    let mut written = Vec::new();
+    let mut put = |name: String, contents: String| -> Result<(), CliError> {
+        let path = out.join(name);
+        write_atomic(&path, contents.as_bytes()).map_err(|e| CliError::Failed(e.to_string()))?;
+        written.push(path.display().to_string());
+        Ok(())
+    };
+    let case_json = serde_json::to_string_pretty(&case)
+        .map_err(|e| CliError::Failed(format!("cannot encode the case: {e}")))?;
+    put(format!("{stem}.case.json"), case_json)?;
+    let result_json = serde_json::to_string_pretty(&result)
+        .map_err(|e| CliError::Failed(format!("cannot encode the result: {e}")))?;
+    put(format!("{stem}.result.json"), result_json)?;
+    if let Ok(toml) = toml_of(&case) {
+        put(format!("{stem}.toml"), toml)?;
+    }
+    if let Some(record) = &record {
+        put(format!("{stem}.csv"), record.to_csv())?;
+        let summary = serde_json::to_string_pretty(&RunSummary::from(record))
+            .map_err(|e| CliError::Failed(format!("cannot encode the summary: {e}")))?;
+        put(format!("{stem}.summary.json"), summary)?;
+        let base = out.join(format!("{stem}_path"));
+        match write_replay_chart(&case, &world, record, &base) {
+            Ok(()) => written.push(format!("{}.{{png,svg}}", base.display())),
+            Err(e) => eprintln!("warning: no figure: {e}"),
+        }
+    }
+    let mut text = String::new();
+    let _ = writeln!(
+        text,
+        "campaign run {seed}:{index} ({:?}), backend {}, {} steps: {}",
+        case.event,
+        config.backend,
+        result.steps,
+        result.verdict()
+    );
+    let _ = writeln!(
+        text,
+        "  v_des {:.2} m/s, width {:.2} m, radius {}, plant l_f x{:.3}, l_r x{:.3}",
+        result.desired_speed_mps,
+        result.width_m,
+        result
+            .radius_m
+            .map_or_else(|| "straight".to_string(), |r| format!("{r:.1} m")),
+        result.l_f_ratio,
+        result.l_r_ratio
+    );
+    let _ = writeln!(
+        text,
+        "  max corridor violation {:.4} m, keep-out intrusion {:.4} m, gap shortfall {:.4} m, stop overshoot {:.4} m, fallbacks {}",
+        result.max_corridor_violation_m,
+        result.max_keep_out_intrusion_m,
+        result.max_gap_shortfall_m,
+        result.stop_overshoot_m,
+        result.fallbacks
+    );
+    let statuses: Vec<String> = result
+        .status_counts
+        .iter()
+        .map(|(k, v)| format!("{k} {v}"))
+        .collect();
+    let _ = writeln!(text, "  statuses: {}", statuses.join(", "));
+    let _ = writeln!(text, "wrote {}", written.join(", "));
+    emit(&text)?;
+    match result.outcome {
+        Outcome::Panic { message } => Err(CliError::Failed(format!("the run panicked: {message}"))),
+        _ => Ok(ExitCode::SUCCESS),
+    }
+}
+
+/// The case's scenario as a scenario file (for `corridor run`; without the plant mismatch
+/// and the noise, which only the campaign applies).
+fn toml_of(case: &corridor_sim::campaign::CampaignCase) -> Result<String, String> {
+    let body = toml::to_string(&case.scenario).map_err(|e| e.to_string())?;
+    Ok(format!(
+        "# Campaign run {}:{} as a scenario file. `corridor run` drives it without the\n\
+         # campaign's plant mismatch (l_f {:.4} m, l_r {:.4} m) and measurement noise.\n{body}",
+        case.seed, case.index, case.plant_l_f_m, case.plant_l_r_m
+    ))
+}
