@@ -82,6 +82,7 @@ use crate::scenario::{
 };
 use corridor_api::State;
 use corridor_models::{KinematicBicycle, Limits, Plant};
+use corridor_nlp::NlpSolver;
 use corridor_planner::{backend_from_name, PlannerSettings, TrajectoryPlanner};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
@@ -957,12 +958,26 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 /// (when the run completed) and the result; a planner error or a panic is an [`Outcome`],
 /// never an `Err` or an unwind.
 pub fn run_case(case: &CampaignCase, backend: &str) -> (Option<RunRecord>, RunResult) {
+    run_case_with(case, &|| {
+        backend_from_name(backend).map_err(|e| e.to_string())
+    })
+}
+
+/// A backend for one run, or why there is none.
+pub type SolverFactory<'a> = &'a dyn Fn() -> Result<Box<dyn NlpSolver + Send>, String>;
+
+/// As [`run_case`], with the solver made by `solver` (a panic in it counts as the run's
+/// panic, like any other inside the run).
+pub fn run_case_with(
+    case: &CampaignCase,
+    solver: SolverFactory<'_>,
+) -> (Option<RunRecord>, RunResult) {
     let started = Instant::now();
     let mut result = RunResult::blank(case);
     let attempt = catch_unwind(AssertUnwindSafe(
         || -> Result<(World, RunRecord), String> {
             let world = case.scenario.world().map_err(|e| e.to_string())?;
-            let solver = backend_from_name(backend).map_err(|e| e.to_string())?;
+            let solver = solver()?;
             let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
                 KinematicBicycle::paper(),
                 PlannerSettings::default(),
@@ -1583,6 +1598,30 @@ mod tests {
             .unwrap_err()
             .what
             .contains("l_r"));
+    }
+
+    #[test]
+    fn a_panic_or_an_error_in_a_run_is_counted_not_fatal() {
+        let case = generate(3, 0);
+        let (record, result) = run_case_with(&case, &|| panic!("solver factory exploded"));
+        assert!(record.is_none());
+        assert_eq!(
+            result.outcome,
+            Outcome::Panic {
+                message: "solver factory exploded".into()
+            }
+        );
+        let (_, refused) = run_case_with(&case, &|| Err("no such backend".into()));
+        assert!(
+            matches!(refused.outcome, Outcome::Error { ref message } if message == "no such backend")
+        );
+        let mut refused = refused;
+        refused.index = 1;
+        let report =
+            CampaignReport::new(CampaignConfig::new(3, 2, "x"), None, vec![result, refused]);
+        assert_eq!((report.totals.panics, report.totals.errors), (1, 1));
+        assert_eq!(report.worst[0].class, 6);
+        assert!(report.worst[0].verdict.contains("exploded"));
     }
 
     #[test]
