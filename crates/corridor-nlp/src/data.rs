@@ -94,6 +94,53 @@ pub enum SpeedTerm {
     Directional,
 }
 
+/// How the corridor rows enter the NLP.
+///
+/// - [`CorridorConstraint::Hard`]: `a_x x_k + a_y y_k - b <= 0`, the paper's section V.
+/// - [`CorridorConstraint::Soft`]: an exact (L1) penalty. One slack `s_k >= 0` (m) per step
+///   `k = 1..=N`, shared by the step's two boundary rows, which become
+///   `a_x x_k + a_y y_k - b - s_k <= 0`, and the objective gains `penalty * sum_k s_k`.
+///   Because the penalty is linear it is *exact*: when the hard problem is feasible and
+///   `penalty` exceeds the largest corridor multiplier of its solution, that solution (with
+///   `s = 0`) is a solution of the soft problem too. When the hard problem is infeasible
+///   (the car starts outside the corridor, or cannot stay inside), the soft one still has a
+///   solution, which leaves the corridor by as little, summed over the horizon, as the other
+///   terms allow. Only the corridor is softened: user constraints (keep-out circles, stop
+///   lines, gaps) stay hard.
+///
+/// One slack per step rather than per half-plane: at most one side of a step can be
+/// violated (the widths are positive, so the two half-planes overlap), so a second slack
+/// would always be zero at a solution; one per step keeps `n` smaller, and `s_k` is directly
+/// the step's distance outside the corridor along the boundary normal, m.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum CorridorConstraint {
+    /// Hard corridor rows (the paper's formulation).
+    #[default]
+    Hard,
+    /// Soft corridor rows with an exact L1 penalty.
+    Soft {
+        /// Objective cost per metre of slack per step, `rho` (units of `J` per m); must be
+        /// finite and positive.
+        penalty: f64,
+    },
+}
+
+impl CorridorConstraint {
+    /// Whether the corridor is soft (has slacks).
+    pub fn is_soft(&self) -> bool {
+        matches!(self, CorridorConstraint::Soft { .. })
+    }
+
+    /// The penalty `rho` (0 for a hard corridor).
+    pub fn penalty(&self) -> f64 {
+        match *self {
+            CorridorConstraint::Hard => 0.0,
+            CorridorConstraint::Soft { penalty } => penalty,
+        }
+    }
+}
+
 /// What the planner knows about horizon step `k` (1-based).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StepData {
@@ -140,6 +187,9 @@ pub struct ProblemData {
     /// rollout of the model from `z_init` with zero control.
     #[serde(default)]
     pub initial_guess: Option<Vec<f64>>,
+    /// Hard or soft corridor rows (hard when absent).
+    #[serde(default)]
+    pub corridor: CorridorConstraint,
 }
 
 /// Default horizon (the paper): 30 steps.
@@ -185,6 +235,7 @@ impl ProblemData {
             weights: CostWeights::paper(comfort),
             speed_term: SpeedTerm::Paper,
             initial_guess: None,
+            corridor: CorridorConstraint::Hard,
         }
     }
 
@@ -232,6 +283,11 @@ impl ProblemData {
             }
         }
         self.weights.validate()?;
+        if let CorridorConstraint::Soft { penalty } = self.corridor {
+            if !(penalty.is_finite() && penalty > 0.0) {
+                return Err(DataError::InvalidCorridorPenalty { penalty });
+            }
+        }
         if let Some(w) = &self.initial_guess {
             validate_guess(w, n_variables)?;
         }
@@ -293,6 +349,12 @@ pub enum DataError {
         k: usize,
         /// The offending value, rad.
         value: f64,
+    },
+    /// The soft corridor's penalty is not finite and positive.
+    #[error("soft-corridor penalty {penalty} is not finite and positive")]
+    InvalidCorridorPenalty {
+        /// The offending value.
+        penalty: f64,
     },
     /// The initial guess has the wrong length.
     #[error("initial guess has {found} entries, the problem has {expected} variables")]

@@ -4,11 +4,16 @@ use std::ops::Range;
 
 /// The multiple-shooting layout of the decision vector and of the constraints.
 ///
-/// Decision vector (`n = N (nx + nu) + nx`):
+/// Decision vector (`n = N (nx + nu) + nx`, plus `N` with corridor slacks):
 ///
 /// ```text
-/// w = [z_0, u_0, z_1, u_1, ..., z_{N-1}, u_{N-1}, z_N]
+/// w = [z_0, u_0, z_1, u_1, ..., z_{N-1}, u_{N-1}, z_N]            (hard corridor)
+/// w = [z_0, u_0, ..., z_N, s_1, ..., s_N]                           (soft corridor)
 /// ```
+///
+/// With a soft corridor ([`Layout::with_corridor_slacks`]) one slack `s_k >= 0` (m) per
+/// step `k = 1..=N` follows the shooting variables, at the END of `w` (so the stage indices
+/// are the same either way); both corridor rows of step `k` share it.
 ///
 /// `z_0` is a variable pinned by the equality rows `z_0 - z_init = 0`, so the variable
 /// bounds never depend on the per-step data. Constraint rows, in order:
@@ -16,7 +21,7 @@ use std::ops::Range;
 /// 1. initial state, `nx` rows: `z_0 - z_init = 0`;
 /// 2. dynamics, `nx` rows per `k = 0..N-1`: `z_{k+1} - F(z_k, u_k) = 0`;
 /// 3. corridor, 2 rows per `k = 1..=N` (left, then right boundary):
-///    `a_x x_k + a_y y_k - b <= 0`;
+///    `a_x x_k + a_y y_k - b <= 0` (hard), `a_x x_k + a_y y_k - b - s_k <= 0` (soft);
 /// 4. user constraints `g(z_k) <= 0`, for `k = 1..=N` in order, as many per step as given.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Layout {
@@ -25,6 +30,8 @@ pub struct Layout {
     nu: usize,
     /// `user_start[k - 1]` = first user row of step `k`; one more entry at the end.
     user_start: Vec<usize>,
+    /// One corridor slack per step at the end of `w`.
+    slacks: bool,
 }
 
 /// What a constraint row is (see [`Layout`]).
@@ -77,7 +84,42 @@ impl Layout {
             nx,
             nu,
             user_start,
+            slacks: false,
         }
+    }
+
+    /// The same layout with (`true`) or without (`false`) one corridor slack `s_k` per step
+    /// `k = 1..=N` appended to the decision vector (see [`Layout`]).
+    pub fn with_corridor_slacks(mut self, slacks: bool) -> Self {
+        self.slacks = slacks;
+        self
+    }
+
+    /// Whether the corridor rows have slacks (a soft corridor).
+    pub fn has_corridor_slacks(&self) -> bool {
+        self.slacks
+    }
+
+    /// Index in `w` of the corridor slack `s_k`, `k = 1..=N`; `None` for a hard corridor or
+    /// any other `k`.
+    pub fn slack_index(&self, k: usize) -> Option<usize> {
+        (self.slacks && (1..=self.horizon).contains(&k))
+            .then(|| self.num_shooting_variables() + k - 1)
+    }
+
+    /// The indices of all corridor slacks in `w` (empty for a hard corridor).
+    pub fn slack_range(&self) -> Range<usize> {
+        let s = self.num_shooting_variables();
+        if self.slacks {
+            s..s + self.horizon
+        } else {
+            s..s
+        }
+    }
+
+    /// Number of shooting variables `N (nx + nu) + nx` (states and controls, no slacks).
+    pub fn num_shooting_variables(&self) -> usize {
+        self.horizon * (self.nx + self.nu) + self.nx
     }
 
     /// Horizon `N`.
@@ -92,9 +134,9 @@ impl Layout {
     pub fn nu(&self) -> usize {
         self.nu
     }
-    /// Number of variables `n = N (nx + nu) + nx`.
+    /// Number of variables `n = N (nx + nu) + nx`, plus `N` slacks for a soft corridor.
     pub fn num_variables(&self) -> usize {
-        self.horizon * (self.nx + self.nu) + self.nx
+        self.num_shooting_variables() + if self.slacks { self.horizon } else { 0 }
     }
     /// Number of constraint rows `m`.
     pub fn num_constraints(&self) -> usize {
@@ -195,7 +237,8 @@ impl Layout {
     }
 
     /// Writes into `out` the guess `prev` shifted by one step, the usual MPC warm start:
-    /// `z_k <- z_{k+1}`, `u_k <- u_{k+1}`, the last control and state repeated. `prev` and
+    /// `z_k <- z_{k+1}`, `u_k <- u_{k+1}`, the last control and state repeated; corridor slacks
+    /// likewise, `s_k <- s_{k+1}`, `s_N` repeated. `prev` and
     /// `out` must both have [`Layout::num_variables`] entries (otherwise nothing is written
     /// and `false` is returned).
     pub fn shift_guess(&self, prev: &[f64], out: &mut [f64]) -> bool {
@@ -204,8 +247,15 @@ impl Layout {
             return false;
         }
         let stride = self.nx + self.nu;
-        let tail = n - stride;
-        out[..tail].copy_from_slice(&prev[stride..]);
+        let shooting = self.num_shooting_variables();
+        let tail = shooting - stride;
+        out[..tail].copy_from_slice(&prev[stride..shooting]);
+        let slacks = self.slack_range();
+        if !slacks.is_empty() {
+            let (s, e) = (slacks.start, slacks.end);
+            out[s..e - 1].copy_from_slice(&prev[s + 1..e]);
+            out[e - 1] = prev[e - 1];
+        }
         if self.horizon >= 1 {
             // u_{N-1} <- u_{N-1} (repeated), z_N <- z_N (repeated).
             let u_last = self.control_range(self.horizon - 1);

@@ -67,7 +67,10 @@ pub use problem::{EvalError, Nlp};
 pub use solver::{Multipliers, NlpSolver, Solution, SolveStatus, SolverError};
 pub use sparsity::{SparsityError, SparsityPattern};
 
-pub use data::{CostWeights, DataError, ProblemData, SpeedTerm, StepData, PAPER_DT, PAPER_HORIZON};
+pub use data::{
+    CorridorConstraint, CostWeights, DataError, ProblemData, SpeedTerm, StepData, PAPER_DT,
+    PAPER_HORIZON,
+};
 pub use layout::{Layout, RowKind};
 pub use transcription::{
     CostTerms, KinematicTranscription, MpcTranscription, Rebuilt, Violation, ViolationAt,

@@ -2,7 +2,9 @@
 //! derivatives by automatic differentiation.
 
 use crate::ad::{Dual, Dual2, Trace};
-use crate::data::{validate_guess, CostWeights, DataError, ProblemData, SpeedTerm};
+use crate::data::{
+    validate_guess, CorridorConstraint, CostWeights, DataError, ProblemData, SpeedTerm,
+};
 use crate::layout::{Layout, RowKind};
 use crate::program;
 use crate::{EvalError, Nlp, SparsityPattern};
@@ -175,6 +177,8 @@ pub struct MpcTranscription<M: VehicleModel, const NS: usize = 6> {
     previous: Option<[f64; NU]>,
     weights: CostWeights,
     speed_term: SpeedTerm,
+    /// Soft-corridor penalty `rho` per metre of slack (0: hard corridor, no slacks).
+    penalty: f64,
     steps: Vec<StepNumbers>,
     user: UserSet<NS>,
     user_spare: UserSet<NS>,
@@ -303,7 +307,8 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         let () = Self::DIMENSIONS_MATCH;
         let horizon = data.horizon();
         let counts: Vec<usize> = data.steps.iter().map(|s| s.constraints.len()).collect();
-        let layout = Layout::new(horizon, M::NX, NU, &counts);
+        let layout =
+            Layout::new(horizon, M::NX, NU, &counts).with_corridor_slacks(data.corridor.is_soft());
         data.validate_numbers(model.limits(), layout.num_variables())?;
         let mut guess = vec![0.0; layout.num_variables()];
         fill_guess(&model, &layout, data, &mut guess);
@@ -321,6 +326,7 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
             previous: None,
             weights: data.weights,
             speed_term: data.speed_term,
+            penalty: data.corridor.penalty(),
             steps: Vec::with_capacity(horizon),
             user,
             user_spare: UserSet::default(),
@@ -348,7 +354,9 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
     /// # Errors
     /// As [`MpcTranscription::new`].
     pub fn update(&mut self, data: &ProblemData) -> Result<Rebuilt, DataError> {
-        if data.horizon() != self.layout.horizon() {
+        if data.horizon() != self.layout.horizon()
+            || data.corridor.is_soft() != self.layout.has_corridor_slacks()
+        {
             *self = Self::new(self.model.clone(), data)?;
             return Ok(Rebuilt::Everything);
         }
@@ -368,7 +376,10 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
             None
         } else {
             let counts: Vec<usize> = data.steps.iter().map(|s| s.constraints.len()).collect();
-            Some(Layout::new(data.horizon(), M::NX, NU, &counts))
+            Some(
+                Layout::new(data.horizon(), M::NX, NU, &counts)
+                    .with_corridor_slacks(self.layout.has_corridor_slacks()),
+            )
         };
         let compiled = compile_user(
             &self.model,
@@ -388,6 +399,7 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         self.dt = data.dt;
         self.weights = data.weights;
         self.speed_term = data.speed_term;
+        self.penalty = data.corridor.penalty();
         self.refill_numbers(data);
         self.reserve_stacks();
         if same {
@@ -452,7 +464,9 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
     }
 
     /// Sets the starting point (e.g. the previous solution shifted by one step, see
-    /// [`Layout::shift_guess`]).
+    /// [`Layout::shift_guess`]). With a soft corridor each slack is raised, where needed, to
+    /// the guessed position's distance outside the corridor (so the guess satisfies the
+    /// softened rows); slacks are never lowered.
     ///
     /// # Errors
     /// [`DataError::GuessLength`] or [`DataError::NonFiniteGuess`]; the guess is then
@@ -460,7 +474,72 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
     pub fn set_initial_guess(&mut self, w: &[f64]) -> Result<(), DataError> {
         validate_guess(w, self.layout.num_variables())?;
         self.guess.copy_from_slice(w);
+        let mut guess = std::mem::take(&mut self.guess);
+        self.lift_slacks(&mut guess, false);
+        self.guess = guess;
         Ok(())
+    }
+
+    /// The corridor excess of step `k = 1..=N` at `w`: how far `(x_k, y_k)` lies outside the
+    /// step's corridor, `max(0, a_x x_k + a_y y_k - b)` over both boundaries, m.
+    fn step_excess(&self, w: &[f64], k: usize) -> f64 {
+        let p = self.api_f64(w, k);
+        let st = &self.steps[k - 1];
+        corridor_row(&p, &st.planes[0])
+            .max(corridor_row(&p, &st.planes[1]))
+            .max(0.0)
+    }
+
+    /// Soft corridor: sets each slack `s_k` to the corridor excess of `(x_k, y_k)` (`exact`),
+    /// or raises it to at least that (`!exact`). Nothing happens for a hard corridor or a
+    /// point of the wrong length.
+    fn lift_slacks(&self, w: &mut [f64], exact: bool) {
+        if w.len() != self.layout.num_variables() {
+            return;
+        }
+        for k in 1..=self.layout.horizon() {
+            if let Some(i) = self.layout.slack_index(k) {
+                let e = self.step_excess(w, k);
+                w[i] = if exact { e } else { w[i].max(e) };
+            }
+        }
+    }
+
+    /// Soft corridor: sets every slack of `w` to the smallest value the corridor rows allow,
+    /// the step's corridor excess (m), e.g. after rolling out controls through the model.
+    /// Nothing happens for a hard corridor or a point of the wrong length.
+    pub fn fit_slacks(&self, w: &mut [f64]) {
+        self.lift_slacks(w, true);
+    }
+
+    /// Whether the corridor is soft, and its penalty.
+    pub fn corridor(&self) -> CorridorConstraint {
+        if self.layout.has_corridor_slacks() {
+            CorridorConstraint::Soft {
+                penalty: self.penalty,
+            }
+        } else {
+            CorridorConstraint::Hard
+        }
+    }
+
+    /// The largest distance outside the corridor of the positions `(x_k, y_k)`,
+    /// `k = 1..=N`, of `w`, m, with the step where it occurs (`None` when every position is
+    /// inside). With a soft corridor this is what the slacks allowed; with a hard one it is
+    /// the corridor part of [`MpcTranscription::max_violation`].
+    ///
+    /// # Errors
+    /// [`EvalError`] if `w` has the wrong length.
+    pub fn corridor_excess(&self, w: &[f64]) -> Result<(f64, Option<usize>), EvalError> {
+        self.check_len("corridor excess", w)?;
+        let mut out = (0.0, None);
+        for k in 1..=self.layout.horizon() {
+            let e = self.step_excess(w, k);
+            if e > out.0 || e.is_nan() {
+                out = (e, Some(k));
+            }
+        }
+        Ok(out)
     }
 
     /// The model state `z_k` of a point `w` mapped to the API state.
@@ -494,7 +573,8 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         Ok(())
     }
 
-    /// The unweighted value of each of the five cost terms at `w`.
+    /// The unweighted value of each of the five cost terms at `w` (the soft-corridor
+    /// penalty, when present, is not one of them; see [`MpcTranscription::corridor_excess`]).
     ///
     /// # Errors
     /// [`EvalError`] if `w` has the wrong length.
@@ -639,15 +719,29 @@ fn first_non_finite(values: &[f64]) -> Option<usize> {
 fn fill_guess<M: VehicleModel>(model: &M, layout: &Layout, data: &ProblemData, w: &mut [f64]) {
     if let Some(g) = &data.initial_guess {
         w.copy_from_slice(g);
-        return;
+    } else {
+        let mut z = model.model_state(&data.initial_state);
+        let zero = [0.0; NU];
+        for k in 0..=layout.horizon() {
+            w[layout.state_range(k)].copy_from_slice(z.as_ref());
+            if k < layout.horizon() {
+                w[layout.control_range(k)].copy_from_slice(&zero);
+                z = rk4_step(model, &z, &zero, data.dt);
+            }
+        }
+        w[layout.slack_range()].fill(0.0);
     }
-    let mut z = model.model_state(&data.initial_state);
-    let zero = [0.0; NU];
-    for k in 0..=layout.horizon() {
-        w[layout.state_range(k)].copy_from_slice(z.as_ref());
-        if k < layout.horizon() {
-            w[layout.control_range(k)].copy_from_slice(&zero);
-            z = rk4_step(model, &z, &zero, data.dt);
+    // Soft corridor: slacks at least the guessed positions' corridor excess (as
+    // `set_initial_guess` does), so the guess satisfies the softened rows.
+    for (i, step) in data.steps.iter().enumerate() {
+        if let Some(si) = layout.slack_index(i + 1) {
+            let s = layout.state_index(i + 1);
+            let p = model.api_array(&M::vector(|j| w[s + j]));
+            let [left, right] = step.corridor.boundaries();
+            let excess = corridor_row(&p, &left)
+                .max(corridor_row(&p, &right))
+                .max(0.0);
+            w[si] = w[si].max(excess);
         }
     }
 }
@@ -668,6 +762,8 @@ fn variable_bounds<M: VehicleModel>(model: &M, layout: &Layout) -> (Vec<f64>, Ve
         lo[r.clone()].copy_from_slice(&ul);
         up[r].copy_from_slice(&uu);
     }
+    // Corridor slacks: s_k >= 0, no upper bound.
+    lo[layout.slack_range()].fill(0.0);
     (lo, up)
 }
 
@@ -811,6 +907,10 @@ fn build_structure<M: VehicleModel, const NS: usize>(
             for jj in bits(structure.corridor_dep) {
                 rows.push(row);
                 cols.push(layout.state_index(k) + jj);
+            }
+            if let Some(slack) = layout.slack_index(k) {
+                rows.push(row);
+                cols.push(slack);
             }
         }
     }
@@ -978,6 +1078,7 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
         for k in 0..self.layout.horizon() {
             total += self.control_objective(self.prev_control(w, k), self.control(w, k));
         }
+        total += self.penalty * w[self.layout.slack_range()].iter().sum::<f64>();
         if !total.is_finite() {
             return Err(EvalError::new("objective", format!("J = {total}")));
         }
@@ -1019,6 +1120,8 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
                 }
             }
         }
+        let penalty = self.penalty;
+        grad[self.layout.slack_range()].fill(penalty);
         if let Some(i) = first_non_finite(grad) {
             return Err(EvalError::new(
                 "gradient",
@@ -1054,8 +1157,9 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
             let k = i + 1;
             let p = self.api_f64(w, k);
             let rows = self.layout.corridor_rows(k);
-            g[rows.start] = corridor_row(&p, &st.planes[0]);
-            g[rows.start + 1] = corridor_row(&p, &st.planes[1]);
+            let slack = self.layout.slack_index(k).map_or(0.0, |i| w[i]);
+            g[rows.start] = corridor_row(&p, &st.planes[0]) - slack;
+            g[rows.start + 1] = corridor_row(&p, &st.planes[1]) - slack;
             for c in self.user_programs(k) {
                 let ops = &self.user.ops[self.user.programs[c].clone()];
                 g[first_user + c] =
@@ -1109,10 +1213,16 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
                 }
             });
             let p = self.model.api_array(&z);
+            let soft = self.layout.has_corridor_slacks();
             for plane in &st.planes {
                 let r = corridor_row(&p, plane);
                 for j in bits(corridor_dep) {
                     values[at] = r.eps[j];
+                    at += 1;
+                }
+                if soft {
+                    // d(row)/d(s_k) = -1.
+                    values[at] = -1.0;
                     at += 1;
                 }
             }

@@ -27,6 +27,10 @@ mod planner;
 mod settings;
 
 pub use backend::{backend_from_name, backend_names, PLANNER_MAX_ITERATIONS};
-pub use plan::{Diagnostics, FallbackKind, FallbackReason, Plan, PlanError, PlanStatus, StartKind};
+pub use corridor_nlp::CorridorConstraint;
+pub use plan::{
+    Diagnostics, FallbackKind, FallbackReason, Plan, PlanError, PlanStatus, StartKind,
+    CORRIDOR_SOFTENED_FLAG_M,
+};
 pub use planner::TrajectoryPlanner;
-pub use settings::{DrivingMode, Formulation, PlannerSettings};
+pub use settings::{DrivingMode, Formulation, PlannerSettings, DEFAULT_CORRIDOR_PENALTY};

@@ -25,11 +25,28 @@ pub enum FallbackKind {
     Braking,
 }
 
+/// A solved plan whose soft corridor was left by more than this, m, is reported as
+/// [`PlanStatus::CorridorSoftened`] (1 cm).
+pub const CORRIDOR_SOFTENED_FLAG_M: f64 = 0.01;
+
 /// Whether a plan is a fresh optimum or a fallback.
 #[derive(Clone, Debug, PartialEq)]
 pub enum PlanStatus {
     /// The solver converged (to the requested or acceptable tolerance) and the plan is feasible.
     Optimal(SolveStatus),
+    /// The solver converged on the problem with a soft corridor (see
+    /// [`corridor_nlp::CorridorConstraint::Soft`]) and the plan satisfies every constraint of
+    /// it, but its positions leave the corridor by more than [`CORRIDOR_SOFTENED_FLAG_M`]:
+    /// the hard problem was infeasible (or the penalty too small) and this is the plan that
+    /// leaves it least, e.g. the way back from a start outside the corridor. Not a fallback.
+    CorridorSoftened {
+        /// The solver's status.
+        status: SolveStatus,
+        /// Largest distance of a planned position outside the corridor, m.
+        excess_m: f64,
+        /// The step `k` where it occurs.
+        k: usize,
+    },
     /// The solver did not deliver a usable plan; a safe one was applied instead.
     Fallback {
         /// What went wrong.
@@ -45,12 +62,24 @@ impl PlanStatus {
         matches!(self, PlanStatus::Fallback { .. })
     }
 
-    /// A short label (`solved`, `acceptable`, `fallback-previous:max-iterations`, …).
+    /// Whether the plan left its (soft) corridor by more than [`CORRIDOR_SOFTENED_FLAG_M`].
+    pub fn is_corridor_softened(&self) -> bool {
+        matches!(self, PlanStatus::CorridorSoftened { .. })
+    }
+
+    /// A short label (`solved`, `acceptable`, `solved:corridor-softened`,
+    /// `fallback-previous:max-iterations`, …).
     pub fn label(&self) -> String {
+        let solved = |s: &SolveStatus| match s {
+            SolveStatus::Solved => "solved".to_string(),
+            SolveStatus::Acceptable => "acceptable".to_string(),
+            s => format!("{s:?}").to_lowercase(),
+        };
         match self {
-            PlanStatus::Optimal(SolveStatus::Solved) => "solved".into(),
-            PlanStatus::Optimal(SolveStatus::Acceptable) => "acceptable".into(),
-            PlanStatus::Optimal(s) => format!("{s:?}").to_lowercase(),
+            PlanStatus::Optimal(s) => solved(s),
+            PlanStatus::CorridorSoftened { status, .. } => {
+                format!("{}:corridor-softened", solved(status))
+            }
             PlanStatus::Fallback { reason, kind } => {
                 let kind = match kind {
                     FallbackKind::PreviousPlan => "previous",
@@ -99,8 +128,17 @@ pub struct Diagnostics {
     pub cost: CostTerms,
     /// Objective value of the applied plan (NaN for a fallback).
     pub objective: f64,
-    /// Largest constraint violation of the applied plan's optimisation point.
+    /// Largest constraint violation of the applied plan's optimisation point (a softened
+    /// corridor is not a violation of the NLP; see `corridor_excess_m`).
     pub max_violation: f64,
+    /// Largest distance of a planned position `(x_k, y_k)`, `k = 1..=N`, outside the
+    /// step's corridor half-planes, m (0 when inside; for a fallback, its rollout against the
+    /// step's corridor samples; NaN when there were none).
+    pub corridor_excess_m: f64,
+    /// Largest |multiplier| of a corridor row in the applied solution, cost per metre (NaN for
+    /// a fallback). With a soft corridor the softened plan equals the hard one whenever the
+    /// penalty exceeds this (exact penalty); it measures how close the penalty is to binding.
+    pub corridor_multiplier_max: f64,
 }
 
 /// A trajectory: the states `z_1..z_N`, the controls `u_0..u_{N-1}`, and the control to apply now.

@@ -2,6 +2,7 @@
 
 use crate::plan::{
     Diagnostics, FallbackKind, FallbackReason, Plan, PlanError, PlanStatus, StartKind,
+    CORRIDOR_SOFTENED_FLAG_M,
 };
 use crate::settings::{Formulation, PlannerSettings};
 use corridor_api::{
@@ -134,6 +135,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             weights: settings.weights,
             speed_term: settings.formulation.speed_term(),
             initial_guess: None,
+            corridor: settings.effective_corridor(),
         };
         Ok(Self {
             model,
@@ -199,8 +201,11 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         let layout_nx = M::NX;
         let z0 = self.model.model_state(state);
 
-        // 1. The initial guess.
-        let n = (n_steps + 1) * layout_nx + n_steps * NU;
+        // 1. The initial guess (shooting variables, then the corridor slacks if soft).
+        let corridor_rows = self.settings.effective_corridor();
+        let n = Layout::new(n_steps, layout_nx, NU, &[])
+            .with_corridor_slacks(corridor_rows.is_soft())
+            .num_variables();
         self.guess.resize(n, 0.0);
         let warm = match (&self.previous, &self.transcription) {
             (Some(prev), Some(t)) if prev.w.len() == n => {
@@ -222,6 +227,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         };
         self.data.weights = self.settings.weights;
         self.data.speed_term = self.settings.formulation.speed_term();
+        self.data.corridor = corridor_rows;
         let mut s = 0.0;
         let mut last = (state.x, state.y);
         for k in 1..=n_steps {
@@ -373,6 +379,20 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                     .filter_map(|k| t.control_at(&sol.x, k))
                     .collect();
                 let control = controls[0];
+                let (excess, excess_k) = t.corridor_excess(&sol.x).unwrap_or((f64::NAN, None));
+                let corridor_multiplier_max = sol
+                    .multipliers
+                    .g
+                    .get(t.layout().all_corridor_rows())
+                    .map_or(f64::NAN, |l| l.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+                let status = match excess_k {
+                    Some(k) if excess > CORRIDOR_SOFTENED_FLAG_M => PlanStatus::CorridorSoftened {
+                        status: sol.status,
+                        excess_m: excess,
+                        k,
+                    },
+                    _ => PlanStatus::Optimal(sol.status),
+                };
                 self.previous = Some(Previous {
                     w: sol.x.clone(),
                     multipliers: sol.multipliers.clone(),
@@ -384,7 +404,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                     controls,
                     control,
                     diagnostics: Diagnostics {
-                        status: PlanStatus::Optimal(sol.status),
+                        status,
                         iterations,
                         step_time: started.elapsed(),
                         solve_time,
@@ -393,6 +413,8 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                         cost,
                         objective: sol.objective,
                         max_violation: violation,
+                        corridor_excess_m: excess,
+                        corridor_multiplier_max,
                     },
                 }
             }
@@ -451,6 +473,8 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             z = rk4_step(&self.model, &z, &[u.accel, u.steer], self.settings.dt);
             sol.x[layout.state_range(k + 1)].copy_from_slice(z.as_ref());
         }
+        // Soft corridor: the rollout's slacks are its corridor excess.
+        t.fit_slacks(&mut sol.x);
         let violation = t
             .max_violation(&sol.x)
             .map(|v| v.max)
@@ -610,6 +634,13 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         moved
     }
 
+    /// The safe plan when no solve was usable: the previous optimal plan's remaining controls
+    /// re-simulated from the measured state, if that rollout still satisfies this step's
+    /// constraints (corridor, user constraints, bounds) to [`RTI_SAFETY_TOLERANCE`] or at least
+    /// violates them less than braking does; otherwise braking as hard as the limits allow
+    /// (down to standstill, never reversing) while steering, within the steering limit, towards
+    /// the corridor's centre line ahead. The corridor callable is guarded: if it panics or
+    /// returns an unusable sample the wheels are held straight.
     #[allow(clippy::too_many_arguments)]
     fn fallback(
         &mut self,
@@ -621,9 +652,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         starts: usize,
         started: Instant,
     ) -> Plan {
-        let limits = *self.model.limits();
         let horizon = self.settings.horizon;
-        let dt = self.settings.dt;
         let from_previous = self.previous.as_mut().and_then(|p| {
             if p.remaining.is_empty() {
                 None
@@ -635,47 +664,25 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                 Some(controls)
             }
         });
-        let (kind, controls) = match from_previous {
-            Some(c) => (FallbackKind::PreviousPlan, c),
-            None => (FallbackKind::Braking, Vec::new()),
+        let braking = self.rollout(state, corridor, None);
+        let braking_violation = self.rollout_violation(state, &braking);
+        let (kind, (states, applied)) = match from_previous {
+            Some(c) => {
+                let previous = self.rollout(state, corridor, Some(&c));
+                let v = self.rollout_violation(state, &previous);
+                if v <= RTI_SAFETY_TOLERANCE || v <= braking_violation {
+                    (FallbackKind::PreviousPlan, previous)
+                } else {
+                    (FallbackKind::Braking, braking)
+                }
+            }
+            None => (FallbackKind::Braking, braking),
         };
         // Without a previous plan the warm start is gone; the next solve starts cold.
         if kind == FallbackKind::Braking {
             self.previous = None;
         }
-        let mut z = self.model.model_state(state);
-        let mut states = Vec::with_capacity(horizon);
-        let mut applied = Vec::with_capacity(horizon);
-        for planned in controls
-            .iter()
-            .copied()
-            .chain(std::iter::repeat(Control::default()))
-            .take(horizon)
-        {
-            let api = self.model.api_state(&z);
-            let u = match kind {
-                FallbackKind::PreviousPlan => limits.clamp_control(&planned),
-                FallbackKind::Braking => {
-                    let lookahead = (api.v * 1.0).max(3.0);
-                    let c = catch_unwind(AssertUnwindSafe(|| {
-                        corridor.driveable_corridor(api.x, api.y, lookahead)
-                    }));
-                    let steer = match c {
-                        Ok(c) if c.validate(1).is_ok() => {
-                            let bearing = (c.center_y - api.y).atan2(c.center_x - api.x);
-                            wrap_angle(bearing - api.psi)
-                        }
-                        _ => 0.0,
-                    };
-                    let accel = limits.accel_min_mps2.max(-api.v.max(0.0) / dt);
-                    limits.clamp_control(&Control::new(accel, steer))
-                }
-            };
-            z = rk4_step(&self.model, &z, &[u.accel, u.steer], dt);
-            let next = self.model.api_state(&z);
-            states.push(next);
-            applied.push(u);
-        }
+        let corridor_excess_m = self.rollout_corridor_excess(&states);
         Plan {
             control: applied[0],
             states,
@@ -690,8 +697,107 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                 cost: Default::default(),
                 objective: f64::NAN,
                 max_violation: f64::NAN,
+                corridor_excess_m,
+                corridor_multiplier_max: f64::NAN,
             },
         }
+    }
+
+    /// A fallback rollout from `state` over the horizon: `planned` controls (clamped to the
+    /// limits), or braking towards the centre line when `None`. Returns the states
+    /// `z_1..z_N` and the controls.
+    fn rollout(
+        &self,
+        state: &State,
+        corridor: &dyn DriveableCorridor,
+        planned: Option<&[Control]>,
+    ) -> (Vec<State>, Vec<Control>) {
+        let limits = *self.model.limits();
+        let horizon = self.settings.horizon;
+        let dt = self.settings.dt;
+        let mut z = self.model.model_state(state);
+        let mut states = Vec::with_capacity(horizon);
+        let mut applied = Vec::with_capacity(horizon);
+        for k in 0..horizon {
+            let api = self.model.api_state(&z);
+            let u = match planned {
+                Some(c) => limits.clamp_control(&c[k.min(c.len().saturating_sub(1))]),
+                None => {
+                    let lookahead = (api.v.max(0.0) * 1.0).max(3.0);
+                    let c = catch_unwind(AssertUnwindSafe(|| {
+                        corridor.driveable_corridor(api.x, api.y, lookahead)
+                    }));
+                    let steer = match c {
+                        Ok(c) if c.validate(1).is_ok() => {
+                            let bearing = (c.center_y - api.y).atan2(c.center_x - api.x);
+                            wrap_angle(bearing - api.psi)
+                        }
+                        _ => 0.0,
+                    };
+                    let steer = if steer.is_finite() { steer } else { 0.0 };
+                    let accel = limits.accel_min_mps2.max(-api.v.max(0.0) / dt);
+                    limits.clamp_control(&Control::new(accel, steer))
+                }
+            };
+            z = rk4_step(&self.model, &z, &[u.accel, u.steer], dt);
+            states.push(self.model.api_state(&z));
+            applied.push(u);
+        }
+        (states, applied)
+    }
+
+    /// How badly a fallback rollout violates this step's problem: the largest violation of a
+    /// user constraint or bound, or of the corridor (m) — for a soft corridor too. Infinite
+    /// when it cannot be evaluated (no transcription, non-finite values).
+    fn rollout_violation(
+        &mut self,
+        state: &State,
+        (states, controls): &(Vec<State>, Vec<Control>),
+    ) -> f64 {
+        let Some(t) = self.transcription.as_mut() else {
+            return f64::INFINITY;
+        };
+        let layout = t.layout().clone();
+        if states.len() != layout.horizon() || controls.len() != layout.horizon() {
+            return f64::INFINITY;
+        }
+        let mut w = vec![0.0; layout.num_variables()];
+        w[layout.state_range(0)].copy_from_slice(self.model.model_state(state).as_ref());
+        for k in 0..layout.horizon() {
+            let r = layout.control_range(k);
+            w[r.start] = controls[k].accel;
+            w[r.start + 1] = controls[k].steer;
+            let z = self.model.model_state(&states[k]);
+            w[layout.state_range(k + 1)].copy_from_slice(z.as_ref());
+        }
+        t.fit_slacks(&mut w);
+        let nlp = t.max_violation(&w).map(|v| v.max).unwrap_or(f64::INFINITY);
+        let excess = t.corridor_excess(&w).map(|e| e.0).unwrap_or(f64::INFINITY);
+        let v = nlp.max(excess);
+        if v.is_nan() {
+            f64::INFINITY
+        } else {
+            v
+        }
+    }
+
+    /// The largest distance of `states[k - 1]` outside this step's corridor sample `k`, m;
+    /// NaN when the step has no samples.
+    fn rollout_corridor_excess(&self, states: &[State]) -> f64 {
+        if self.data.steps.len() != states.len() || states.is_empty() {
+            return f64::NAN;
+        }
+        states
+            .iter()
+            .zip(&self.data.steps)
+            .map(|(z, s)| {
+                s.corridor
+                    .boundaries()
+                    .iter()
+                    .map(|h| h.ax * z.x + h.ay * z.y - h.b)
+                    .fold(0.0f64, f64::max)
+            })
+            .fold(0.0f64, f64::max)
     }
 
     /// The paper's Listing 1: from `initial_state`, plan, apply `u_0` to the plant (`apply`

@@ -1,6 +1,10 @@
 //! Planner settings, formulations and driving modes.
 
-use corridor_nlp::{CostWeights, SpeedTerm, PAPER_DT, PAPER_HORIZON};
+use corridor_nlp::{CorridorConstraint, CostWeights, SpeedTerm, PAPER_DT, PAPER_HORIZON};
+
+/// The default soft-corridor penalty `rho`, cost per metre of slack per step (see
+/// [`PlannerSettings::corridor`]).
+pub const DEFAULT_CORRIDOR_PENALTY: f64 = 1e5;
 
 /// Which MPC formulation the planner solves.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -118,6 +122,10 @@ pub struct PlannerSettings {
     /// the guessed lateral offset and `L_k` this many seconds of travel (at least 5 m), s
     /// (default 3 s). `None`: the corridor heading (the car then holds any lateral offset).
     pub lane_return_time_s: Option<f64>,
+    /// Default formulation only: hard corridor rows, or soft ones with an exact L1 penalty
+    /// (see [`CorridorConstraint`]; default `Soft { penalty: DEFAULT_CORRIDOR_PENALTY }`).
+    /// The paper formulation always uses hard rows (section V literally).
+    pub corridor: CorridorConstraint,
 }
 
 impl Default for PlannerSettings {
@@ -131,6 +139,9 @@ impl Default for PlannerSettings {
             feasibility_tolerance: 1e-4,
             cold_start_min_speed_mps: 0.0,
             lane_return_time_s: Some(3.0),
+            corridor: CorridorConstraint::Soft {
+                penalty: DEFAULT_CORRIDOR_PENALTY,
+            },
         }
     }
 }
@@ -158,6 +169,21 @@ impl PlannerSettings {
     pub fn with_formulation(mut self, formulation: Formulation) -> Self {
         self.formulation = formulation;
         self
+    }
+
+    /// Hard or soft corridor rows (default formulation; see [`PlannerSettings::corridor`]).
+    pub fn with_corridor(mut self, corridor: CorridorConstraint) -> Self {
+        self.corridor = corridor;
+        self
+    }
+
+    /// The corridor rows the planner transcribes: [`PlannerSettings::corridor`] for the
+    /// default formulation, always hard for the paper's.
+    pub fn effective_corridor(&self) -> CorridorConstraint {
+        match self.formulation {
+            Formulation::Paper => CorridorConstraint::Hard,
+            Formulation::Default => self.corridor,
+        }
     }
 
     /// Horizon length `N` and step `dt` (s).
@@ -197,6 +223,13 @@ impl PlannerSettings {
             return Err(format!(
                 "lane_return_time_s must be finite and positive, got {t}"
             ));
+        }
+        if let CorridorConstraint::Soft { penalty } = self.corridor {
+            if !(penalty.is_finite() && penalty > 0.0) {
+                return Err(format!(
+                    "corridor penalty must be finite and positive, got {penalty}"
+                ));
+            }
         }
         let w = &self.weights;
         for (name, v) in [

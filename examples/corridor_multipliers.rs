@@ -1,0 +1,70 @@
+//! Measures the largest corridor multiplier of every solved step of the paper's scenarios
+//! with a HARD corridor, the number the soft corridor's exact penalty must exceed
+//! (`PlannerSettings::corridor`, `docs/architecture.md`, "Soft corridor").
+//!
+//! Run with `cargo run --release --example corridor_multipliers`. For each scenario, formulation
+//! and comfort weight of `corridor reproduce` it prints the largest `|lambda|` of a corridor row
+//! (cost per metre of the boundary) over the closed loop, and the step where it occurred.
+
+use corridor::models::{KinematicBicycle, Plant, VehicleModel};
+use corridor::planner::{
+    backend_from_name, CorridorConstraint, Formulation, PlannerSettings, TrajectoryPlanner,
+};
+use corridor::sim::Scenario;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let model = KinematicBicycle::paper();
+    let plant = Plant::new(model, 10)?;
+    let mut overall: f64 = 0.0;
+    println!("| scenario | formulation | a | max corridor multiplier | at t (s) | solved steps |");
+    println!("|---|---|---|---|---|---|");
+    for scenario in Scenario::paper() {
+        let world = scenario.world()?;
+        let comforts: &[f64] = if scenario.name == "double-lane-change" {
+            &[0.01, 0.1, 1.0, 10.0, 100.0]
+        } else {
+            &[1.0]
+        };
+        for formulation in [Formulation::Paper, Formulation::Default] {
+            for &a in comforts {
+                let settings = PlannerSettings::default()
+                    .with_comfort_weight(a)
+                    .with_formulation(formulation)
+                    .with_corridor(CorridorConstraint::Hard);
+                let dt = settings.dt;
+                let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
+                    model,
+                    settings,
+                    backend_from_name("ipopt")?,
+                )?;
+                let periods = (world.scenario.duration_s / dt).round() as usize;
+                let mut z = model.model_state(&world.initial_state());
+                let speed = world.desired_speed();
+                let (mut worst, mut worst_t, mut solved) = (0.0f64, 0.0, 0);
+                for i in 0..periods {
+                    let t = i as f64 * dt;
+                    let state = model.api_state(&z);
+                    let constraints = world.constraint_generator(t, dt);
+                    let plan = planner.step(&state, &speed, &world.road, &constraints)?;
+                    let lambda = plan.diagnostics.corridor_multiplier_max;
+                    if !plan.diagnostics.status.is_fallback() {
+                        solved += 1;
+                        if lambda > worst {
+                            worst = lambda;
+                            worst_t = t;
+                        }
+                    }
+                    z = plant.step(&z, &plan.control, dt);
+                }
+                overall = overall.max(worst);
+                println!(
+                    "| {} | {} | {a} | {worst:.1} | {worst_t:.2} | {solved} |",
+                    scenario.name,
+                    formulation.name()
+                );
+            }
+        }
+    }
+    println!("\nlargest corridor multiplier over all runs: {overall:.1}");
+    Ok(())
+}
