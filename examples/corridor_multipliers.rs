@@ -10,7 +10,7 @@ use corridor::models::{KinematicBicycle, Plant, VehicleModel};
 use corridor::planner::{
     backend_from_name, CorridorConstraint, Formulation, PlannerSettings, TrajectoryPlanner,
 };
-use corridor::sim::Scenario;
+use corridor::sim::{RoadSpec, Scenario};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let model = KinematicBicycle::paper();
@@ -18,9 +18,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut overall: f64 = 0.0;
     println!("| scenario | formulation | a | max corridor multiplier | at t (s) | solved steps |");
     println!("|---|---|---|---|---|---|");
-    for scenario in Scenario::paper() {
+    // The paper's scenarios, and the double lane change narrowed to +-0.75 m, where the
+    // corridor is active (on the paper's 5 m road it never is).
+    let mut scenarios = Scenario::paper();
+    let mut narrow = Scenario::paper_named("double-lane-change").ok_or("no DLC scenario")?;
+    narrow.name = "double-lane-change-0.75m".into();
+    if let RoadSpec::DoubleLaneChange {
+        left_m, right_m, ..
+    } = &mut narrow.road
+    {
+        (*left_m, *right_m) = (0.75, 0.75);
+    }
+    scenarios.push(narrow);
+    for scenario in scenarios {
         let world = scenario.world()?;
-        let comforts: &[f64] = if scenario.name == "double-lane-change" {
+        let comforts: &[f64] = if scenario.name.starts_with("double-lane-change") {
             &[0.01, 0.1, 1.0, 10.0, 100.0]
         } else {
             &[1.0]
@@ -58,13 +70,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
                 overall = overall.max(worst);
                 println!(
-                    "| {} | {} | {a} | {worst:.1} | {worst_t:.2} | {solved} |",
+                    "| {} | {} | {a} | {worst:.3e} | {worst_t:.2} | {solved} |",
                     scenario.name,
                     formulation.name()
                 );
             }
         }
     }
-    println!("\nlargest corridor multiplier over all runs: {overall:.1}");
+    println!("\nlargest corridor multiplier over all runs: {overall:.3e}");
     Ok(())
 }

@@ -43,6 +43,17 @@ const RTI_MAX_DYNAMICS_RESIDUAL: f64 = 1e-2;
 /// circle's `r² - d²`, i.e. ≈ 1e-3 / (2 r) m of distance). See [`RTI_MAX_DYNAMICS_RESIDUAL`].
 const RTI_SAFETY_TOLERANCE: f64 = 1e-3;
 
+/// Fallback: the largest violation of this step's constraints (corridor, user, bounds; in the
+/// constraint's units: m for the corridor, a gap or a stop line) that the previous plan's
+/// remaining controls, re-simulated from the measured state over the horizon, may have and
+/// still be applied instead of braking (1 m). Stale replays of a plan that was optimal some
+/// periods ago miss the new problem towards the horizon's end: by up to 0.43 m on the paper
+/// formulation's following run (Ipopt fails there 32 times in a row; measured), which this
+/// keeps unchanged. A replay that ignores new information — a lead car braking hard, an
+/// obstacle or a stop line that came into view — misses it by metres and is refused. A replay
+/// violating less than braking would is applied anyway.
+const PREVIOUS_PLAN_TOLERANCE: f64 = 1.0;
+
 /// Whether a backend runs one real-time iteration per step (its name ends in `-rti`).
 fn is_real_time_iteration(backend: &str) -> bool {
     backend.ends_with("-rti")
@@ -322,13 +333,25 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         let solve_time: Duration = attempts.iter().map(|a| a.2).sum();
         let starts = attempts.len();
         let tolerance = self.settings.feasibility_tolerance;
+        // How far the measured position is outside the corridor (step 1's half-planes), m.
+        let start_excess = self.data.steps.first().map_or(0.0, |c| {
+            c.corridor
+                .boundaries()
+                .iter()
+                .map(|h| h.ax * state.x + h.ay * state.y - h.b)
+                .fold(0.0f64, f64::max)
+        });
         let rti = is_real_time_iteration(self.solver.name());
         let mut best: Option<(StartKind, Solution, f64)> = None;
         let mut failure: Option<FallbackReason> = None;
         for (kind, result, _) in attempts {
             match result {
                 Ok(sol) if rti && sol.status == SolveStatus::Acceptable => {
-                    match self.accept_rti_step(&z0, sol) {
+                    let accepted = self.accept_rti_step(&z0, sol).and_then(|(sol, v)| {
+                        self.check_corridor_return(&sol.x, start_excess)
+                            .map(|()| (sol, v))
+                    });
+                    match accepted {
                         Ok((sol, violation)) => {
                             if best
                                 .as_ref()
@@ -350,6 +373,10 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                         .unwrap_or(f64::INFINITY);
                     if violation > tolerance {
                         failure.get_or_insert(FallbackReason::Infeasible(violation));
+                        continue;
+                    }
+                    if let Err(reason) = self.check_corridor_return(&sol.x, start_excess) {
+                        failure.get_or_insert(reason);
                         continue;
                     }
                     if best
@@ -428,6 +455,27 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         };
         self.last_applied = Some(plan.control);
         Ok(plan)
+    }
+
+    /// The soft corridor is there so that a car outside the corridor can plan its way back,
+    /// never so that a plan leaves it: a solution whose positions are further outside than
+    /// the measured state (`start_excess`, m) plus [`CORRIDOR_SOFTENED_FLAG_M`] traded the
+    /// corridor for a hard constraint that cannot be met otherwise (a lead car braking harder
+    /// than the ego can, an obstacle across the road — it would swerve off the road) and is
+    /// refused as [`FallbackReason::Infeasible`] with that excess; the fallback then brakes.
+    /// Always `Ok` for a hard corridor.
+    fn check_corridor_return(&self, w: &[f64], start_excess: f64) -> Result<(), FallbackReason> {
+        let Some(t) = self.transcription.as_ref() else {
+            return Ok(());
+        };
+        if !t.corridor().is_soft() {
+            return Ok(());
+        }
+        match t.corridor_excess(w) {
+            Ok((excess, _)) if excess <= start_excess + CORRIDOR_SOFTENED_FLAG_M => Ok(()),
+            Ok((excess, _)) => Err(FallbackReason::Infeasible(excess)),
+            Err(e) => Err(FallbackReason::SolverError(e.to_string())),
+        }
     }
 
     /// The acceptance rule for one real-time iteration (see [`RTI_MAX_DYNAMICS_RESIDUAL`]):
@@ -636,7 +684,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
 
     /// The safe plan when no solve was usable: the previous optimal plan's remaining controls
     /// re-simulated from the measured state, if that rollout still satisfies this step's
-    /// constraints (corridor, user constraints, bounds) to [`RTI_SAFETY_TOLERANCE`] or at least
+    /// constraints (corridor, user constraints, bounds) to [`PREVIOUS_PLAN_TOLERANCE`] or at least
     /// violates them less than braking does; otherwise braking as hard as the limits allow
     /// (down to standstill, never reversing) while steering, within the steering limit, towards
     /// the corridor's centre line ahead. The corridor callable is guarded: if it panics or
@@ -670,7 +718,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             Some(c) => {
                 let previous = self.rollout(state, corridor, Some(&c));
                 let v = self.rollout_violation(state, &previous);
-                if v <= RTI_SAFETY_TOLERANCE || v <= braking_violation {
+                if v <= PREVIOUS_PLAN_TOLERANCE || v <= braking_violation {
                     (FallbackKind::PreviousPlan, previous)
                 } else {
                     (FallbackKind::Braking, braking)

@@ -139,9 +139,7 @@ impl Default for PlannerSettings {
             feasibility_tolerance: 1e-4,
             cold_start_min_speed_mps: 0.0,
             lane_return_time_s: Some(3.0),
-            corridor: CorridorConstraint::Soft {
-                penalty: DEFAULT_CORRIDOR_PENALTY,
-            },
+            corridor: CorridorConstraint::Hard,
         }
     }
 }
