@@ -18,11 +18,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut overall: f64 = 0.0;
     println!("| scenario | formulation | a | max corridor multiplier | at t (s) | solved steps |");
     println!("|---|---|---|---|---|---|");
-    // The paper's scenarios, and the double lane change narrowed to +-0.75 m, where the
+    // The paper's scenarios, and the double lane change narrowed to +-0.75 m (`double-lane-change-narrow`), where the
     // corridor is active (on the paper's 5 m road it never is).
     let mut scenarios = Scenario::paper();
     let mut narrow = Scenario::paper_named("double-lane-change").ok_or("no DLC scenario")?;
-    narrow.name = "double-lane-change-0.75m".into();
+    narrow.name = "double-lane-change-narrow".into();
     if let RoadSpec::DoubleLaneChange {
         left_m, right_m, ..
     } = &mut narrow.road

@@ -4,7 +4,7 @@ use corridor_nlp::{CorridorConstraint, CostWeights, SpeedTerm, PAPER_DT, PAPER_H
 
 /// The default soft-corridor penalty `rho`, cost per metre of slack per step (see
 /// [`PlannerSettings::corridor`]).
-pub const DEFAULT_CORRIDOR_PENALTY: f64 = 1e5;
+pub const DEFAULT_CORRIDOR_PENALTY: f64 = 1e4;
 
 /// Which MPC formulation the planner solves.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
