@@ -57,7 +57,7 @@ fn check_sane(states: &[State], controls: &[(f64, f64)]) {
     for &(a, d) in controls {
         assert!(a.is_finite() && d.is_finite(), "control ({a}, {d})");
         assert!(
-            a >= LIMITS.accel_min_mps2 - 1e-9 && a <= LIMITS.accel_max_mps2 + 1e-9,
+            (LIMITS.accel_min_mps2 - 1e-9..=LIMITS.accel_max_mps2 + 1e-9).contains(&a),
             "accel {a}"
         );
         assert!(d.abs() <= LIMITS.steer_max_rad + 1e-9, "steer {d}");

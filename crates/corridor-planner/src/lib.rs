@@ -18,6 +18,21 @@
 //! println!("apply a = {} m/s², delta = {} rad", plan.control.accel, plan.control.steer);
 //! # Ok::<(), corridor_planner::PlanError>(())
 //! ```
+//!
+//! # Infeasible situations
+//!
+//! When no solve is usable (not converged, infeasible, an error) the step still returns a plan
+//! that is safe to apply, flagged [`PlanStatus::Fallback`]: the previous plan's remaining
+//! controls when they still fit this step's constraints, else braking at the limit while
+//! steering towards the corridor's centre line. With
+//! [`PlannerSettings::corridor`] = [`CorridorConstraint::Soft`] the corridor rows get an
+//! exact L1 penalty, so a car that is outside the corridor (or cannot stay inside) still gets an
+//! optimal plan back into it, flagged [`PlanStatus::CorridorSoftened`]
+//! (`solved:corridor-softened`) while it leaves the corridor by more than
+//! [`CORRIDOR_SOFTENED_FLAG_M`]; a soft plan further out than the car already is, is refused
+//! (the fallback brakes instead). [`Diagnostics::corridor_excess_m`] reports the planned
+//! excess in metres. The default is [`CorridorConstraint::Hard`]; see `docs/architecture.md`,
+//! "Soft corridor", for the measurements behind the choice and the penalty.
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
