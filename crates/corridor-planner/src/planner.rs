@@ -1054,6 +1054,51 @@ mod tests {
     }
 
     #[test]
+    fn braking_rollout_survives_a_failing_corridor_and_stays_in_the_limits() {
+        let settings = PlannerSettings::default().with_horizon(PLANNER_TEST_N, 0.075);
+        let planner = TrajectoryPlanner::<KinematicBicycle>::new(
+            KinematicBicycle::paper(),
+            settings,
+            Box::new(FakeRti(Fake::Start)),
+        )
+        .unwrap();
+        let limits = *planner.model().limits();
+        let state = State::new(0.0, 4.0, 0.3, 10.0);
+        let panics = |_x: f64, _y: f64, _s: f64| -> CorridorSample { panic!("map server down") };
+        let nan = |_x: f64, _y: f64, _s: f64| CorridorSample::new(f64::NAN, 0.0, 0.0, 2.5, 2.5);
+        let fine = |x: f64, _y: f64, s: f64| CorridorSample::new(x + s, 0.0, 0.0, 2.5, 2.5);
+        for (name, corridor) in [
+            ("panics", &panics as &dyn DriveableCorridor),
+            ("nan", &nan),
+            ("fine", &fine),
+        ] {
+            let (states, controls) = planner.rollout(&state, corridor, None);
+            assert_eq!(states.len(), PLANNER_TEST_N);
+            let mut v_prev = state.v;
+            for (z, u) in states.iter().zip(&controls) {
+                assert!(
+                    z.x.is_finite() && z.y.is_finite() && z.psi.is_finite(),
+                    "{name}"
+                );
+                assert!(z.v >= 0.0 && z.v <= v_prev + 1e-12, "{name}: {z:?}");
+                v_prev = z.v;
+                assert!(u.accel >= limits.accel_min_mps2 && u.accel <= 0.0, "{name}");
+                assert!(u.steer.abs() <= limits.steer_max_rad, "{name}: {u:?}");
+            }
+            assert_eq!(controls[0].accel, limits.accel_min_mps2, "{name}");
+            if name == "fine" {
+                // 4 m left of the centre line heading away from it: steers right, at the
+                // bearing of the centre line 10 m (1 s) ahead.
+                let expected = (-4.0f64).atan2(10.0) - 0.3;
+                assert!((controls[0].steer - expected).abs() < 1e-12, "{controls:?}");
+                assert!(controls.iter().all(|u| u.steer <= 0.0), "{controls:?}");
+            } else {
+                assert!(controls.iter().all(|u| u.steer == 0.0), "{name}");
+            }
+        }
+    }
+
+    #[test]
     fn circles_are_recovered_from_their_expressions() {
         let c = Constraint::keep_out_circle(12.5, -1.25, 2.0);
         let (x, y, r) = circle_of(&c).unwrap();
