@@ -25,6 +25,20 @@
 //! state (the extra states at their straight-driving values). The vehicle's
 //! lateral-acceleration and steering-rate limits ([`corridor_models::Limits`]) are
 //! constraints of every MPC problem, and the fallback plans respect the steering rate too.
+//! # Infeasible situations
+//!
+//! When no solve is usable (not converged, infeasible, an error) the step still returns a plan
+//! that is safe to apply, flagged [`PlanStatus::Fallback`]: the previous plan's remaining
+//! controls when they still fit this step's constraints, else braking at the limit while
+//! steering towards the corridor's centre line. With
+//! [`PlannerSettings::corridor`] = [`CorridorConstraint::Soft`] the corridor rows get an
+//! exact L1 penalty, so a car that is outside the corridor (or cannot stay inside) still gets an
+//! optimal plan back into it, flagged [`PlanStatus::CorridorSoftened`]
+//! (`solved:corridor-softened`) while it leaves the corridor by more than
+//! [`CORRIDOR_SOFTENED_FLAG_M`]; a soft plan further out than the car already is, is refused
+//! (the fallback brakes instead). [`Diagnostics::corridor_excess_m`] reports the planned
+//! excess in metres. The default is [`CorridorConstraint::Hard`]; see `docs/architecture.md`,
+//! "Soft corridor", for the measurements behind the choice and the penalty.
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
@@ -34,6 +48,10 @@ mod planner;
 mod settings;
 
 pub use backend::{backend_from_name, backend_names, PLANNER_MAX_ITERATIONS};
-pub use plan::{Diagnostics, FallbackKind, FallbackReason, Plan, PlanError, PlanStatus, StartKind};
+pub use corridor_nlp::CorridorConstraint;
+pub use plan::{
+    Diagnostics, FallbackKind, FallbackReason, Plan, PlanError, PlanStatus, StartKind,
+    CORRIDOR_SOFTENED_FLAG_M,
+};
 pub use planner::TrajectoryPlanner;
-pub use settings::{DrivingMode, Formulation, PlannerSettings};
+pub use settings::{DrivingMode, Formulation, PlannerSettings, DEFAULT_CORRIDOR_PENALTY};

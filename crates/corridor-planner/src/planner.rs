@@ -2,6 +2,7 @@
 
 use crate::plan::{
     Diagnostics, FallbackKind, FallbackReason, Plan, PlanError, PlanStatus, StartKind,
+    CORRIDOR_SOFTENED_FLAG_M,
 };
 use crate::settings::{Formulation, PlannerSettings};
 use corridor_api::{
@@ -42,6 +43,17 @@ const RTI_MAX_DYNAMICS_RESIDUAL: f64 = 1e-2;
 /// circle's `r² - d²`, i.e. ≈ 1e-3 / (2 r) m of distance). See [`RTI_MAX_DYNAMICS_RESIDUAL`].
 const RTI_SAFETY_TOLERANCE: f64 = 1e-3;
 
+/// Fallback: the largest violation of this step's constraints (corridor, user, bounds; in the
+/// constraint's units: m for the corridor, a gap or a stop line) that the previous plan's
+/// remaining controls, re-simulated from the measured state over the horizon, may have and
+/// still be applied instead of braking (1 m). Stale replays of a plan that was optimal some
+/// periods ago miss the new problem towards the horizon's end: by up to 0.43 m on the paper
+/// formulation's following run (Ipopt fails there 32 times in a row; measured), which this
+/// keeps unchanged. A replay that ignores new information — a lead car braking hard, an
+/// obstacle or a stop line that came into view — misses it by metres and is refused. A replay
+/// violating less than braking would is applied anyway.
+const PREVIOUS_PLAN_TOLERANCE: f64 = 1.0;
+
 /// Whether a backend runs one real-time iteration per step (its name ends in `-rti`).
 fn is_real_time_iteration(backend: &str) -> bool {
     backend.ends_with("-rti")
@@ -55,6 +67,18 @@ struct Previous {
     user_counts: Vec<usize>,
     /// Controls of the last optimal plan not yet applied (front = next).
     remaining: Vec<Control>,
+}
+
+/// A fallback plan simulated through the model (see `TrajectoryPlanner::rollout`).
+struct Rollout<Z> {
+    /// API states `z_1..z_N`.
+    states: Vec<State>,
+    /// The same as model states (a dynamic model's extra states included).
+    model_states: Vec<Z>,
+    /// Controls `u_0..u_{N-1}` as applied (clamped).
+    controls: Vec<Control>,
+    /// Model lateral acceleration at each control's start, m/s².
+    lateral_accel: Vec<f64>,
 }
 
 /// A nonlinear MPC trajectory planner behind the paper's API (Listing 1).
@@ -135,6 +159,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             weights: settings.weights,
             speed_term: settings.formulation.speed_term(),
             initial_guess: None,
+            corridor: settings.effective_corridor(),
         };
         Ok(Self {
             model,
@@ -231,8 +256,11 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         let layout_nx = M::NX;
         let z0 = *z0;
 
-        // 1. The initial guess.
-        let n = (n_steps + 1) * layout_nx + n_steps * NU;
+        // 1. The initial guess (shooting variables, then the corridor slacks if soft).
+        let corridor_rows = self.settings.effective_corridor();
+        let n = Layout::new(n_steps, layout_nx, NU, &[])
+            .with_corridor_slacks(corridor_rows.is_soft())
+            .num_variables();
         self.guess.resize(n, 0.0);
         let warm = match (&self.previous, &self.transcription) {
             (Some(prev), Some(t)) if prev.w.len() == n => {
@@ -258,6 +286,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         };
         self.data.weights = self.settings.weights;
         self.data.speed_term = self.settings.formulation.speed_term();
+        self.data.corridor = corridor_rows;
         let mut s = 0.0;
         let mut last = (state.x, state.y);
         for k in 1..=n_steps {
@@ -352,13 +381,25 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         let solve_time: Duration = attempts.iter().map(|a| a.2).sum();
         let starts = attempts.len();
         let tolerance = self.settings.feasibility_tolerance;
+        // How far the measured position is outside the corridor (step 1's half-planes), m.
+        let start_excess = self.data.steps.first().map_or(0.0, |c| {
+            c.corridor
+                .boundaries()
+                .iter()
+                .map(|h| h.ax * state.x + h.ay * state.y - h.b)
+                .fold(0.0f64, f64::max)
+        });
         let rti = is_real_time_iteration(self.solver.name());
         let mut best: Option<(StartKind, Solution, f64)> = None;
         let mut failure: Option<FallbackReason> = None;
         for (kind, result, _) in attempts {
             match result {
                 Ok(sol) if rti && sol.status == SolveStatus::Acceptable => {
-                    match self.accept_rti_step(&z0, sol) {
+                    let accepted = self.accept_rti_step(&z0, sol).and_then(|(sol, v)| {
+                        self.check_corridor_return(&sol.x, start_excess)
+                            .map(|()| (sol, v))
+                    });
+                    match accepted {
                         Ok((sol, violation)) => {
                             if best
                                 .as_ref()
@@ -380,6 +421,10 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                         .unwrap_or(f64::INFINITY);
                     if violation > tolerance {
                         failure.get_or_insert(FallbackReason::Infeasible(violation));
+                        continue;
+                    }
+                    if let Err(reason) = self.check_corridor_return(&sol.x, start_excess) {
+                        failure.get_or_insert(reason);
                         continue;
                     }
                     if best
@@ -417,6 +462,20 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                         self.model.lateral_accel(&z, &u)
                     })
                     .collect();
+                let (excess, excess_k) = t.corridor_excess(&sol.x).unwrap_or((f64::NAN, None));
+                let corridor_multiplier_max = sol
+                    .multipliers
+                    .g
+                    .get(t.layout().all_corridor_rows())
+                    .map_or(f64::NAN, |l| l.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+                let status = match excess_k {
+                    Some(k) if excess > CORRIDOR_SOFTENED_FLAG_M => PlanStatus::CorridorSoftened {
+                        status: sol.status,
+                        excess_m: excess,
+                        k,
+                    },
+                    _ => PlanStatus::Optimal(sol.status),
+                };
                 self.previous = Some(Previous {
                     w: sol.x.clone(),
                     multipliers: sol.multipliers.clone(),
@@ -429,7 +488,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                     control,
                     lateral_accel,
                     diagnostics: Diagnostics {
-                        status: PlanStatus::Optimal(sol.status),
+                        status,
                         iterations,
                         step_time: started.elapsed(),
                         solve_time,
@@ -438,6 +497,8 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                         cost,
                         objective: sol.objective,
                         max_violation: violation,
+                        corridor_excess_m: excess,
+                        corridor_multiplier_max,
                     },
                 }
             }
@@ -451,6 +512,27 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         };
         self.last_applied = Some(plan.control);
         Ok(plan)
+    }
+
+    /// The soft corridor is there so that a car outside the corridor can plan its way back,
+    /// never so that a plan leaves it: a solution whose positions are further outside than
+    /// the measured state (`start_excess`, m) plus [`CORRIDOR_SOFTENED_FLAG_M`] traded the
+    /// corridor for a hard constraint that cannot be met otherwise (a lead car braking harder
+    /// than the ego can, an obstacle across the road — it would swerve off the road) and is
+    /// refused as [`FallbackReason::Infeasible`] with that excess; the fallback then brakes.
+    /// Always `Ok` for a hard corridor.
+    fn check_corridor_return(&self, w: &[f64], start_excess: f64) -> Result<(), FallbackReason> {
+        let Some(t) = self.transcription.as_ref() else {
+            return Ok(());
+        };
+        if !t.corridor().is_soft() {
+            return Ok(());
+        }
+        match t.corridor_excess(w) {
+            Ok((excess, _)) if excess <= start_excess + CORRIDOR_SOFTENED_FLAG_M => Ok(()),
+            Ok((excess, _)) => Err(FallbackReason::Infeasible(excess)),
+            Err(e) => Err(FallbackReason::SolverError(e.to_string())),
+        }
     }
 
     /// The acceptance rule for one real-time iteration (see [`RTI_MAX_DYNAMICS_RESIDUAL`]):
@@ -496,6 +578,8 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             z = rk4_step(&self.model, &z, &[u.accel, u.steer], self.settings.dt);
             sol.x[layout.state_range(k + 1)].copy_from_slice(z.as_ref());
         }
+        // Soft corridor: the rollout's slacks are its corridor excess.
+        t.fit_slacks(&mut sol.x);
         let violation = t
             .max_violation(&sol.x)
             .map(|v| v.max)
@@ -655,9 +739,15 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         moved
     }
 
-    /// The fallback plan from the model state `z0`: the previous plan's remaining controls,
-    /// else braking; either way clamped to the actuator limits and, when the vehicle has one,
-    /// to its steering-rate limit (from the last applied steering angle on).
+    /// The safe plan when no solve was usable: the previous optimal plan's remaining controls
+    /// re-simulated from the measured state, if that rollout still satisfies this step's
+    /// constraints (corridor, user constraints, bounds) to [`PREVIOUS_PLAN_TOLERANCE`] or at least
+    /// violates them less than braking does; otherwise braking as hard as the limits allow
+    /// (down to standstill, never reversing) while steering, within the steering limit, towards
+    /// the corridor's centre line ahead. The corridor callable is guarded: if it panics or
+    /// returns an unusable sample the wheels are held straight. Either way the controls are
+    /// clamped to the actuator limits and, when the vehicle has one, to its steering-rate limit
+    /// (from the last applied steering angle on).
     #[allow(clippy::too_many_arguments)]
     fn fallback(
         &mut self,
@@ -669,9 +759,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         starts: usize,
         started: Instant,
     ) -> Plan {
-        let limits = *self.model.limits();
         let horizon = self.settings.horizon;
-        let dt = self.settings.dt;
         let from_previous = self.previous.as_mut().and_then(|p| {
             if p.remaining.is_empty() {
                 None
@@ -683,53 +771,31 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                 Some(controls)
             }
         });
-        let (kind, controls) = match from_previous {
-            Some(c) => (FallbackKind::PreviousPlan, c),
-            None => (FallbackKind::Braking, Vec::new()),
+        let braking = self.rollout(z0, corridor, None);
+        let braking_violation = self.rollout_violation(z0, &braking);
+        let (kind, rollout) = match from_previous {
+            Some(c) => {
+                let previous = self.rollout(z0, corridor, Some(&c));
+                let v = self.rollout_violation(z0, &previous);
+                if v <= PREVIOUS_PLAN_TOLERANCE || v <= braking_violation {
+                    (FallbackKind::PreviousPlan, previous)
+                } else {
+                    (FallbackKind::Braking, braking)
+                }
+            }
+            None => (FallbackKind::Braking, braking),
         };
         // Without a previous plan the warm start is gone; the next solve starts cold.
         if kind == FallbackKind::Braking {
             self.previous = None;
         }
-        let mut z = *z0;
-        let mut states = Vec::with_capacity(horizon);
-        let mut applied = Vec::with_capacity(horizon);
-        let mut lateral_accel = Vec::with_capacity(horizon);
-        let mut previous_steer = self.last_applied.map(|u| u.steer);
-        for planned in controls
-            .iter()
-            .copied()
-            .chain(std::iter::repeat(Control::default()))
-            .take(horizon)
-        {
-            let api = self.model.api_state(&z);
-            let u = match kind {
-                FallbackKind::PreviousPlan => limits.clamp_control(&planned),
-                FallbackKind::Braking => {
-                    let lookahead = (api.v * 1.0).max(3.0);
-                    let c = catch_unwind(AssertUnwindSafe(|| {
-                        corridor.driveable_corridor(api.x, api.y, lookahead)
-                    }));
-                    let steer = match c {
-                        Ok(c) if c.validate(1).is_ok() => {
-                            let bearing = (c.center_y - api.y).atan2(c.center_x - api.x);
-                            wrap_angle(bearing - api.psi)
-                        }
-                        _ => 0.0,
-                    };
-                    let accel = limits.accel_min_mps2.max(-api.v.max(0.0) / dt);
-                    limits.clamp_control(&Control::new(accel, steer))
-                }
-            };
-            let steer = limits.rate_limited_steer(previous_steer, u.steer, dt);
-            let u = limits.clamp_control(&Control::new(u.accel, steer));
-            previous_steer = Some(u.steer);
-            lateral_accel.push(self.model.lateral_accel(&z, &[u.accel, u.steer]));
-            z = rk4_step(&self.model, &z, &[u.accel, u.steer], dt);
-            let next = self.model.api_state(&z);
-            states.push(next);
-            applied.push(u);
-        }
+        let corridor_excess_m = self.rollout_corridor_excess(&rollout.states);
+        let Rollout {
+            states,
+            controls: applied,
+            lateral_accel,
+            ..
+        } = rollout;
         Plan {
             control: applied[0],
             states,
@@ -745,8 +811,118 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                 cost: Default::default(),
                 objective: f64::NAN,
                 max_violation: f64::NAN,
+                corridor_excess_m,
+                corridor_multiplier_max: f64::NAN,
             },
         }
+    }
+
+    /// A fallback rollout from the model state `z0` over the horizon: `planned` controls, or
+    /// braking towards the centre line when `None`; clamped to the actuator limits and to the
+    /// steering-rate limit (from the last applied steering angle on).
+    fn rollout(
+        &self,
+        z0: &M::Vector<f64>,
+        corridor: &dyn DriveableCorridor,
+        planned: Option<&[Control]>,
+    ) -> Rollout<M::Vector<f64>> {
+        let limits = *self.model.limits();
+        let horizon = self.settings.horizon;
+        let dt = self.settings.dt;
+        let mut z = *z0;
+        let mut out = Rollout {
+            states: Vec::with_capacity(horizon),
+            model_states: Vec::with_capacity(horizon),
+            controls: Vec::with_capacity(horizon),
+            lateral_accel: Vec::with_capacity(horizon),
+        };
+        let mut previous_steer = self.last_applied.map(|u| u.steer);
+        for k in 0..horizon {
+            let api = self.model.api_state(&z);
+            let u = match planned {
+                Some(c) => limits.clamp_control(&c[k.min(c.len().saturating_sub(1))]),
+                None => {
+                    let lookahead = (api.v.max(0.0) * 1.0).max(3.0);
+                    let c = catch_unwind(AssertUnwindSafe(|| {
+                        corridor.driveable_corridor(api.x, api.y, lookahead)
+                    }));
+                    let steer = match c {
+                        Ok(c) if c.validate(1).is_ok() => {
+                            let bearing = (c.center_y - api.y).atan2(c.center_x - api.x);
+                            wrap_angle(bearing - api.psi)
+                        }
+                        _ => 0.0,
+                    };
+                    let steer = if steer.is_finite() { steer } else { 0.0 };
+                    let accel = limits.accel_min_mps2.max(-api.v.max(0.0) / dt);
+                    limits.clamp_control(&Control::new(accel, steer))
+                }
+            };
+            let steer = limits.rate_limited_steer(previous_steer, u.steer, dt);
+            let u = limits.clamp_control(&Control::new(u.accel, steer));
+            previous_steer = Some(u.steer);
+            out.lateral_accel
+                .push(self.model.lateral_accel(&z, &[u.accel, u.steer]));
+            z = rk4_step(&self.model, &z, &[u.accel, u.steer], dt);
+            out.states.push(self.model.api_state(&z));
+            out.model_states.push(z);
+            out.controls.push(u);
+        }
+        out
+    }
+
+    /// How badly a fallback rollout violates this step's problem: the largest violation of a
+    /// user constraint or bound, or of the corridor (m) — for a soft corridor too. Infinite
+    /// when it cannot be evaluated (no transcription, non-finite values).
+    fn rollout_violation(
+        &mut self,
+        z0: &M::Vector<f64>,
+        rollout: &Rollout<M::Vector<f64>>,
+    ) -> f64 {
+        let (states, controls) = (&rollout.model_states, &rollout.controls);
+        let Some(t) = self.transcription.as_mut() else {
+            return f64::INFINITY;
+        };
+        let layout = t.layout().clone();
+        if states.len() != layout.horizon() || controls.len() != layout.horizon() {
+            return f64::INFINITY;
+        }
+        let mut w = vec![0.0; layout.num_variables()];
+        w[layout.state_range(0)].copy_from_slice(z0.as_ref());
+        for k in 0..layout.horizon() {
+            let r = layout.control_range(k);
+            w[r.start] = controls[k].accel;
+            w[r.start + 1] = controls[k].steer;
+            w[layout.state_range(k + 1)].copy_from_slice(states[k].as_ref());
+        }
+        t.fit_slacks(&mut w);
+        let nlp = t.max_violation(&w).map(|v| v.max).unwrap_or(f64::INFINITY);
+        let excess = t.corridor_excess(&w).map(|e| e.0).unwrap_or(f64::INFINITY);
+        let v = nlp.max(excess);
+        if v.is_nan() {
+            f64::INFINITY
+        } else {
+            v
+        }
+    }
+
+    /// The largest distance of `states[k - 1]` outside this step's corridor sample `k`, m;
+    /// NaN when the step has no samples.
+    fn rollout_corridor_excess(&self, states: &[State]) -> f64 {
+        if self.data.steps.len() != states.len() || states.is_empty() {
+            return f64::NAN;
+        }
+        states
+            .iter()
+            .zip(&self.data.steps)
+            .map(|(z, s)| {
+                s.corridor
+                    .boundaries()
+                    .iter()
+                    .map(|h| h.ax * z.x + h.ay * z.y - h.b)
+                    .fold(0.0f64, f64::max)
+            })
+            .fold(0.0f64, f64::max)
     }
 
     /// The paper's Listing 1: from `initial_state`, plan, apply `u_0` to the plant (`apply`
@@ -1048,6 +1224,53 @@ mod tests {
             .step_model(&[0.0, f64::NAN, 0.0, 1.0], &speed, &road, &NoConstraints)
             .unwrap_err();
         assert!(err.to_string().contains("entry 1"), "{err}");
+    }
+
+    #[test]
+    fn braking_rollout_survives_a_failing_corridor_and_stays_in_the_limits() {
+        let settings = PlannerSettings::default().with_horizon(PLANNER_TEST_N, 0.075);
+        let planner = TrajectoryPlanner::<KinematicBicycle>::new(
+            KinematicBicycle::paper(),
+            settings,
+            Box::new(FakeRti(Fake::Start)),
+        )
+        .unwrap();
+        let limits = *planner.model().limits();
+        let state = State::new(0.0, 4.0, 0.3, 10.0);
+        let panics = |_x: f64, _y: f64, _s: f64| -> CorridorSample { panic!("map server down") };
+        let nan = |_x: f64, _y: f64, _s: f64| CorridorSample::new(f64::NAN, 0.0, 0.0, 2.5, 2.5);
+        let fine = |x: f64, _y: f64, s: f64| CorridorSample::new(x + s, 0.0, 0.0, 2.5, 2.5);
+        for (name, corridor) in [
+            ("panics", &panics as &dyn DriveableCorridor),
+            ("nan", &nan),
+            ("fine", &fine),
+        ] {
+            let z0 = planner.model().model_state(&state);
+            let r = planner.rollout(&z0, corridor, None);
+            let (states, controls) = (r.states, r.controls);
+            assert_eq!(states.len(), PLANNER_TEST_N);
+            let mut v_prev = state.v;
+            for (z, u) in states.iter().zip(&controls) {
+                assert!(
+                    z.x.is_finite() && z.y.is_finite() && z.psi.is_finite(),
+                    "{name}"
+                );
+                assert!(z.v >= 0.0 && z.v <= v_prev + 1e-12, "{name}: {z:?}");
+                v_prev = z.v;
+                assert!(u.accel >= limits.accel_min_mps2 && u.accel <= 0.0, "{name}");
+                assert!(u.steer.abs() <= limits.steer_max_rad, "{name}: {u:?}");
+            }
+            assert_eq!(controls[0].accel, limits.accel_min_mps2, "{name}");
+            if name == "fine" {
+                // 4 m left of the centre line heading away from it: steers right, at the
+                // bearing of the centre line 10 m (1 s) ahead.
+                let expected = (-4.0f64).atan2(10.0) - 0.3;
+                assert!((controls[0].steer - expected).abs() < 1e-12, "{controls:?}");
+                assert!(controls.iter().all(|u| u.steer <= 0.0), "{controls:?}");
+            } else {
+                assert!(controls.iter().all(|u| u.steer == 0.0), "{name}");
+            }
+        }
     }
 
     #[test]
