@@ -96,6 +96,9 @@ pub struct IpoptSolver {
     warm: Vec<COption>,
     output_file: Option<(CString, i32)>,
     time_limit: Option<Duration>,
+    /// The limit set through [`NlpSolver::set_time_limit`] (the earlier of it and
+    /// `time_limit` applies).
+    extra_time_limit: Option<Duration>,
     interrupt: Option<Arc<AtomicBool>>,
     last_code: Option<i32>,
 }
@@ -114,6 +117,7 @@ impl IpoptSolver {
             warm: to_c(&r.warm)?,
             output_file: r.output_file,
             time_limit: r.time_limit,
+            extra_time_limit: None,
             settings,
             interrupt: None,
             last_code: None,
@@ -656,6 +660,12 @@ impl NlpSolver for IpoptSolver {
         "ipopt"
     }
 
+    /// Checked in the intermediate callback, i.e. once per Ipopt iteration: a solve overruns
+    /// the limit by at most one iteration (plus problem creation and freeing).
+    fn set_time_limit(&mut self, limit: Option<Duration>) {
+        self.extra_time_limit = limit;
+    }
+
     fn solve(
         &mut self,
         nlp: &mut dyn Nlp,
@@ -743,7 +753,8 @@ impl NlpSolver for IpoptSolver {
             hess_cols,
             failure: None,
             iterations: 0,
-            deadline: self.time_limit.map(|d| started + d),
+            deadline: corridor_nlp::earlier_limit(self.time_limit, self.extra_time_limit)
+                .map(|d| started + d),
             timed_out: false,
             interrupt: self.interrupt.as_deref(),
             interrupted: false,

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{Fault, Faulty, Hs071};
+use common::{faulty, Fault, Hs071};
 use corridor_ipopt::IpoptSolver;
 use corridor_nlp::{NlpSolver, SolverError};
 
@@ -13,8 +13,8 @@ fn eval_error_is_reported_never_as_success() {
     for from in [0, 3] {
         // Once only, at evaluation 3 a line-search trial: Ipopt alone would cut the step and
         // report success; the wrapper must not.
-        let mut nlp = Faulty::new(Fault::Error, from);
-        nlp.once = true;
+        let mut nlp = faulty(Fault::Error, from);
+        nlp.hook.once = true;
         match solver.solve(&mut nlp, None) {
             Err(SolverError::Evaluation(e)) => {
                 assert_eq!(e.what, "objective");
@@ -22,7 +22,7 @@ fn eval_error_is_reported_never_as_success() {
             }
             other => panic!("error at evaluation {from}: expected Evaluation, got {other:?}"),
         }
-        assert_eq!(nlp.calls, from + 1);
+        assert_eq!(nlp.hook.calls, from + 1);
     }
     common::assert_hs071_optimal(&solver.solve(&mut Hs071::default(), None).unwrap());
 }

@@ -3,13 +3,13 @@
 
 mod common;
 
-use common::{Fault, Faulty};
+use common::{faulty, Fault};
 use corridor_ipopt::IpoptSolver;
 use corridor_nlp::{NlpSolver, SolveStatus};
 
 #[test]
 fn nan_at_the_starting_point_gives_invalid_number() {
-    let mut nlp = Faulty::new(Fault::Nan, 0);
+    let mut nlp = faulty(Fault::Nan, 0);
     let s = IpoptSolver::default().solve(&mut nlp, None).unwrap();
     assert_eq!(s.status, SolveStatus::InvalidNumber);
     assert!(!s.status.is_success());
@@ -18,16 +18,16 @@ fn nan_at_the_starting_point_gives_invalid_number() {
 #[test]
 fn a_single_nan_in_a_line_search_is_recovered_from() {
     // Evaluation 3 is a trial point of the line search; Ipopt cuts the step and goes on.
-    let mut nlp = Faulty::new(Fault::Nan, 3);
-    nlp.once = true;
+    let mut nlp = faulty(Fault::Nan, 3);
+    nlp.hook.once = true;
     let s = IpoptSolver::default().solve(&mut nlp, None).unwrap();
-    assert!(nlp.calls > 3, "the faulty evaluation happened");
+    assert!(nlp.hook.calls > 3, "the faulty evaluation happened");
     common::assert_hs071_optimal(&s);
 }
 
 #[test]
 fn nan_from_every_evaluation_after_a_few_stops_without_success() {
-    let mut nlp = Faulty::new(Fault::Nan, 3);
+    let mut nlp = faulty(Fault::Nan, 3);
     let s = IpoptSolver::default().solve(&mut nlp, None).unwrap();
     assert!(!s.status.is_success(), "{:?}", s.status);
 }

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{Fault, Faulty, Hs071};
+use common::{faulty, Fault, Hs071};
 use corridor_ipopt::IpoptSolver;
 use corridor_nlp::{NlpSolver, SolverError};
 
@@ -17,8 +17,8 @@ fn panic_is_a_typed_error_and_the_solver_stays_usable() {
     quiet_panics();
     let mut solver = IpoptSolver::default();
     for from in [0, 1, 3, 7] {
-        let mut nlp = Faulty::new(Fault::Panic, from);
-        nlp.once = true; // one panic only: a lost failure would let the solve "succeed"
+        let mut nlp = faulty(Fault::Panic, from);
+        nlp.hook.once = true; // one panic only: a lost failure would let the solve "succeed"
         match solver.solve(&mut nlp, None) {
             Err(SolverError::CallbackPanic(msg)) => {
                 assert!(msg.contains(&format!("evaluation {from}")), "{msg}")
@@ -26,7 +26,11 @@ fn panic_is_a_typed_error_and_the_solver_stays_usable() {
             other => panic!("panic at evaluation {from}: expected CallbackPanic, got {other:?}"),
         }
         // No further evaluation reached the problem after the panic.
-        assert_eq!(nlp.calls, from + 1, "evaluations after the panic at {from}");
+        assert_eq!(
+            nlp.hook.calls,
+            from + 1,
+            "evaluations after the panic at {from}"
+        );
         // The same solver, right after.
         let s = solver.solve(&mut Hs071::default(), None).unwrap();
         common::assert_hs071_optimal(&s);

@@ -26,7 +26,7 @@ fn default_solves_print_nothing_and_ignore_ipopt_opt() {
             .solve(&mut common::Infeasible::default(), None)
             .unwrap();
         assert_eq!(s.status, SolveStatus::Infeasible);
-        let mut nan = common::Faulty::new(common::Fault::Nan, 0);
+        let mut nan = common::faulty(common::Fault::Nan, 0);
         let s = solver.solve(&mut nan, None).unwrap();
         assert_eq!(s.status, SolveStatus::InvalidNumber);
         let _ = std::fs::remove_dir_all(&dir);

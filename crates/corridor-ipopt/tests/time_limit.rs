@@ -4,72 +4,43 @@
 mod common;
 
 use corridor_ipopt::{IpoptSettings, IpoptSolver};
-use corridor_nlp::{EvalError, Nlp, NlpSolver, SolveStatus, SparsityPattern};
+use corridor_nlp::{EvalError, EvalHook, Evaluation, Hooked, NlpSolver, SolveStatus};
 use std::time::{Duration, Instant};
 
-/// Rosenbrock (about 20 iterations) whose objective takes `delay` per evaluation.
-struct Slow {
-    inner: common::Rosenbrock,
+/// Sleeps `delay` before every objective evaluation and counts them.
+struct Delay {
     delay: Duration,
     evaluations: usize,
 }
 
-impl Nlp for Slow {
-    fn num_variables(&self) -> usize {
-        self.inner.num_variables()
+impl EvalHook for Delay {
+    fn before(&mut self, what: Evaluation) -> Result<(), EvalError> {
+        if what == Evaluation::Objective {
+            std::thread::sleep(self.delay);
+            self.evaluations += 1;
+        }
+        Ok(())
     }
-    fn num_constraints(&self) -> usize {
-        self.inner.num_constraints()
-    }
-    fn variable_bounds(&self, l: &mut [f64], u: &mut [f64]) {
-        self.inner.variable_bounds(l, u)
-    }
-    fn constraint_bounds(&self, l: &mut [f64], u: &mut [f64]) {
-        self.inner.constraint_bounds(l, u)
-    }
-    fn initial_point(&self, x: &mut [f64]) {
-        self.inner.initial_point(x)
-    }
-    fn objective(&mut self, x: &[f64]) -> Result<f64, EvalError> {
-        std::thread::sleep(self.delay);
-        self.evaluations += 1;
-        self.inner.objective(x)
-    }
-    fn objective_gradient(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
-        self.inner.objective_gradient(x, g)
-    }
-    fn constraints(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
-        self.inner.constraints(x, g)
-    }
-    fn jacobian_pattern(&self) -> &SparsityPattern {
-        self.inner.jacobian_pattern()
-    }
-    fn jacobian_values(&mut self, x: &[f64], v: &mut [f64]) -> Result<(), EvalError> {
-        self.inner.jacobian_values(x, v)
-    }
-    fn hessian_pattern(&self) -> &SparsityPattern {
-        self.inner.hessian_pattern()
-    }
-    fn hessian_values(
-        &mut self,
-        x: &[f64],
-        s: f64,
-        l: &[f64],
-        v: &mut [f64],
-    ) -> Result<(), EvalError> {
-        self.inner.hessian_values(x, s, l, v)
-    }
+}
+
+/// Rosenbrock (about 20 iterations) whose objective takes `delay` per evaluation.
+type Slow = Hooked<common::Rosenbrock, Delay>;
+
+fn slow(delay: Duration) -> Slow {
+    Hooked::new(
+        Default::default(),
+        Delay {
+            delay,
+            evaluations: 0,
+        },
+    )
 }
 
 #[test]
 fn wall_clock_limit_stops_a_slow_solve_promptly() {
     let delay = Duration::from_millis(10);
     // Unlimited, the solve takes 20+ iterations with 1+ evaluation each: > 200 ms.
-    let mut full = Slow {
-        inner: Default::default(),
-        delay,
-        evaluations: 0,
-    };
+    let mut full = slow(delay);
     let unlimited = IpoptSolver::default().solve(&mut full, None).unwrap();
     assert_eq!(unlimited.status, SolveStatus::Solved);
     assert!(unlimited.iterations >= 15, "{}", unlimited.iterations);
@@ -77,13 +48,9 @@ fn wall_clock_limit_stops_a_slow_solve_promptly() {
 
     let limit = Duration::from_millis(60);
     let mut solver = IpoptSolver::new(IpoptSettings::default().with_time_limit(limit)).unwrap();
-    let mut slow = Slow {
-        inner: Default::default(),
-        delay,
-        evaluations: 0,
-    };
+    let mut limited = slow(delay);
     let t = Instant::now();
-    let s = solver.solve(&mut slow, None).unwrap();
+    let s = solver.solve(&mut limited, None).unwrap();
     let elapsed = t.elapsed();
     assert_eq!(s.status, SolveStatus::TimeLimit);
     assert!(
@@ -109,4 +76,30 @@ fn the_time_limit_is_no_user_stop_and_a_fast_solve_is_unaffected() {
             .unwrap();
     let s = solver.solve(&mut common::Hs071::default(), None).unwrap();
     common::assert_hs071_optimal(&s);
+}
+
+#[test]
+fn a_limit_set_per_solve_applies_and_can_be_removed() {
+    let delay = Duration::from_millis(10);
+    let limit = Duration::from_millis(60);
+    // No limit in the settings: the one set through the trait stops the solve.
+    let mut solver = IpoptSolver::default();
+    solver.set_time_limit(Some(limit));
+    let t = Instant::now();
+    let s = solver.solve(&mut slow(delay), None).unwrap();
+    assert_eq!(s.status, SolveStatus::TimeLimit);
+    assert!(t.elapsed() >= limit);
+    // The earlier of the settings' limit and the set one applies.
+    let mut both =
+        IpoptSolver::new(IpoptSettings::default().with_time_limit(Duration::from_secs(30)))
+            .unwrap();
+    both.set_time_limit(Some(limit));
+    assert_eq!(
+        both.solve(&mut slow(delay), None).unwrap().status,
+        SolveStatus::TimeLimit
+    );
+    // Removed: the same solve runs to the optimum.
+    solver.set_time_limit(None);
+    let s = solver.solve(&mut slow(delay), None).unwrap();
+    assert_eq!(s.status, SolveStatus::Solved);
 }

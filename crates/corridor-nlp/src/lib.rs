@@ -4,6 +4,8 @@
 //!   first and second derivatives in sparse triplet form.
 //! - [`NlpSolver`]: what a backend (Ipopt, SQP) implements, so callers choose a backend by
 //!   value at run time.
+//! - [`Hooked`]: forwards every call to another [`Nlp`] with an [`EvalHook`] around each
+//!   evaluation (timing, injected faults, slowness in tests).
 //! - [`kkt`]: first-order optimality residuals of a solution, for checking any backend.
 //! - [`MpcTranscription`]: the paper's MPC problem (section V) for any
 //!   [`corridor_models::VehicleModel`], transcribed by multiple shooting into an [`Nlp`] with
@@ -55,6 +57,7 @@
 
 pub mod ad;
 mod data;
+mod hooked;
 pub mod kkt;
 mod layout;
 mod problem;
@@ -63,8 +66,9 @@ mod solver;
 mod sparsity;
 mod transcription;
 
+pub use hooked::{EvalHook, Evaluation, Hooked};
 pub use problem::{EvalError, Nlp};
-pub use solver::{Multipliers, NlpSolver, Solution, SolveStatus, SolverError};
+pub use solver::{earlier_limit, Multipliers, NlpSolver, Solution, SolveStatus, SolverError};
 pub use sparsity::{SparsityError, SparsityPattern};
 
 pub use data::{CostWeights, DataError, ProblemData, SpeedTerm, StepData, PAPER_DT, PAPER_HORIZON};

@@ -114,9 +114,23 @@ pub enum SolverError {
 ///
 /// The primal start is [`Nlp::initial_point`]; `warm` optionally supplies multipliers for a
 /// warm start (backends that cannot use them ignore them).
+///
+/// # Time limits
+///
+/// [`set_time_limit`](NlpSolver::set_time_limit) is required (no default that could silently
+/// ignore it): a caller with a deadline (the MPC planner's per-step budget) sets the wall-clock
+/// limit of the following solves. A solve stopped by it returns `Ok` with
+/// [`SolveStatus::TimeLimit`] (or `Acceptable` when the backend's acceptable tolerance holds)
+/// and its last iterate. The clock starts when [`solve`](NlpSolver::solve) is called, so time
+/// spent waiting for a lock inside the backend counts. How promptly a backend stops is its own:
+/// Ipopt checks between iterations, the SQP backend between QPs and inside each QP.
 pub trait NlpSolver {
     /// Short name of the backend (`"ipopt"`, `"sqp"`, …).
     fn name(&self) -> &str;
+
+    /// Sets an extra wall-clock limit for every following solve (`None` removes it). A backend
+    /// whose own settings also hold a limit stops at the earlier of the two.
+    fn set_time_limit(&mut self, limit: Option<Duration>);
 
     /// Solves `nlp` from its initial point.
     ///
@@ -134,11 +148,24 @@ impl<T: NlpSolver + ?Sized> NlpSolver for Box<T> {
     fn name(&self) -> &str {
         (**self).name()
     }
+    fn set_time_limit(&mut self, limit: Option<Duration>) {
+        (**self).set_time_limit(limit)
+    }
     fn solve(
         &mut self,
         nlp: &mut dyn Nlp,
         warm: Option<&Multipliers>,
     ) -> Result<Solution, SolverError> {
         (**self).solve(nlp, warm)
+    }
+}
+
+/// The earlier of two optional wall-clock limits (what a backend applies when both its settings
+/// and [`NlpSolver::set_time_limit`] give one).
+pub fn earlier_limit(a: Option<Duration>, b: Option<Duration>) -> Option<Duration> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, None) => a,
+        (None, b) => b,
     }
 }

@@ -814,6 +814,9 @@ mod tests {
         fn name(&self) -> &str {
             "fake-rti"
         }
+        fn set_time_limit(&mut self, _: Option<Duration>) {
+            // Returns at once: nothing to cut short.
+        }
         fn solve(
             &mut self,
             nlp: &mut dyn Nlp,

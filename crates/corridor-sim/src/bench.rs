@@ -24,7 +24,7 @@ use crate::run::SimError;
 use crate::scenario::{Scenario, World};
 use corridor_models::{KinematicBicycle, Plant, VehicleModel};
 use corridor_nlp::{
-    EvalError, Multipliers, Nlp, NlpSolver, Solution, SolverError, SparsityPattern, PAPER_DT,
+    EvalHook, Evaluation, Hooked, Multipliers, Nlp, NlpSolver, Solution, SolverError, PAPER_DT,
 };
 use corridor_planner::{
     backend_from_name, backend_names, Formulation, PlannerSettings, TrajectoryPlanner,
@@ -142,97 +142,22 @@ impl EvalTimer {
     }
 }
 
-/// An [`Nlp`] that forwards every call to `inner` and adds the wall time of each evaluation
-/// to its [`EvalTimes`]. Sizes, bounds, start point and patterns are forwarded untimed.
-pub struct TimedNlp<'a> {
-    inner: &'a mut dyn Nlp,
-    times: EvalTimes,
-}
+/// An [`Nlp`] that forwards every call to the wrapped problem and adds the wall time of each
+/// evaluation to its [`EvalTimes`] (the hook; read it as `timed.hook`). Sizes, bounds, start
+/// point and patterns are forwarded untimed.
+pub type TimedNlp<'a> = Hooked<&'a mut dyn Nlp, EvalTimes>;
 
-impl std::fmt::Debug for TimedNlp<'_> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("TimedNlp")
-            .field("times", &self.times)
-            .finish_non_exhaustive()
-    }
-}
-
-impl<'a> TimedNlp<'a> {
-    /// Wraps `inner` with zeroed counters.
-    pub fn new(inner: &'a mut dyn Nlp) -> Self {
-        Self {
-            inner,
-            times: EvalTimes::default(),
-        }
-    }
-
-    /// What was measured so far.
-    pub fn times(&self) -> &EvalTimes {
-        &self.times
-    }
-}
-
-fn timed<T>(count: &mut EvalCount, f: impl FnOnce() -> T) -> T {
-    let started = Instant::now();
-    let out = f();
-    count.time += started.elapsed();
-    count.calls += 1;
-    out
-}
-
-impl Nlp for TimedNlp<'_> {
-    fn num_variables(&self) -> usize {
-        self.inner.num_variables()
-    }
-    fn num_constraints(&self) -> usize {
-        self.inner.num_constraints()
-    }
-    fn variable_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
-        self.inner.variable_bounds(lower, upper)
-    }
-    fn constraint_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
-        self.inner.constraint_bounds(lower, upper)
-    }
-    fn initial_point(&self, x: &mut [f64]) {
-        self.inner.initial_point(x)
-    }
-    fn objective(&mut self, x: &[f64]) -> Result<f64, EvalError> {
-        let inner = &mut *self.inner;
-        timed(&mut self.times.objective, || inner.objective(x))
-    }
-    fn objective_gradient(&mut self, x: &[f64], grad: &mut [f64]) -> Result<(), EvalError> {
-        let inner = &mut *self.inner;
-        timed(&mut self.times.gradient, || {
-            inner.objective_gradient(x, grad)
-        })
-    }
-    fn constraints(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
-        let inner = &mut *self.inner;
-        timed(&mut self.times.constraints, || inner.constraints(x, g))
-    }
-    fn jacobian_pattern(&self) -> &SparsityPattern {
-        self.inner.jacobian_pattern()
-    }
-    fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) -> Result<(), EvalError> {
-        let inner = &mut *self.inner;
-        timed(&mut self.times.jacobian, || {
-            inner.jacobian_values(x, values)
-        })
-    }
-    fn hessian_pattern(&self) -> &SparsityPattern {
-        self.inner.hessian_pattern()
-    }
-    fn hessian_values(
-        &mut self,
-        x: &[f64],
-        sigma: f64,
-        lambda: &[f64],
-        values: &mut [f64],
-    ) -> Result<(), EvalError> {
-        let inner = &mut *self.inner;
-        timed(&mut self.times.hessian, || {
-            inner.hessian_values(x, sigma, lambda, values)
-        })
+impl EvalHook for EvalTimes {
+    fn after(&mut self, what: Evaluation, elapsed: Duration) {
+        let count = match what {
+            Evaluation::Objective => &mut self.objective,
+            Evaluation::Gradient => &mut self.gradient,
+            Evaluation::Constraints => &mut self.constraints,
+            Evaluation::Jacobian => &mut self.jacobian,
+            Evaluation::Hessian => &mut self.hessian,
+        };
+        count.time += elapsed;
+        count.calls += 1;
     }
 }
 
@@ -272,16 +197,20 @@ impl NlpSolver for TimedSolver {
         self.inner.name()
     }
 
+    fn set_time_limit(&mut self, limit: Option<Duration>) {
+        self.inner.set_time_limit(limit)
+    }
+
     fn solve(
         &mut self,
         nlp: &mut dyn Nlp,
         warm: Option<&Multipliers>,
     ) -> Result<Solution, SolverError> {
-        let mut timed = TimedNlp::new(nlp);
+        let mut timed: TimedNlp<'_> = Hooked::new(nlp, EvalTimes::default());
         let started = Instant::now();
         let result = self.inner.solve(&mut timed, warm);
         let elapsed = started.elapsed();
-        self.timer.record(elapsed, timed.times());
+        self.timer.record(elapsed, &timed.hook);
         result
     }
 }
@@ -942,7 +871,7 @@ impl BenchReport {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use corridor_nlp::SolveStatus;
+    use corridor_nlp::{EvalError, SolveStatus, SparsityPattern};
 
     /// `min sum (x_i - 1)²` with no constraints; every evaluation sleeps so time is visible.
     struct Slow {
@@ -1023,6 +952,9 @@ mod tests {
         fn name(&self) -> &str {
             "newton"
         }
+        fn set_time_limit(&mut self, _: Option<Duration>) {
+            // One fixed sequence of evaluations: nothing to cut short.
+        }
         fn solve(
             &mut self,
             nlp: &mut dyn Nlp,
@@ -1082,6 +1014,9 @@ mod tests {
     impl NlpSolver for NeedsJacobian {
         fn name(&self) -> &str {
             "needs-jacobian"
+        }
+        fn set_time_limit(&mut self, _: Option<Duration>) {
+            // One fixed sequence of evaluations: nothing to cut short.
         }
         fn solve(
             &mut self,

@@ -37,6 +37,9 @@ pub struct SolveReport {
 /// The SQP backend: full SQP, or real-time iteration with [`SqpSettings::rti`].
 pub struct SqpSolver {
     settings: SqpSettings,
+    /// The limit set through [`NlpSolver::set_time_limit`] (the earlier of it and the
+    /// settings' `time_limit` applies).
+    extra_time_limit: Option<Duration>,
     work: Option<Workspace>,
     report: SolveReport,
 }
@@ -285,6 +288,7 @@ impl SqpSolver {
         settings.validate()?;
         Ok(Self {
             settings,
+            extra_time_limit: None,
             work: None,
             report: SolveReport::default(),
         })
@@ -487,7 +491,7 @@ impl SqpSolver {
         let Some(w) = self.work.as_mut() else {
             return Err(SolverError::Backend("workspace missing".into()));
         };
-        let limit = settings.time_limit;
+        let limit = corridor_nlp::earlier_limit(settings.time_limit, self.extra_time_limit);
         let t_prep = Instant::now();
         let mut f = nlp.objective(&w.x)?;
         nlp.constraints(&w.x, &mut w.g)?;
@@ -744,6 +748,12 @@ impl NlpSolver for SqpSolver {
         } else {
             "sqp"
         }
+    }
+
+    /// Checked before every QP (an elastic QP also gets the time left as Clarabel's limit): a
+    /// solve overruns it by at most one QP and its line search.
+    fn set_time_limit(&mut self, limit: Option<Duration>) {
+        self.extra_time_limit = limit;
     }
 
     fn solve(

@@ -15,3 +15,27 @@ fn time_limit_is_a_status() {
     assert_eq!(s.status, SolveStatus::TimeLimit);
     assert_eq!(s.x, vec![-1.2, 1.0]);
 }
+
+#[test]
+fn a_limit_set_per_solve_applies_and_can_be_removed() {
+    let mut solver = SqpSolver::new(SqpSettings::default()).unwrap();
+    solver.set_time_limit(Some(Duration::from_nanos(1)));
+    let s = solver.solve(&mut Rosenbrock::default(), None).unwrap();
+    assert_eq!(s.status, SolveStatus::TimeLimit);
+    assert_eq!(s.x, vec![-1.2, 1.0]);
+    // The earlier of the settings' limit and the set one applies.
+    let settings = SqpSettings::default().with_time_limit(Duration::from_secs(30));
+    let mut both = SqpSolver::new(settings).unwrap();
+    both.set_time_limit(Some(Duration::from_nanos(1)));
+    let s = both.solve(&mut Rosenbrock::default(), None).unwrap();
+    assert_eq!(s.status, SolveStatus::TimeLimit);
+    // Removed: the same solve converges.
+    solver.set_time_limit(None);
+    let s = solver.solve(&mut Rosenbrock::default(), None).unwrap();
+    assert_eq!(s.status, SolveStatus::Solved);
+    assert!(
+        (s.x[0] - 1.0).abs() < 1e-6 && (s.x[1] - 1.0).abs() < 1e-6,
+        "{:?}",
+        s.x
+    );
+}

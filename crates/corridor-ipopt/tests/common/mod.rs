@@ -2,7 +2,7 @@
 //! include this file by path).
 #![allow(dead_code)]
 
-use corridor_nlp::{EvalError, Nlp, SparsityPattern};
+use corridor_nlp::{EvalError, EvalHook, Evaluation, Hooked};
 use std::time::Duration;
 
 // Each test binary uses a different subset.
@@ -31,11 +31,9 @@ pub enum Fault {
     Sleep(Duration),
 }
 
-/// HS071 whose objective misbehaves from its `from`-th evaluation on (0-based).
+/// When and how [`Faulty`]'s objective misbehaves (the hook of a [`Hooked`] HS071).
 #[derive(Clone, Debug)]
-pub struct Faulty {
-    /// The well-behaved problem.
-    pub inner: Hs071,
+pub struct FaultHook {
     /// What goes wrong.
     pub fault: Fault,
     /// From which objective evaluation on (0 = the first).
@@ -44,38 +42,16 @@ pub struct Faulty {
     pub calls: usize,
     /// Only this one evaluation misbehaves (otherwise all from `from` on).
     pub once: bool,
+    /// The current evaluation returns NaN.
+    nan_now: bool,
 }
 
-impl Faulty {
-    /// A faulty HS071.
-    pub fn new(fault: Fault, from: usize) -> Self {
-        Self {
-            inner: Hs071::default(),
-            fault,
-            from,
-            calls: 0,
-            once: false,
+impl EvalHook for FaultHook {
+    fn before(&mut self, what: Evaluation) -> Result<(), EvalError> {
+        self.nan_now = false;
+        if what != Evaluation::Objective {
+            return Ok(());
         }
-    }
-}
-
-impl Nlp for Faulty {
-    fn num_variables(&self) -> usize {
-        self.inner.num_variables()
-    }
-    fn num_constraints(&self) -> usize {
-        self.inner.num_constraints()
-    }
-    fn variable_bounds(&self, l: &mut [f64], u: &mut [f64]) {
-        self.inner.variable_bounds(l, u)
-    }
-    fn constraint_bounds(&self, l: &mut [f64], u: &mut [f64]) {
-        self.inner.constraint_bounds(l, u)
-    }
-    fn initial_point(&self, x: &mut [f64]) {
-        self.inner.initial_point(x)
-    }
-    fn objective(&mut self, x: &[f64]) -> Result<f64, EvalError> {
         let k = self.calls;
         self.calls += 1;
         let hit = if self.once {
@@ -85,7 +61,7 @@ impl Nlp for Faulty {
         };
         if hit {
             match self.fault {
-                Fault::Nan => return Ok(f64::NAN),
+                Fault::Nan => self.nan_now = true,
                 Fault::Panic => panic!("objective panicked at evaluation {k}"),
                 Fault::Error => {
                     return Err(EvalError::new(
@@ -96,32 +72,32 @@ impl Nlp for Faulty {
                 Fault::Sleep(d) => std::thread::sleep(d),
             }
         }
-        self.inner.objective(x)
+        Ok(())
     }
-    fn objective_gradient(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
-        self.inner.objective_gradient(x, g)
+    fn objective_value(&mut self, f: f64) -> f64 {
+        if self.nan_now {
+            f64::NAN
+        } else {
+            f
+        }
     }
-    fn constraints(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
-        self.inner.constraints(x, g)
-    }
-    fn jacobian_pattern(&self) -> &SparsityPattern {
-        self.inner.jacobian_pattern()
-    }
-    fn jacobian_values(&mut self, x: &[f64], v: &mut [f64]) -> Result<(), EvalError> {
-        self.inner.jacobian_values(x, v)
-    }
-    fn hessian_pattern(&self) -> &SparsityPattern {
-        self.inner.hessian_pattern()
-    }
-    fn hessian_values(
-        &mut self,
-        x: &[f64],
-        s: f64,
-        l: &[f64],
-        v: &mut [f64],
-    ) -> Result<(), EvalError> {
-        self.inner.hessian_values(x, s, l, v)
-    }
+}
+
+/// HS071 whose objective misbehaves from its `hook.from`-th evaluation on (0-based).
+pub type Faulty = Hooked<Hs071, FaultHook>;
+
+/// A faulty HS071: `fault` from objective evaluation `from` on.
+pub fn faulty(fault: Fault, from: usize) -> Faulty {
+    Hooked::new(
+        Hs071::default(),
+        FaultHook {
+            fault,
+            from,
+            calls: 0,
+            once: false,
+            nan_now: false,
+        },
+    )
 }
 
 /// Runs this test binary again as a child process for the single test `name` with
