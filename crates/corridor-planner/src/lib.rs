@@ -27,6 +27,8 @@ mod planner;
 mod settings;
 
 pub use backend::{backend_from_name, backend_names, PLANNER_MAX_ITERATIONS};
-pub use plan::{Diagnostics, FallbackKind, FallbackReason, Plan, PlanError, PlanStatus, StartKind};
+pub use plan::{
+    Diagnostics, FallbackKind, FallbackReason, Plan, PlanError, PlanStatus, SpeedClamp, StartKind,
+};
 pub use planner::TrajectoryPlanner;
 pub use settings::{DrivingMode, Formulation, PlannerSettings};

@@ -101,6 +101,31 @@ pub struct Diagnostics {
     pub objective: f64,
     /// Largest constraint violation of the applied plan's optimisation point.
     pub max_violation: f64,
+    /// With a [`deadline`](crate::PlannerSettings::deadline): the step's budget ran out — a
+    /// solve was stopped by its time limit, a start was skipped, or the step took longer than
+    /// the budget. Always `false` without a deadline.
+    pub deadline_missed: bool,
+    /// Multi-start (or first) solves not attempted because the deadline was spent.
+    pub skipped_starts: usize,
+    /// Desired speeds outside the vehicle's speed limits were clamped into them (the first
+    /// such step and its value; `None` when every desired speed was within the limits).
+    pub desired_speed_clamped: Option<SpeedClamp>,
+}
+
+/// A desired speed from higher-level software that the vehicle cannot drive, clamped into
+/// its [`Limits`](corridor_models::Limits) (`speed_min_mps..=speed_max_mps`). Only finite,
+/// non-negative desired speeds are clamped; NaN, infinite and negative ones are errors
+/// ([`PlanError::InvalidInput`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpeedClamp {
+    /// The first horizon step whose desired speed was clamped.
+    pub k: usize,
+    /// What `desired_speed` returned there, m/s.
+    pub requested: f64,
+    /// What the planner used instead (the limit), m/s.
+    pub used: f64,
+    /// How many horizon steps of this plan were clamped.
+    pub steps: usize,
 }
 
 /// A trajectory: the states `z_1..z_N`, the controls `u_0..u_{N-1}`, and the control to apply now.

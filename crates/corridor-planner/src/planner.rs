@@ -1,17 +1,17 @@
 //! The trajectory planner of the paper's Listing 1.
 
 use crate::plan::{
-    Diagnostics, FallbackKind, FallbackReason, Plan, PlanError, PlanStatus, StartKind,
+    Diagnostics, FallbackKind, FallbackReason, Plan, PlanError, PlanStatus, SpeedClamp, StartKind,
 };
 use crate::settings::{Formulation, PlannerSettings};
 use corridor_api::{
-    wrap_angle, Constraint, ConstraintGenerator, ConstraintKind, Control, CorridorSample,
+    wrap_angle, ApiError, Constraint, ConstraintGenerator, ConstraintKind, Control, CorridorSample,
     DesiredSpeed, DriveableCorridor, State,
 };
-use corridor_models::{rk4_step, KinematicBicycle, VehicleModel, NU};
+use corridor_models::{rk4_step, KinematicBicycle, Limits, VehicleModel, NU};
 use corridor_nlp::{
-    Layout, MpcTranscription, Multipliers, Nlp, NlpSolver, ProblemData, Solution, SolveStatus,
-    StepData,
+    DataError, Layout, MpcTranscription, Multipliers, Nlp, NlpSolver, ProblemData, Solution,
+    SolveStatus, StepData,
 };
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::{Duration, Instant};
@@ -107,6 +107,53 @@ fn panic_message(payload: Box<dyn std::any::Any + Send>) -> String {
         .unwrap_or_else(|| "non-string panic payload".into())
 }
 
+/// A desired speed from higher-level software for horizon step `k`: NaN, infinite or negative
+/// is an error naming `k` and the value; a finite one outside the vehicle's speed limits is
+/// clamped into them and recorded in `clamp`.
+fn check_desired_speed(
+    k: usize,
+    value: f64,
+    limits: &Limits,
+    clamp: &mut Option<SpeedClamp>,
+) -> Result<f64, ApiError> {
+    if !value.is_finite() {
+        return Err(ApiError::NonFiniteDesiredSpeed { k, value });
+    }
+    if value < 0.0 {
+        return Err(ApiError::DesiredSpeedOutOfRange {
+            k,
+            value,
+            min: 0.0,
+            max: limits.speed_max_mps,
+        });
+    }
+    let used = value.clamp(limits.speed_min_mps, limits.speed_max_mps);
+    if used != value {
+        match clamp {
+            Some(c) => c.steps += 1,
+            None => {
+                *clamp = Some(SpeedClamp {
+                    k,
+                    requested: value,
+                    used,
+                    steps: 1,
+                })
+            }
+        }
+    }
+    Ok(used)
+}
+
+/// Problem data the transcription refused: values from higher-level software are
+/// [`PlanError::InvalidInput`] (naming the step, constraint index and value), the rest
+/// [`PlanError::InvalidData`].
+fn data_error(e: DataError) -> PlanError {
+    match e {
+        DataError::Api(a) => PlanError::InvalidInput(a),
+        other => PlanError::InvalidData(other),
+    }
+}
+
 fn guarded<T>(callable: &'static str, k: usize, f: impl FnOnce() -> T) -> Result<T, PlanError> {
     catch_unwind(AssertUnwindSafe(f)).map_err(|p| PlanError::CallablePanicked {
         callable,
@@ -194,6 +241,9 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         constraints: &dyn ConstraintGenerator,
     ) -> Result<Plan, PlanError> {
         let started = Instant::now();
+        let deadline = self.settings.deadline;
+        // What is left of the step's budget (`None`: no deadline).
+        let time_left = || deadline.map(|d| d.saturating_sub(started.elapsed()));
         state.validate()?;
         let n_steps = self.settings.horizon;
         let layout_nx = M::NX;
@@ -222,6 +272,8 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         };
         self.data.weights = self.settings.weights;
         self.data.speed_term = self.settings.formulation.speed_term();
+        let limits = *self.model.limits();
+        let mut clamp: Option<SpeedClamp> = None;
         let mut s = 0.0;
         let mut last = (state.x, state.y);
         for k in 1..=n_steps {
@@ -235,6 +287,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             let v_des = guarded("desired_speed", k, || {
                 desired_speed.desired_speed(zk.x, zk.y, k)
             })?;
+            let v_des = check_desired_speed(k, v_des, &limits, &mut clamp)?;
             let cons = guarded("constraint_generator", k, || {
                 constraints.constraint_generator(&zk, k)
             })?;
@@ -264,10 +317,12 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         // 3. Transcribe (refilling numbers when the shape is unchanged).
         match self.transcription.as_mut() {
             Some(t) => {
-                t.update(&self.data)?;
+                t.update(&self.data).map_err(data_error)?;
             }
             None => {
-                self.transcription = Some(MpcTranscription::new(self.model.clone(), &self.data)?)
+                self.transcription = Some(
+                    MpcTranscription::new(self.model.clone(), &self.data).map_err(data_error)?,
+                )
             }
         }
         let user_counts: Vec<usize> = self
@@ -285,9 +340,19 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             }
             _ => None,
         };
+        // Every solve gets what is left of the step's budget; a start is skipped once it is spent.
         let mut attempts: Vec<(StartKind, Result<Solution, String>, Duration)> = Vec::new();
+        let mut skipped_starts = 0;
         let primary = self.guess.clone();
-        attempts.push(self.solve_from(&primary, warm_multipliers.as_ref(), StartKind::WarmStart));
+        match time_left() {
+            Some(left) if left.is_zero() => skipped_starts += 1,
+            left => attempts.push(self.solve_from(
+                &primary,
+                warm_multipliers.as_ref(),
+                StartKind::WarmStart,
+                left,
+            )),
+        }
         if self.settings.formulation == Formulation::Default {
             let circles = self.relevant_circles(state);
             if !circles.is_empty() {
@@ -302,7 +367,10 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                     }
                     let mut pushed = primary.clone();
                     if self.push_guess(&mut pushed, &open, side) {
-                        attempts.push(self.solve_from(&pushed, None, kind));
+                        match time_left() {
+                            Some(left) if left.is_zero() => skipped_starts += 1,
+                            left => attempts.push(self.solve_from(&pushed, None, kind, left)),
+                        }
                     }
                 }
             }
@@ -315,6 +383,9 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             .sum();
         let solve_time: Duration = attempts.iter().map(|a| a.2).sum();
         let starts = attempts.len();
+        let timed_out = attempts
+            .iter()
+            .any(|a| matches!(&a.1, Ok(s) if s.status == SolveStatus::TimeLimit));
         let tolerance = self.settings.feasibility_tolerance;
         let rti = is_real_time_iteration(self.solver.name());
         let mut best: Option<(StartKind, Solution, f64)> = None;
@@ -393,17 +464,29 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                         cost,
                         objective: sol.objective,
                         max_violation: violation,
+                        deadline_missed: false,
+                        skipped_starts: 0,
+                        desired_speed_clamped: None,
                     },
                 }
             }
             None => {
-                let reason =
-                    failure.unwrap_or(FallbackReason::SolverError("no solve attempted".into()));
+                let reason = match failure {
+                    Some(reason) => reason,
+                    None if skipped_starts > 0 => FallbackReason::Solver(SolveStatus::TimeLimit),
+                    None => FallbackReason::SolverError("no solve attempted".into()),
+                };
                 self.fallback(
                     state, corridor, reason, iterations, solve_time, starts, started,
                 )
             }
         };
+        let mut plan = plan;
+        let d = &mut plan.diagnostics;
+        d.skipped_starts = skipped_starts;
+        d.desired_speed_clamped = clamp;
+        d.deadline_missed =
+            deadline.is_some_and(|budget| timed_out || skipped_starts > 0 || d.step_time > budget);
         self.last_applied = Some(plan.control);
         Ok(plan)
     }
@@ -509,11 +592,13 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         Ok(())
     }
 
+    /// One solve from `guess` (and optional multipliers) with wall-clock `limit`.
     fn solve_from(
         &mut self,
         guess: &[f64],
         multipliers: Option<&Multipliers>,
         kind: StartKind,
+        limit: Option<Duration>,
     ) -> (StartKind, Result<Solution, String>, Duration) {
         let t = self
             .transcription
@@ -523,6 +608,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         if let Err(e) = t.set_initial_guess(guess) {
             return (kind, Err(e.to_string()), started.elapsed());
         }
+        self.solver.set_time_limit(limit);
         let result = self
             .solver
             .solve(t as &mut dyn Nlp, multipliers)
@@ -690,6 +776,9 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                 cost: Default::default(),
                 objective: f64::NAN,
                 max_violation: f64::NAN,
+                deadline_missed: false,
+                skipped_starts: 0,
+                desired_speed_clamped: None,
             },
         }
     }

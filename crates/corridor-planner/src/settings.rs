@@ -1,6 +1,7 @@
 //! Planner settings, formulations and driving modes.
 
 use corridor_nlp::{CostWeights, SpeedTerm, PAPER_DT, PAPER_HORIZON};
+use std::time::Duration;
 
 /// Which MPC formulation the planner solves.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -118,6 +119,16 @@ pub struct PlannerSettings {
     /// the guessed lateral offset and `L_k` this many seconds of travel (at least 5 m), s
     /// (default 3 s). `None`: the corridor heading (the car then holds any lateral offset).
     pub lane_return_time_s: Option<f64>,
+    /// Wall-clock budget of one [`step`](crate::TrajectoryPlanner::step), from its call to its
+    /// return (`None`, the default: no budget). Every solve of the step gets what is left of it
+    /// as its time limit ([`NlpSolver::set_time_limit`](corridor_nlp::NlpSolver::set_time_limit));
+    /// multi-start guesses are skipped once it is spent. A step whose budget runs out before a
+    /// solve converges returns the fallback plan with
+    /// [`FallbackReason::Solver(SolveStatus::TimeLimit)`](crate::FallbackReason::Solver) and
+    /// [`Diagnostics::deadline_missed`](crate::Diagnostics::deadline_missed) set. The backends
+    /// check their limit between iterations (Ipopt) or QPs (SQP), so a step can overrun the
+    /// budget by about one iteration plus the fallback's rollout; see the crate docs.
+    pub deadline: Option<Duration>,
 }
 
 impl Default for PlannerSettings {
@@ -131,6 +142,7 @@ impl Default for PlannerSettings {
             feasibility_tolerance: 1e-4,
             cold_start_min_speed_mps: 0.0,
             lane_return_time_s: Some(3.0),
+            deadline: None,
         }
     }
 }
@@ -167,6 +179,12 @@ impl PlannerSettings {
         self
     }
 
+    /// A per-step wall-clock budget (see [`PlannerSettings::deadline`]).
+    pub fn with_deadline(mut self, deadline: Duration) -> Self {
+        self.deadline = Some(deadline);
+        self
+    }
+
     /// Checks the settings.
     ///
     /// # Errors
@@ -197,6 +215,9 @@ impl PlannerSettings {
             return Err(format!(
                 "lane_return_time_s must be finite and positive, got {t}"
             ));
+        }
+        if self.deadline.is_some_and(|d| d.is_zero()) {
+            return Err("deadline must be positive, got 0 s".into());
         }
         let w = &self.weights;
         for (name, v) in [
