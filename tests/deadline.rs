@@ -1,0 +1,228 @@
+//! The per-step deadline (`PlannerSettings::deadline`): a slow problem under a tiny deadline
+//! returns a flagged safe plan within a small multiple of the deadline, while the same step
+//! without one takes far longer; the real double lane change under a 1 ms deadline keeps
+//! producing finite, safe, flagged plans and the car stays in the corridor.
+
+mod common;
+
+use corridor::api::{Control, State};
+use corridor::models::{KinematicBicycle, Plant, VehicleModel};
+use corridor::nlp::{
+    EvalError, EvalHook, Evaluation, Hooked, Multipliers, Nlp, NlpSolver, Solution, SolveStatus,
+    SolverError,
+};
+use corridor::planner::{
+    backend_from_name, FallbackReason, Plan, PlanStatus, PlannerSettings, TrajectoryPlanner,
+};
+use corridor::sim::World;
+use std::time::Duration;
+
+/// Sleeps before every objective and Hessian evaluation.
+struct Nap(Duration);
+
+impl EvalHook for Nap {
+    fn before(&mut self, what: Evaluation) -> Result<(), EvalError> {
+        if matches!(what, Evaluation::Objective | Evaluation::Hessian) {
+            std::thread::sleep(self.0);
+        }
+        Ok(())
+    }
+}
+
+/// A backend whose problems are made slow: every solve sees the planner's problem through
+/// [`Nap`]. The time limit is forwarded to the real backend.
+struct SlowProblems {
+    inner: Box<dyn NlpSolver + Send>,
+    nap: Duration,
+}
+
+impl NlpSolver for SlowProblems {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+    fn set_time_limit(&mut self, limit: Option<Duration>) {
+        self.inner.set_time_limit(limit)
+    }
+    fn solve(
+        &mut self,
+        nlp: &mut dyn Nlp,
+        warm: Option<&Multipliers>,
+    ) -> Result<Solution, SolverError> {
+        let mut slow = Hooked::new(nlp, Nap(self.nap));
+        self.inner.solve(&mut slow, warm)
+    }
+}
+
+fn slow_planner(backend: &str, deadline: Option<Duration>) -> TrajectoryPlanner {
+    let mut settings = PlannerSettings::default();
+    settings.deadline = deadline;
+    let solver = SlowProblems {
+        inner: backend_from_name(backend).unwrap(),
+        nap: Duration::from_millis(3),
+    };
+    TrajectoryPlanner::new(KinematicBicycle::paper(), settings, Box::new(solver)).unwrap()
+}
+
+/// The first (cold) step of the double lane change, 1.5 m off the centre line and turned away.
+fn first_step(planner: &mut TrajectoryPlanner, world: &World) -> Plan {
+    let s = world.initial_state();
+    let state = State::new(s.x, s.y + 1.5, s.psi + 0.3, s.v);
+    planner
+        .step(
+            &state,
+            &world.desired_speed(),
+            &world.road,
+            &world.constraint_generator(0.0, 0.075),
+        )
+        .unwrap()
+}
+
+#[test]
+fn a_tiny_deadline_bounds_a_slow_step() {
+    let world = common::world("double-lane-change");
+    let deadline = Duration::from_millis(2);
+    for backend in ["ipopt", "sqp"] {
+        let full = first_step(&mut slow_planner(backend, None), &world);
+        let d = &full.diagnostics;
+        assert!(
+            matches!(d.status, PlanStatus::Optimal(_)),
+            "{backend}: {d:?}"
+        );
+        assert!(!d.deadline_missed);
+        assert!(d.iterations >= 3, "{backend}: {} iterations", d.iterations);
+        // Each iteration evaluates the objective and the Hessian at least once (>= 6 ms).
+        let per_iteration = d.solve_time / d.iterations as u32;
+
+        let limited = first_step(&mut slow_planner(backend, Some(deadline)), &world);
+        let l = &limited.diagnostics;
+        assert_eq!(
+            l.status,
+            PlanStatus::Fallback {
+                reason: FallbackReason::Solver(SolveStatus::TimeLimit),
+                kind: corridor::planner::FallbackKind::Braking,
+            },
+            "{backend}"
+        );
+        assert!(l.deadline_missed, "{backend}");
+        assert!(l.iterations < d.iterations, "{backend}: {l:?}");
+        // Stopped at the first check after the deadline: one iteration (plus the checks'
+        // granularity) past it, and far sooner than the unlimited step.
+        assert!(
+            l.step_time < deadline + 2 * per_iteration,
+            "{backend}: {:?} with a {deadline:?} deadline, {per_iteration:?} per iteration",
+            l.step_time
+        );
+        assert!(
+            3 * l.step_time < d.step_time,
+            "{backend}: limited {:?}, unlimited {:?}",
+            l.step_time,
+            d.step_time
+        );
+        assert!(limited.control.accel.is_finite() && limited.control.steer.is_finite());
+    }
+}
+
+/// The multi-start solves share the step's budget: once the first solve has spent it, the
+/// pushed starts are skipped (and reported).
+#[test]
+fn multi_start_guesses_are_skipped_once_the_budget_is_spent() {
+    let world = common::world("obstacle");
+    // Step the obstacle scenario until the obstacle is within the horizon's reach (the
+    // planner then tries the pushed starts), with no deadline.
+    let mut free = TrajectoryPlanner::<KinematicBicycle>::new(
+        KinematicBicycle::paper(),
+        PlannerSettings::default(),
+        backend_from_name("ipopt").unwrap(),
+    )
+    .unwrap();
+    let plant = Plant::new(KinematicBicycle::paper(), 10).unwrap();
+    let model = KinematicBicycle::paper();
+    let mut z = model.model_state(&world.initial_state());
+    let speed = world.desired_speed();
+    let mut found = None;
+    for i in 0..400 {
+        let t = i as f64 * 0.075;
+        let state = model.api_state(&z);
+        let cons = world.constraint_generator(t, 0.075);
+        let plan = free.step(&state, &speed, &world.road, &cons).unwrap();
+        if plan.diagnostics.starts > 1 {
+            found = Some((state, t));
+            break;
+        }
+        z = plant.step(&z, &plan.control, 0.075);
+    }
+    let (state, t) = found.expect("the obstacle scenario reaches a multi-start step");
+    let mut slow = slow_planner("ipopt", Some(Duration::from_millis(5)));
+    let plan = slow
+        .step(
+            &state,
+            &speed,
+            &world.road,
+            &world.constraint_generator(t, 0.075),
+        )
+        .unwrap();
+    let d = &plan.diagnostics;
+    assert_eq!(d.starts, 1, "{d:?}");
+    assert!(d.skipped_starts >= 1, "{d:?}");
+    assert!(d.deadline_missed);
+    assert!(d.status.is_fallback(), "{d:?}");
+}
+
+fn finite(plan: &Plan) -> bool {
+    let c: &Control = &plan.control;
+    c.accel.is_finite()
+        && c.steer.is_finite()
+        && plan
+            .states
+            .iter()
+            .all(|s| s.to_array().iter().all(|v| v.is_finite()))
+}
+
+/// The real double lane change with a 1 ms deadline: every step returns a finite plan, any
+/// fallback says it was the time limit, and the car stays in the corridor.
+#[test]
+fn the_double_lane_change_under_a_1_ms_deadline_stays_safe() {
+    let world = common::world("double-lane-change");
+    let deadline = Duration::from_millis(1);
+    for backend in ["ipopt", "sqp"] {
+        let settings = PlannerSettings::default().with_deadline(deadline);
+        let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
+            KinematicBicycle::paper(),
+            settings,
+            backend_from_name(backend).unwrap(),
+        )
+        .unwrap();
+        let plant = Plant::new(KinematicBicycle::paper(), 10).unwrap();
+        let model = KinematicBicycle::paper();
+        let mut z = model.model_state(&world.initial_state());
+        let speed = world.desired_speed();
+        let mut fallbacks = 0;
+        for i in 0..80 {
+            let t = i as f64 * 0.075;
+            let state = model.api_state(&z);
+            let cons = world.constraint_generator(t, 0.075);
+            let plan = planner.step(&state, &speed, &world.road, &cons).unwrap();
+            assert!(finite(&plan), "{backend} step {i}: {plan:?}");
+            if let PlanStatus::Fallback { reason, .. } = &plan.diagnostics.status {
+                fallbacks += 1;
+                assert_eq!(
+                    *reason,
+                    FallbackReason::Solver(SolveStatus::TimeLimit),
+                    "{backend} step {i}"
+                );
+                assert!(plan.diagnostics.deadline_missed, "{backend} step {i}");
+            }
+            z = plant.step(&z, &plan.control, 0.075);
+            let now = model.api_state(&z);
+            let p = world.road.project(now.x, now.y);
+            let c = world.road.at(p.s);
+            let outside = (p.lateral - c.left).max(-p.lateral - c.right);
+            assert!(
+                outside <= 0.01,
+                "{backend} step {i}: lateral {} m, {outside} m outside the corridor",
+                p.lateral
+            );
+        }
+        assert!(fallbacks > 0, "{backend}: a 1 ms deadline never bit");
+    }
+}
