@@ -113,9 +113,10 @@ pub struct Diagnostics {
 }
 
 /// A desired speed from higher-level software that the vehicle cannot drive, clamped into
-/// its [`Limits`](corridor_models::Limits) (`speed_min_mps..=speed_max_mps`). Only finite,
-/// non-negative desired speeds are clamped; NaN, infinite and negative ones are errors
-/// ([`PlanError::InvalidInput`]).
+/// its [`Limits`](corridor_models::Limits) (`speed_min_mps..=speed_max_mps`). Only finite
+/// desired speeds are clamped, and negative ones only for a vehicle that reverses
+/// (`speed_min_mps < 0`); NaN, infinite, and negative desired speeds for a vehicle that does
+/// not reverse are errors ([`PlanError::InvalidInput`], naming the step and the value).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SpeedClamp {
     /// The first horizon step whose desired speed was clamped.

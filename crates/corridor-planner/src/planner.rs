@@ -107,9 +107,11 @@ fn panic_message(payload: Box<dyn std::any::Any + Send>) -> String {
         .unwrap_or_else(|| "non-string panic payload".into())
 }
 
-/// A desired speed from higher-level software for horizon step `k`: NaN, infinite or negative
-/// is an error naming `k` and the value; a finite one outside the vehicle's speed limits is
-/// clamped into them and recorded in `clamp`.
+/// A desired speed from higher-level software for horizon step `k`: NaN or infinite is an
+/// error naming `k` and the value, and so is a negative one for a vehicle that does not
+/// reverse (`speed_min_mps >= 0`); any other value outside the vehicle's speed limits is
+/// clamped into them and recorded in `clamp` (higher-level software does not know the
+/// vehicle's limits, so asking for more than it can do is not an error).
 fn check_desired_speed(
     k: usize,
     value: f64,
@@ -119,7 +121,7 @@ fn check_desired_speed(
     if !value.is_finite() {
         return Err(ApiError::NonFiniteDesiredSpeed { k, value });
     }
-    if value < 0.0 {
+    if value < 0.0 && limits.speed_min_mps >= 0.0 {
         return Err(ApiError::DesiredSpeedOutOfRange {
             k,
             value,

@@ -6,7 +6,10 @@ pub mod road;
 pub mod scenario;
 
 pub use road::{Road, RoadPoint};
-pub use scenario::{Circle, ConstraintSpec, RoadSpec, Scenario, ScenarioError, SpeedSpec, World};
+pub use scenario::{
+    Circle, ConstraintSpec, RoadSpec, Scenario, ScenarioError, SpeedSpec, World,
+    MAX_SCENARIO_MAGNITUDE,
+};
 pub mod metrics;
 
 pub use metrics::{Metrics, StepRecord, TimeStats};

@@ -24,6 +24,18 @@ pub enum ScenarioError {
     /// the key and the line).
     #[error("invalid scenario TOML: {0}")]
     Parse(String),
+    /// A key inside `[road]`, `[desired_speed]` or a `[[constraints]]` entry holds a value of
+    /// the wrong type. (The TOML parser reports these against the section, not the key,
+    /// because those sections are selected by their `kind`; this names the key.)
+    #[error("invalid scenario TOML: `{key}` must be {expected}, found {found}")]
+    WrongType {
+        /// The key (dotted path, e.g. `constraints[0].radius_m`).
+        key: String,
+        /// What it must be.
+        expected: &'static str,
+        /// The TOML type found.
+        found: &'static str,
+    },
     /// A value is out of range.
     #[error("invalid scenario: `{key}` {message}")]
     Invalid {
@@ -39,6 +51,50 @@ fn invalid(key: impl Into<String>, message: impl Into<String>) -> ScenarioError 
         key: key.into(),
         message: message.into(),
     }
+}
+
+/// The largest magnitude of any number in a scenario (lengths in m, speeds in m/s, durations
+/// in s, angles in degrees). See [`Scenario::validate`].
+pub const MAX_SCENARIO_MAGNITUDE: f64 = 1e6;
+
+/// The first key of the `kind`-selected sections (`[road]`, `[desired_speed]`,
+/// `[[constraints]]`) whose value is not a number: every key there but `kind` is one. `None`
+/// when the text is not TOML or every such value is a number.
+fn wrong_typed_key(text: &str) -> Option<ScenarioError> {
+    let root: toml::Table = toml::from_str(text).ok()?;
+    let mut sections: Vec<(String, &toml::Table)> = Vec::new();
+    for name in ["road", "desired_speed"] {
+        if let Some(toml::Value::Table(t)) = root.get(name) {
+            sections.push((name.to_string(), t));
+        }
+    }
+    if let Some(toml::Value::Array(list)) = root.get("constraints") {
+        for (i, c) in list.iter().enumerate() {
+            if let toml::Value::Table(t) = c {
+                sections.push((format!("constraints[{i}]"), t));
+            }
+        }
+    }
+    for (section, table) in sections {
+        for (key, value) in table {
+            let wrong = match key.as_str() {
+                "kind" => !value.is_str(),
+                _ => !(value.is_float() || value.is_integer()),
+            };
+            if wrong {
+                return Some(ScenarioError::WrongType {
+                    key: format!("{section}.{key}"),
+                    expected: if key == "kind" {
+                        "a string"
+                    } else {
+                        "a number"
+                    },
+                    found: value.type_str(),
+                });
+            }
+        }
+    }
+    None
 }
 
 /// The road of a scenario.
@@ -180,8 +236,9 @@ impl Scenario {
     /// # Errors
     /// [`ScenarioError::Parse`] (naming the key and line) or [`ScenarioError::Invalid`].
     pub fn from_toml_str(text: &str) -> Result<Self, ScenarioError> {
-        let scenario: Scenario =
-            toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        let scenario: Scenario = toml::from_str(text).map_err(|e| {
+            wrong_typed_key(text).unwrap_or_else(|| ScenarioError::Parse(e.to_string()))
+        })?;
         scenario.validate()?;
         Ok(scenario)
     }
@@ -214,20 +271,34 @@ impl Scenario {
         Self::paper().into_iter().find(|s| s.name == name)
     }
 
-    /// Checks every value's range.
+    /// Checks every value's range. Every number must also be at most
+    /// [`MAX_SCENARIO_MAGNITUDE`] in magnitude (m, m/s, s, degrees): a finite but huge value
+    /// (an obstacle 1e191 m away) would make the constraints the world generates overflow.
     ///
     /// # Errors
     /// [`ScenarioError::Invalid`] naming the key.
     pub fn validate(&self) -> Result<(), ScenarioError> {
+        let bounded = |key: &str, v: f64| {
+            if v.abs() <= MAX_SCENARIO_MAGNITUDE {
+                Ok(())
+            } else {
+                Err(invalid(
+                    key,
+                    format!("must be a finite number of magnitude at most {MAX_SCENARIO_MAGNITUDE:e}, got {v}"),
+                ))
+            }
+        };
         let positive = |key: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
+            bounded(key, v)?;
+            if v > 0.0 {
                 Ok(())
             } else {
                 Err(invalid(key, format!("must be a positive number, got {v}")))
             }
         };
         let non_negative = |key: &str, v: f64| {
-            if v.is_finite() && v >= 0.0 {
+            bounded(key, v)?;
+            if v >= 0.0 {
                 Ok(())
             } else {
                 Err(invalid(
@@ -236,13 +307,7 @@ impl Scenario {
                 ))
             }
         };
-        let finite = |key: &str, v: f64| {
-            if v.is_finite() {
-                Ok(())
-            } else {
-                Err(invalid(key, format!("must be finite, got {v}")))
-            }
-        };
+        let finite = |key: &str, v: f64| bounded(key, v);
         if self.name.trim().is_empty()
             || !self
                 .name
