@@ -379,3 +379,38 @@ fn extreme_finite_states_give_flagged_finite_plans() {
         }
     }
 }
+
+/// An expression nested far past the limit (built by higher-level software with a loop) is
+/// refused naming the step and index, and freed without overflowing the stack.
+#[test]
+fn a_constraint_nested_far_too_deep_is_refused_not_a_stack_overflow() {
+    for b in BACKENDS {
+        around(
+            b,
+            "deep expression",
+            |p| {
+                let gen = |_: &State, k: usize| {
+                    if k != 4 {
+                        return Vec::new();
+                    }
+                    let mut g = Expr::x();
+                    for _ in 0..200_000 {
+                        g = g.sin();
+                    }
+                    vec![Constraint::half_plane(0.0, 1.0, 5.0), Constraint::custom(g)]
+                };
+                p.step(&state(1), &speed, &road, &gen)
+            },
+            |e| {
+                matches!(
+                    e,
+                    PlanError::InvalidInput(ApiError::Constraint {
+                        k: 4,
+                        index: 1,
+                        source: ExprError::TooDeep { .. }
+                    })
+                )
+            },
+        );
+    }
+}

@@ -346,6 +346,47 @@ pub fn evaluate_postfix(ops: &[PostfixOp], z: &State) -> f64 {
     }
 }
 
+/// Dropping is iterative: an expression nested far deeper than [`MAX_EXPR_DEPTH`] (refused by
+/// validation, but still built and handed over by higher-level software) is freed without
+/// overflowing the stack, which the derived recursive drop would do at ~10⁵ levels.
+impl Drop for Expr {
+    fn drop(&mut self) {
+        fn has_grandchildren(e: &Expr) -> bool {
+            let deep = |c: &Expr| !matches!(c, Expr::Const(_) | Expr::Var(_));
+            match e {
+                Expr::Const(_) | Expr::Var(_) => false,
+                Expr::Unary(_, a) | Expr::Powi(a, _) => deep(a),
+                Expr::Binary(_, a, b) => deep(a) || deep(b),
+            }
+        }
+        // Moves the children's contents out (leaving leaves in their boxes) onto `stack`.
+        fn detach(e: &mut Expr, stack: &mut Vec<Expr>) {
+            let mut take = |c: &mut Box<Expr>| {
+                if !matches!(**c, Expr::Const(_) | Expr::Var(_)) {
+                    stack.push(std::mem::replace(&mut **c, Expr::Const(0.0)));
+                }
+            };
+            match e {
+                Expr::Const(_) | Expr::Var(_) => {}
+                Expr::Unary(_, a) | Expr::Powi(a, _) => take(a),
+                Expr::Binary(_, a, b) => {
+                    take(a);
+                    take(b);
+                }
+            }
+        }
+        if !has_grandchildren(self) {
+            return; // shallow: the fields' own drops are bounded
+        }
+        let mut stack = Vec::new();
+        detach(self, &mut stack);
+        while let Some(mut node) = stack.pop() {
+            detach(&mut node, &mut stack);
+            // `node` now has only leaf children: its drop is shallow.
+        }
+    }
+}
+
 impl From<f64> for Expr {
     fn from(c: f64) -> Self {
         Expr::Const(c)
