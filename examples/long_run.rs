@@ -76,6 +76,8 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let mut z = model.model_state(&world.initial_state());
     let mut labels: BTreeMap<String, usize> = BTreeMap::new();
     let mut overrun_ms = Vec::new();
+    let mut outside_solves_ms = Vec::new();
+    let mut step_ms = Vec::new();
     let mut missed = 0usize;
     let mut outside_max = f64::NEG_INFINITY;
     for i in 0..args.steps {
@@ -85,8 +87,10 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         let plan = planner.step(&state, &speed, &world.road, &constraints)?;
         let d = &plan.diagnostics;
         *labels.entry(d.status.label()).or_default() += 1;
+        step_ms.push(d.step_time.as_secs_f64() * 1e3);
         if let Some(deadline) = args.deadline {
             overrun_ms.push((d.step_time.as_secs_f64() - deadline.as_secs_f64()) * 1e3);
+            outside_solves_ms.push((d.step_time.as_secs_f64() - d.solve_time.as_secs_f64()) * 1e3);
             missed += usize::from(d.deadline_missed);
         }
         z = plant.step(&z, &plan.control, dt);
@@ -103,8 +107,16 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         println!("  {label}: {n}");
     }
     println!("  largest distance outside the corridor: {outside_max:.4} m (negative: inside)");
+    step_ms.sort_by(f64::total_cmp);
+    println!(
+        "  step time (ms): median {:.3}, p99 {:.3}, max {:.3}",
+        percentile(&step_ms, 0.5),
+        percentile(&step_ms, 0.99),
+        percentile(&step_ms, 1.0),
+    );
     if let Some(deadline) = args.deadline {
         overrun_ms.sort_by(f64::total_cmp);
+        outside_solves_ms.sort_by(f64::total_cmp);
         println!(
             "  deadline {:.3} ms: missed on {missed} steps; step_time - deadline (ms): median {:.3}, p90 {:.3}, p99 {:.3}, max {:.3}",
             deadline.as_secs_f64() * 1e3,
@@ -112,6 +124,11 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
             percentile(&overrun_ms, 0.9),
             percentile(&overrun_ms, 0.99),
             percentile(&overrun_ms, 1.0),
+        );
+        println!(
+            "  time outside the solves (ms): median {:.3}, max {:.3}",
+            percentile(&outside_solves_ms, 0.5),
+            percentile(&outside_solves_ms, 1.0),
         );
     }
     Ok(())

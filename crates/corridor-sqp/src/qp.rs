@@ -16,6 +16,7 @@ use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 use corridor_nlp::SparsityPattern;
+use std::time::Instant;
 
 /// How a QP solve ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -412,10 +413,9 @@ impl Qp {
         }
     }
 
-    /// Solves the QP with the current data; on success `d` and the multipliers are set.
-    pub(crate) fn solve(&mut self) -> QpOutcome {
-        // Clarabel's own time limit is fixed when it is set up (its settings cannot be changed
-        // afterwards); the SQP loop checks the overall limit between QPs.
+    /// Solves the QP with the current data, stopping at `deadline` (`None`: no deadline; a QP
+    /// stopped by it is `Failed`); on success `d` and the multipliers are set.
+    pub(crate) fn solve(&mut self, deadline: Option<Instant>) -> QpOutcome {
         let fresh = match self.solver.as_mut() {
             Some(s) => {
                 let ok = s.update_P(&self.p_val).is_ok()
@@ -449,6 +449,13 @@ impl Qp {
         let Some(solver) = self.solver.as_mut() else {
             return QpOutcome::Failed;
         };
+        // Checked at every interior-point iteration. (Clarabel's own `time_limit` counts the
+        // solver's set-up time too, so on a solver set up once and reused it would stop
+        // early.)
+        match deadline {
+            Some(d) => solver.set_termination_callback(move |_| Instant::now() >= d),
+            None => solver.unset_termination_callback(),
+        }
         solver.solve();
         let sol = &solver.solution;
         self.iterations = sol.iterations;

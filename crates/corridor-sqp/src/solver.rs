@@ -448,7 +448,7 @@ fn solve_qp(
     limit: Option<Duration>,
 ) -> Result<f64, SolveStatus> {
     let t = Instant::now();
-    let outcome = w.qp.solve();
+    let outcome = w.qp.solve(limit.map(|l| start + l));
     report.qp_iterations += w.qp.iterations;
     let degenerate = outcome == QpOutcome::Solved
         && inf_norm(&w.qp.lambda) > DEGENERATE_MULTIPLIER * inf_norm(&w.grad).max(1.0);
@@ -655,7 +655,7 @@ impl SqpSolver {
                         w.g_soc[r] -= v * w.step[c];
                     }
                     w.set_qp_vectors(true);
-                    let outcome = w.qp.solve();
+                    let outcome = w.qp.solve(limit.map(|l| start + l));
                     report.qp_iterations += w.qp.iterations;
                     if outcome == QpOutcome::Solved {
                         std::mem::swap(&mut w.step, &mut w.qp.d);
@@ -750,8 +750,8 @@ impl NlpSolver for SqpSolver {
         }
     }
 
-    /// Checked before every QP (an elastic QP also gets the time left as Clarabel's limit): a
-    /// solve overruns it by at most one QP and its line search.
+    /// Checked before every QP and at every interior-point iteration of a QP: a solve
+    /// overruns it by at most one interior-point iteration and the line search's evaluations.
     fn set_time_limit(&mut self, limit: Option<Duration>) {
         self.extra_time_limit = limit;
     }
