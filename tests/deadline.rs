@@ -226,3 +226,78 @@ fn the_double_lane_change_under_a_1_ms_deadline_stays_safe() {
         assert!(fallbacks > 0, "{backend}: a 1 ms deadline never bit");
     }
 }
+
+/// Stops every solve "at the time limit" after moving the start point by +1 cm in `y`, and
+/// records the start points it was given.
+struct AlwaysOutOfTime {
+    starts: std::sync::Arc<std::sync::Mutex<Vec<Vec<f64>>>>,
+}
+
+impl NlpSolver for AlwaysOutOfTime {
+    fn name(&self) -> &str {
+        "always-out-of-time"
+    }
+    fn set_time_limit(&mut self, _: Option<Duration>) {}
+    fn solve(
+        &mut self,
+        nlp: &mut dyn Nlp,
+        _: Option<&Multipliers>,
+    ) -> Result<Solution, SolverError> {
+        let (n, m) = (nlp.num_variables(), nlp.num_constraints());
+        let mut x = vec![0.0; n];
+        nlp.initial_point(&mut x);
+        self.starts.lock().unwrap().push(x.clone());
+        for k in 1..=30 {
+            x[k * 6 + 1] += 0.01; // y of z_k (stride nx + nu = 6)
+        }
+        Ok(Solution {
+            status: SolveStatus::TimeLimit,
+            objective: 0.0,
+            g: vec![0.0; m],
+            multipliers: Multipliers::zeros(n, m),
+            iterations: 1,
+            solve_time: Duration::ZERO,
+            x,
+        })
+    }
+}
+
+/// A solve stopped by the deadline is not applied, but the next step starts from its last
+/// iterate (shifted by one step) rather than cold, so progress carries over between steps.
+#[test]
+fn the_next_step_continues_from_a_timed_out_iterate() {
+    let starts = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let solver = AlwaysOutOfTime {
+        starts: starts.clone(),
+    };
+    let settings = PlannerSettings::default().with_deadline(Duration::from_secs(1));
+    let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
+        KinematicBicycle::paper(),
+        settings,
+        Box::new(solver),
+    )
+    .unwrap();
+    let road =
+        |x: f64, _y: f64, s: f64| corridor::api::CorridorSample::new(x + s, 0.0, 0.0, 2.5, 2.5);
+    let speed = |_: f64, _: f64, _: usize| 10.0;
+    let none = corridor::api::NoConstraints;
+    let a = planner
+        .step(&State::new(0.0, 0.0, 0.0, 10.0), &speed, &road, &none)
+        .unwrap();
+    assert!(a.diagnostics.status.is_fallback());
+    let b = planner
+        .step(&State::new(0.75, 0.0, 0.0, 10.0), &speed, &road, &none)
+        .unwrap();
+    assert!(b.diagnostics.status.is_fallback());
+    let starts = starts.lock().unwrap();
+    assert_eq!(starts.len(), 2);
+    // Step 2 started from step 1's iterate shifted: z_k(2) = z_{k+1}(1) + 1 cm in y.
+    for k in 1..30 {
+        let second = starts[1][k * 6 + 1];
+        let first = starts[0][(k + 1) * 6 + 1] + 0.01;
+        assert!(
+            (second - first).abs() < 1e-12,
+            "k = {k}: {second} vs {first}"
+        );
+    }
+}

@@ -18,6 +18,49 @@
 //! println!("apply a = {} m/s², delta = {} rad", plan.control.accel, plan.control.steer);
 //! # Ok::<(), corridor_planner::PlanError>(())
 //! ```
+//!
+//! # Failure policy
+//!
+//! [`TrajectoryPlanner::step`] either refuses its input or returns a plan that is safe to
+//! apply; it never panics on bad input and never returns a NaN control.
+//!
+//! - **Unusable input is an error** ([`PlanError`]), and the planner stays usable for the next
+//!   step: a non-finite state component ([`PlanError::InvalidInput`] with
+//!   `ApiError::NonFiniteState`, naming the field and value); a corridor sample that is not
+//!   finite, has a negative width or no width; a desired speed that is NaN, infinite, or
+//!   negative for a vehicle that does not reverse; a constraint with a non-finite constant,
+//!   nested or sized past the limits, or evaluating to NaN/inf at the guessed state — each
+//!   naming the horizon step `k`, the value, and for constraints their index; a callable that
+//!   panics ([`PlanError::CallablePanicked`], naming the callable, `k` and the message).
+//! - **A desired speed the vehicle cannot drive** (finite, above its `speed_max_mps`) is
+//!   clamped to the limit — higher-level software does not know the vehicle — and reported in
+//!   [`Diagnostics::desired_speed_clamped`] (first step, value, how many steps).
+//! - **A solve that does not deliver** (not converged, a backend error, a "success" violating a
+//!   constraint by more than [`PlannerSettings::feasibility_tolerance`], the deadline spent) is
+//!   not applied: the step returns a flagged fallback ([`PlanStatus::Fallback`]) — the last
+//!   optimal plan's remaining controls re-simulated from the measured state, or, when those are
+//!   used up, braking as hard as the limits allow while steering towards the corridor centre.
+//!   Finite but absurd states (faster than the vehicle may go, far off the road) end here.
+//!
+//! # Deadline
+//!
+//! With [`PlannerSettings::deadline`] set, a step has that wall-clock budget from its call.
+//! Every solve gets what is left of it as its time limit
+//! ([`NlpSolver::set_time_limit`](corridor_nlp::NlpSolver::set_time_limit)); the multi-start
+//! solves share it and are skipped (counted in [`Diagnostics::skipped_starts`]) once it is
+//! spent. A step whose budget runs out before a solve converges returns the fallback plan with
+//! [`FallbackReason::Solver`]`(SolveStatus::TimeLimit)`; [`Diagnostics::deadline_missed`] says
+//! whether the budget ran out or the step took longer than it. The deadline is a budget, not a
+//! hard real-time guarantee: the callables, the problem update and the fallback's rollout run
+//! whatever is left, Ipopt checks its limit once per iteration (so it overruns by its
+//! initialisation and at most one iteration), the SQP backend before every QP and at every
+//! interior-point iteration of a QP. Measured overruns are in `docs/architecture.md`.
+//!
+//! # Threads
+//!
+//! A planner is `Send`; planners in different threads are independent and give bit-identical
+//! plans to the same runs done serially (Ipopt's solves are serialised behind a process-wide
+//! lock, the SQP backend has no shared state) — `tests/threads.rs`.
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 

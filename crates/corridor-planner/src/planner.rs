@@ -82,6 +82,10 @@ pub struct TrajectoryPlanner<M: VehicleModel = KinematicBicycle, const NS: usize
     solver: Box<dyn NlpSolver + Send>,
     transcription: Option<MpcTranscription<M, NS>>,
     previous: Option<Previous>,
+    /// The last iterate of a first solve the deadline stopped: the next step's (primal) warm
+    /// start when there is no optimal solution to shift, so a deadline shorter than a cold
+    /// solve still converges over several steps instead of braking for good.
+    seed: Option<Vec<f64>>,
     last_applied: Option<Control>,
     data: ProblemData,
     guess: Vec<f64>,
@@ -190,6 +194,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             solver,
             transcription: None,
             previous: None,
+            seed: None,
             last_applied: None,
             data,
             guess: Vec::new(),
@@ -215,6 +220,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
     /// Forgets the previous solution and the applied control (the next step starts cold).
     pub fn reset(&mut self) {
         self.previous = None;
+        self.seed = None;
         self.last_applied = None;
     }
 
@@ -232,9 +238,12 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
 
     /// One control period: builds the MPC problem from the three callables at the measured
     /// `state`, solves it, and returns the plan (or a flagged fallback plan that is safe to apply).
+    /// With a [`deadline`](PlannerSettings::deadline), every solve gets what is left of the
+    /// step's budget (see the crate docs, "Deadline").
     ///
     /// # Errors
-    /// [`PlanError`] when the input is unusable (the planner stays usable for the next step).
+    /// [`PlanError`] when the input is unusable, naming the horizon step `k` and the value (see
+    /// the crate docs, "Failure policy"); the planner stays usable for the next step.
     pub fn step(
         &mut self,
         state: &State,
@@ -254,10 +263,9 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         // 1. The initial guess.
         let n = (n_steps + 1) * layout_nx + n_steps * NU;
         self.guess.resize(n, 0.0);
-        let warm = match (&self.previous, &self.transcription) {
-            (Some(prev), Some(t)) if prev.w.len() == n => {
-                t.layout().shift_guess(&prev.w, &mut self.guess)
-            }
+        let from = self.previous.as_ref().map(|p| &p.w).or(self.seed.as_ref());
+        let warm = match (from, &self.transcription) {
+            (Some(w), Some(t)) if w.len() == n => t.layout().shift_guess(w, &mut self.guess),
             _ => false,
         };
         if !warm {
@@ -428,6 +436,9 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                 }
                 Ok(sol) => {
                     failure.get_or_insert(FallbackReason::Solver(sol.status));
+                    if sol.status == SolveStatus::TimeLimit && kind == StartKind::WarmStart {
+                        self.seed = Some(sol.x);
+                    }
                 }
                 Err(message) => {
                     failure.get_or_insert(FallbackReason::SolverError(message));
@@ -446,6 +457,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                     .filter_map(|k| t.control_at(&sol.x, k))
                     .collect();
                 let control = controls[0];
+                self.seed = None;
                 self.previous = Some(Previous {
                     w: sol.x.clone(),
                     multipliers: sol.multipliers.clone(),
