@@ -62,8 +62,10 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let world = Scenario::paper_named("double-lane-change")
         .ok_or("the double-lane-change scenario is missing")?
         .world()?;
-    let mut settings = PlannerSettings::default();
-    settings.deadline = args.deadline;
+    let settings = PlannerSettings {
+        deadline: args.deadline,
+        ..Default::default()
+    };
     let model = KinematicBicycle::paper();
     let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
         model,

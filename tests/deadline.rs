@@ -54,8 +54,10 @@ impl NlpSolver for SlowProblems {
 }
 
 fn slow_planner(backend: &str, deadline: Option<Duration>) -> TrajectoryPlanner {
-    let mut settings = PlannerSettings::default();
-    settings.deadline = deadline;
+    let settings = PlannerSettings {
+        deadline,
+        ..Default::default()
+    };
     let solver = SlowProblems {
         inner: backend_from_name(backend).unwrap(),
         nap: Duration::from_millis(3),

@@ -205,7 +205,8 @@ proptest! {
             0..20,
         )
     ) {
-        let text = lines.join("\n").replace("NaN", "nan").replace("inf", "inf");
+        // `{:?}` writes NaN as `NaN`; TOML spells it `nan` (`inf` is the same in both).
+        let text = lines.join("\n").replace("NaN", "nan");
         let _ = VehicleConfig::from_toml_str(&text);
     }
 }
