@@ -68,8 +68,9 @@ struct Previous {
 /// # Problem building
 ///
 /// - The initial guess is the previous optimal solution shifted by one step, with `z_0` set to
-///   the measured state. Without one (first step, or after a fallback that used it up) it is the
-///   corridor's centre line at the current speed (at least the desired speed at step 1).
+///   the measured state. Without one (first step, or after a fallback that used it up) it is
+///   the last iterate of a solve the deadline stopped, shifted likewise, if there is one, else
+///   the corridor's centre line at the current speed (at least the desired speed at step 1).
 /// - Step `k` asks `driveable_corridor(x_0, y_0, s_k)` with `s_k` the arc length of the guess
 ///   from `z_0` to `z_k` — where the car is expected to be, so the accuracy term measures the
 ///   offset from the road rather than a longitudinal lag; `desired_speed(x_k, y_k, k)` and
