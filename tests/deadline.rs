@@ -17,6 +17,16 @@ use corridor::planner::{
 use corridor::sim::World;
 use std::time::Duration;
 
+/// The tests of this file run one at a time: Ipopt's solves are serialised process-wide, so a
+/// solve of one test waiting for another's would count against the waiting step's deadline.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+    ONE_AT_A_TIME
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
 /// Sleeps before every objective and Hessian evaluation.
 struct Nap(Duration);
 
@@ -81,6 +91,7 @@ fn first_step(planner: &mut TrajectoryPlanner, world: &World) -> Plan {
 
 #[test]
 fn a_tiny_deadline_bounds_a_slow_step() {
+    let _serial = one_at_a_time();
     let world = common::world("double-lane-change");
     let deadline = Duration::from_millis(2);
     for backend in ["ipopt", "sqp"] {
@@ -128,6 +139,7 @@ fn a_tiny_deadline_bounds_a_slow_step() {
 /// pushed starts are skipped (and reported).
 #[test]
 fn multi_start_guesses_are_skipped_once_the_budget_is_spent() {
+    let _serial = one_at_a_time();
     let world = common::world("obstacle");
     // Step the obstacle scenario until the obstacle is within the horizon's reach (the
     // planner then tries the pushed starts), with no deadline.
@@ -184,6 +196,7 @@ fn finite(plan: &Plan) -> bool {
 /// fallback says it was the time limit, and the car stays in the corridor.
 #[test]
 fn the_double_lane_change_under_a_1_ms_deadline_stays_safe() {
+    let _serial = one_at_a_time();
     let world = common::world("double-lane-change");
     let deadline = Duration::from_millis(1);
     for backend in ["ipopt", "sqp"] {
@@ -268,6 +281,7 @@ impl NlpSolver for AlwaysOutOfTime {
 /// iterate (shifted by one step) rather than cold, so progress carries over between steps.
 #[test]
 fn the_next_step_continues_from_a_timed_out_iterate() {
+    let _serial = one_at_a_time();
     let starts = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
     let solver = AlwaysOutOfTime {
         starts: starts.clone(),
