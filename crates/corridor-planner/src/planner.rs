@@ -1,18 +1,18 @@
 //! The trajectory planner of the paper's Listing 1.
 
 use crate::plan::{
-    Diagnostics, FallbackKind, FallbackReason, Plan, PlanError, PlanStatus, StartKind,
+    Diagnostics, FallbackKind, FallbackReason, Plan, PlanError, PlanStatus, SpeedClamp, StartKind,
     CORRIDOR_SOFTENED_FLAG_M,
 };
 use crate::settings::{Formulation, PlannerSettings};
 use corridor_api::{
-    wrap_angle, Constraint, ConstraintGenerator, ConstraintKind, Control, CorridorSample,
+    wrap_angle, ApiError, Constraint, ConstraintGenerator, ConstraintKind, Control, CorridorSample,
     DesiredSpeed, DriveableCorridor, State,
 };
-use corridor_models::{rk4_step, KinematicBicycle, VehicleModel, NU};
+use corridor_models::{rk4_step, KinematicBicycle, Limits, VehicleModel, NU};
 use corridor_nlp::{
-    Layout, MpcTranscription, Multipliers, Nlp, NlpSolver, ProblemData, Solution, SolveStatus,
-    StepData,
+    DataError, Layout, MpcTranscription, Multipliers, Nlp, NlpSolver, ProblemData, Solution,
+    SolveStatus, StepData,
 };
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::{Duration, Instant};
@@ -92,8 +92,9 @@ struct Rollout<Z> {
 /// # Problem building
 ///
 /// - The initial guess is the previous optimal solution shifted by one step, with `z_0` set to
-///   the measured state. Without one (first step, or after a fallback that used it up) it is the
-///   corridor's centre line at the current speed (at least the desired speed at step 1).
+///   the measured state. Without one (first step, or after a fallback that used it up) it is
+///   the last iterate of a solve the deadline stopped, shifted likewise, if there is one, else
+///   the corridor's centre line at the current speed (at least the desired speed at step 1).
 /// - Step `k` asks `driveable_corridor(x_0, y_0, s_k)` with `s_k` the arc length of the guess
 ///   from `z_0` to `z_k` — where the car is expected to be, so the accuracy term measures the
 ///   offset from the road rather than a longitudinal lag; `desired_speed(x_k, y_k, k)` and
@@ -106,6 +107,10 @@ pub struct TrajectoryPlanner<M: VehicleModel = KinematicBicycle, const NS: usize
     solver: Box<dyn NlpSolver + Send>,
     transcription: Option<MpcTranscription<M, NS>>,
     previous: Option<Previous>,
+    /// The last iterate of a first solve the deadline stopped: the next step's (primal) warm
+    /// start when there is no optimal solution to shift, so a deadline shorter than a cold
+    /// solve still converges over several steps instead of braking for good.
+    seed: Option<Vec<f64>>,
     last_applied: Option<Control>,
     data: ProblemData,
     guess: Vec<f64>,
@@ -129,6 +134,55 @@ fn panic_message(payload: Box<dyn std::any::Any + Send>) -> String {
         .map(|s| s.to_string())
         .or_else(|| payload.downcast_ref::<String>().cloned())
         .unwrap_or_else(|| "non-string panic payload".into())
+}
+
+/// A desired speed from higher-level software for horizon step `k`: NaN or infinite is an
+/// error naming `k` and the value, and so is a negative one for a vehicle that does not
+/// reverse (`speed_min_mps >= 0`); any other value outside the vehicle's speed limits is
+/// clamped into them and recorded in `clamp` (higher-level software does not know the
+/// vehicle's limits, so asking for more than it can do is not an error).
+fn check_desired_speed(
+    k: usize,
+    value: f64,
+    limits: &Limits,
+    clamp: &mut Option<SpeedClamp>,
+) -> Result<f64, ApiError> {
+    if !value.is_finite() {
+        return Err(ApiError::NonFiniteDesiredSpeed { k, value });
+    }
+    if value < 0.0 && limits.speed_min_mps >= 0.0 {
+        return Err(ApiError::DesiredSpeedOutOfRange {
+            k,
+            value,
+            min: 0.0,
+            max: limits.speed_max_mps,
+        });
+    }
+    let used = value.clamp(limits.speed_min_mps, limits.speed_max_mps);
+    if used != value {
+        match clamp {
+            Some(c) => c.steps += 1,
+            None => {
+                *clamp = Some(SpeedClamp {
+                    k,
+                    requested: value,
+                    used,
+                    steps: 1,
+                })
+            }
+        }
+    }
+    Ok(used)
+}
+
+/// Problem data the transcription refused: values from higher-level software are
+/// [`PlanError::InvalidInput`] (naming the step, constraint index and value), the rest
+/// [`PlanError::InvalidData`].
+fn data_error(e: DataError) -> PlanError {
+    match e {
+        DataError::Api(a) => PlanError::InvalidInput(a),
+        other => PlanError::InvalidData(other),
+    }
 }
 
 fn guarded<T>(callable: &'static str, k: usize, f: impl FnOnce() -> T) -> Result<T, PlanError> {
@@ -167,6 +221,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             solver,
             transcription: None,
             previous: None,
+            seed: None,
             last_applied: None,
             data,
             guess: Vec::new(),
@@ -192,6 +247,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
     /// Forgets the previous solution and the applied control (the next step starts cold).
     pub fn reset(&mut self) {
         self.previous = None;
+        self.seed = None;
         self.last_applied = None;
     }
 
@@ -209,6 +265,8 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
 
     /// One control period: builds the MPC problem from the three callables at the measured
     /// `state`, solves it, and returns the plan (or a flagged fallback plan that is safe to apply).
+    /// With a [`deadline`](PlannerSettings::deadline), every solve gets what is left of the
+    /// step's budget (see the crate docs, "Deadline").
     ///
     /// The plan starts from the model state of `state`
     /// ([`VehicleModel::model_state`]: states the API does not carry, such as a dynamic
@@ -216,7 +274,8 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
     /// full model state is measured or estimated, use [`step_model`](Self::step_model).
     ///
     /// # Errors
-    /// [`PlanError`] when the input is unusable (the planner stays usable for the next step).
+    /// [`PlanError`] when the input is unusable, naming the horizon step `k` and the value (see
+    /// the crate docs, "Failure policy"); the planner stays usable for the next step.
     pub fn step(
         &mut self,
         state: &State,
@@ -251,6 +310,9 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             );
         }
         let state = &self.model.api_state(z0);
+        let deadline = self.settings.deadline;
+        // What is left of the step's budget (`None`: no deadline).
+        let time_left = || deadline.map(|d| d.saturating_sub(started.elapsed()));
         state.validate()?;
         let n_steps = self.settings.horizon;
         let layout_nx = M::NX;
@@ -262,10 +324,9 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             .with_corridor_slacks(corridor_rows.is_soft())
             .num_variables();
         self.guess.resize(n, 0.0);
-        let warm = match (&self.previous, &self.transcription) {
-            (Some(prev), Some(t)) if prev.w.len() == n => {
-                t.layout().shift_guess(&prev.w, &mut self.guess)
-            }
+        let from = self.previous.as_ref().map(|p| &p.w).or(self.seed.as_ref());
+        let warm = match (from, &self.transcription) {
+            (Some(w), Some(t)) if w.len() == n => t.layout().shift_guess(w, &mut self.guess),
             _ => false,
         };
         if !warm {
@@ -287,6 +348,8 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         self.data.weights = self.settings.weights;
         self.data.speed_term = self.settings.formulation.speed_term();
         self.data.corridor = corridor_rows;
+        let limits = *self.model.limits();
+        let mut clamp: Option<SpeedClamp> = None;
         let mut s = 0.0;
         let mut last = (state.x, state.y);
         for k in 1..=n_steps {
@@ -300,6 +363,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             let v_des = guarded("desired_speed", k, || {
                 desired_speed.desired_speed(zk.x, zk.y, k)
             })?;
+            let v_des = check_desired_speed(k, v_des, &limits, &mut clamp)?;
             let cons = guarded("constraint_generator", k, || {
                 constraints.constraint_generator(&zk, k)
             })?;
@@ -329,10 +393,12 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         // 3. Transcribe (refilling numbers when the shape is unchanged).
         match self.transcription.as_mut() {
             Some(t) => {
-                t.update(&self.data)?;
+                t.update(&self.data).map_err(data_error)?;
             }
             None => {
-                self.transcription = Some(MpcTranscription::new(self.model.clone(), &self.data)?)
+                self.transcription = Some(
+                    MpcTranscription::new(self.model.clone(), &self.data).map_err(data_error)?,
+                )
             }
         }
         let user_counts: Vec<usize> = self
@@ -350,9 +416,19 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             }
             _ => None,
         };
+        // Every solve gets what is left of the step's budget; a start is skipped once it is spent.
         let mut attempts: Vec<(StartKind, Result<Solution, String>, Duration)> = Vec::new();
+        let mut skipped_starts = 0;
         let primary = self.guess.clone();
-        attempts.push(self.solve_from(&primary, warm_multipliers.as_ref(), StartKind::WarmStart));
+        match time_left() {
+            Some(left) if left.is_zero() => skipped_starts += 1,
+            left => attempts.push(self.solve_from(
+                &primary,
+                warm_multipliers.as_ref(),
+                StartKind::WarmStart,
+                left,
+            )),
+        }
         if self.settings.formulation == Formulation::Default {
             let circles = self.relevant_circles(state);
             if !circles.is_empty() {
@@ -367,7 +443,10 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                     }
                     let mut pushed = primary.clone();
                     if self.push_guess(&mut pushed, &open, side) {
-                        attempts.push(self.solve_from(&pushed, None, kind));
+                        match time_left() {
+                            Some(left) if left.is_zero() => skipped_starts += 1,
+                            left => attempts.push(self.solve_from(&pushed, None, kind, left)),
+                        }
                     }
                 }
             }
@@ -380,6 +459,9 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             .sum();
         let solve_time: Duration = attempts.iter().map(|a| a.2).sum();
         let starts = attempts.len();
+        let timed_out = attempts
+            .iter()
+            .any(|a| matches!(&a.1, Ok(s) if s.status == SolveStatus::TimeLimit));
         let tolerance = self.settings.feasibility_tolerance;
         // How far the measured position is outside the corridor (step 1's half-planes), m.
         let start_excess = self.data.steps.first().map_or(0.0, |c| {
@@ -436,6 +518,9 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                 }
                 Ok(sol) => {
                     failure.get_or_insert(FallbackReason::Solver(sol.status));
+                    if sol.status == SolveStatus::TimeLimit && kind == StartKind::WarmStart {
+                        self.seed = Some(sol.x);
+                    }
                 }
                 Err(message) => {
                     failure.get_or_insert(FallbackReason::SolverError(message));
@@ -476,6 +561,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                     },
                     _ => PlanStatus::Optimal(sol.status),
                 };
+                self.seed = None;
                 self.previous = Some(Previous {
                     w: sol.x.clone(),
                     multipliers: sol.multipliers.clone(),
@@ -499,17 +585,29 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                         max_violation: violation,
                         corridor_excess_m: excess,
                         corridor_multiplier_max,
+                        deadline_missed: false,
+                        skipped_starts: 0,
+                        desired_speed_clamped: None,
                     },
                 }
             }
             None => {
-                let reason =
-                    failure.unwrap_or(FallbackReason::SolverError("no solve attempted".into()));
+                let reason = match failure {
+                    Some(reason) => reason,
+                    None if skipped_starts > 0 => FallbackReason::Solver(SolveStatus::TimeLimit),
+                    None => FallbackReason::SolverError("no solve attempted".into()),
+                };
                 self.fallback(
                     &z0, corridor, reason, iterations, solve_time, starts, started,
                 )
             }
         };
+        let mut plan = plan;
+        let d = &mut plan.diagnostics;
+        d.skipped_starts = skipped_starts;
+        d.desired_speed_clamped = clamp;
+        d.deadline_missed =
+            deadline.is_some_and(|budget| timed_out || skipped_starts > 0 || d.step_time > budget);
         self.last_applied = Some(plan.control);
         Ok(plan)
     }
@@ -638,11 +736,13 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         Ok(())
     }
 
+    /// One solve from `guess` (and optional multipliers) with wall-clock `limit`.
     fn solve_from(
         &mut self,
         guess: &[f64],
         multipliers: Option<&Multipliers>,
         kind: StartKind,
+        limit: Option<Duration>,
     ) -> (StartKind, Result<Solution, String>, Duration) {
         let t = self
             .transcription
@@ -652,6 +752,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         if let Err(e) = t.set_initial_guess(guess) {
             return (kind, Err(e.to_string()), started.elapsed());
         }
+        self.solver.set_time_limit(limit);
         let result = self
             .solver
             .solve(t as &mut dyn Nlp, multipliers)
@@ -813,6 +914,9 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                 max_violation: f64::NAN,
                 corridor_excess_m,
                 corridor_multiplier_max: f64::NAN,
+                deadline_missed: false,
+                skipped_starts: 0,
+                desired_speed_clamped: None,
             },
         }
     }
@@ -1057,6 +1161,9 @@ mod tests {
         fn name(&self) -> &str {
             "fake-rti"
         }
+        fn set_time_limit(&mut self, _: Option<Duration>) {
+            // Returns at once: nothing to cut short.
+        }
         fn solve(
             &mut self,
             nlp: &mut dyn Nlp,
@@ -1148,6 +1255,9 @@ mod tests {
     impl NlpSolver for Failing {
         fn name(&self) -> &str {
             "failing"
+        }
+        fn set_time_limit(&mut self, _: Option<Duration>) {
+            // Fails at once: no time limit to honour.
         }
         fn solve(
             &mut self,

@@ -1,6 +1,7 @@
 //! Planner settings, formulations and driving modes.
 
 use corridor_nlp::{CorridorConstraint, CostWeights, SpeedTerm, PAPER_DT, PAPER_HORIZON};
+use std::time::Duration;
 
 /// The default soft-corridor penalty `rho`, cost per metre of slack per step (see
 /// [`PlannerSettings::corridor`]).
@@ -123,9 +124,19 @@ pub struct PlannerSettings {
     /// (default 3 s). `None`: the corridor heading (the car then holds any lateral offset).
     pub lane_return_time_s: Option<f64>,
     /// Default formulation only: hard corridor rows, or soft ones with an exact L1 penalty
-    /// (see [`CorridorConstraint`]; default `Soft { penalty: DEFAULT_CORRIDOR_PENALTY }`).
+    /// (see [`CorridorConstraint`]; default `Hard`; opt in with `Soft { penalty: DEFAULT_CORRIDOR_PENALTY }`).
     /// The paper formulation always uses hard rows (section V literally).
     pub corridor: CorridorConstraint,
+    /// Wall-clock budget of one [`step`](crate::TrajectoryPlanner::step), from its call to its
+    /// return (`None`, the default: no budget). Every solve of the step gets what is left of it
+    /// as its time limit ([`NlpSolver::set_time_limit`](corridor_nlp::NlpSolver::set_time_limit));
+    /// multi-start guesses are skipped once it is spent. A step whose budget runs out before a
+    /// solve converges returns the fallback plan with
+    /// [`FallbackReason::Solver(SolveStatus::TimeLimit)`](crate::FallbackReason::Solver) and
+    /// [`Diagnostics::deadline_missed`](crate::Diagnostics::deadline_missed) set. The backends
+    /// check their limit between iterations (Ipopt) or QPs (SQP), so a step can overrun the
+    /// budget by about one iteration plus the fallback's rollout; see the crate docs.
+    pub deadline: Option<Duration>,
 }
 
 impl Default for PlannerSettings {
@@ -140,6 +151,7 @@ impl Default for PlannerSettings {
             cold_start_min_speed_mps: 0.0,
             lane_return_time_s: Some(3.0),
             corridor: CorridorConstraint::Hard,
+            deadline: None,
         }
     }
 }
@@ -191,6 +203,12 @@ impl PlannerSettings {
         self
     }
 
+    /// A per-step wall-clock budget (see [`PlannerSettings::deadline`]).
+    pub fn with_deadline(mut self, deadline: Duration) -> Self {
+        self.deadline = Some(deadline);
+        self
+    }
+
     /// Checks the settings.
     ///
     /// # Errors
@@ -228,6 +246,9 @@ impl PlannerSettings {
                     "corridor penalty must be finite and positive, got {penalty}"
                 ));
             }
+        }
+        if self.deadline.is_some_and(|d| d.is_zero()) {
+            return Err("deadline must be positive, got 0 s".into());
         }
         let w = &self.weights;
         for (name, v) in [

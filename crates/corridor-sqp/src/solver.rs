@@ -42,6 +42,9 @@ pub struct SolveReport {
 /// The SQP backend: full SQP, or real-time iteration with [`SqpSettings::rti`].
 pub struct SqpSolver {
     settings: SqpSettings,
+    /// The limit set through [`NlpSolver::set_time_limit`] (the earlier of it and the
+    /// settings' `time_limit` applies).
+    extra_time_limit: Option<Duration>,
     work: Option<Workspace>,
     report: SolveReport,
 }
@@ -299,6 +302,7 @@ impl SqpSolver {
         settings.validate()?;
         Ok(Self {
             settings,
+            extra_time_limit: None,
             work: None,
             report: SolveReport::default(),
         })
@@ -466,7 +470,7 @@ fn solve_qp(
     limit: Option<Duration>,
 ) -> Result<f64, SolveStatus> {
     let t = Instant::now();
-    let outcome = w.qp.solve();
+    let outcome = w.qp.solve(limit.map(|l| start + l));
     report.qp_iterations += w.qp.iterations;
     count_qp(report, w.qp.last_banded);
     let degenerate = outcome == QpOutcome::Solved
@@ -511,7 +515,7 @@ impl SqpSolver {
         let Some(w) = self.work.as_mut() else {
             return Err(SolverError::Backend("workspace missing".into()));
         };
-        let limit = settings.time_limit;
+        let limit = corridor_nlp::earlier_limit(settings.time_limit, self.extra_time_limit);
         let t_prep = Instant::now();
         let mut f = nlp.objective(&w.x)?;
         nlp.constraints(&w.x, &mut w.g)?;
@@ -678,7 +682,7 @@ impl SqpSolver {
                         w.g_soc[r] -= v * w.step[c];
                     }
                     w.set_qp_vectors(true);
-                    let outcome = w.qp.solve();
+                    let outcome = w.qp.solve(limit.map(|l| start + l));
                     report.qp_iterations += w.qp.iterations;
                     count_qp(report, w.qp.last_banded);
                     if outcome == QpOutcome::Solved {
@@ -772,6 +776,12 @@ impl NlpSolver for SqpSolver {
         } else {
             "sqp"
         }
+    }
+
+    /// Checked before every QP and at every interior-point iteration of a QP: a solve
+    /// overruns it by at most one interior-point iteration and the line search's evaluations.
+    fn set_time_limit(&mut self, limit: Option<Duration>) {
+        self.extra_time_limit = limit;
     }
 
     fn solve(
