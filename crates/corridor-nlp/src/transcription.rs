@@ -334,7 +334,8 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         let () = Self::DIMENSIONS_MATCH;
         let horizon = data.horizon();
         let counts: Vec<usize> = data.steps.iter().map(|s| s.constraints.len()).collect();
-        let layout = layout_of(&model, horizon, &counts).with_corridor_slacks(data.corridor.is_soft());
+        let layout =
+            layout_of(&model, horizon, &counts).with_corridor_slacks(data.corridor.is_soft());
         data.validate_numbers(model.limits(), layout.num_variables())?;
         validate_model_state::<M>(data)?;
         let mut guess = vec![0.0; layout.num_variables()];

@@ -978,11 +978,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
     /// How badly a fallback rollout violates this step's problem: the largest violation of a
     /// user constraint or bound, or of the corridor (m) — for a soft corridor too. Infinite
     /// when it cannot be evaluated (no transcription, non-finite values).
-    fn rollout_violation(
-        &mut self,
-        z0: &M::Vector<f64>,
-        rollout: &Rollout<M::Vector<f64>>,
-    ) -> f64 {
+    fn rollout_violation(&mut self, z0: &M::Vector<f64>, rollout: &Rollout<M::Vector<f64>>) -> f64 {
         let (states, controls) = (&rollout.model_states, &rollout.controls);
         let Some(t) = self.transcription.as_mut() else {
             return f64::INFINITY;
