@@ -153,10 +153,14 @@ proptest! {
             Ok(cfg) => {
                 // Accepted: only changes that may be (optional keys and sections removed,
                 // numbers in range) — and then the model builds and the file round-trips.
+                // The model-owned limits are optional, and `inf` means "no limit".
+                let optional_limit = |p: &str| {
+                    ["limits.lateral_accel_max_mps2", "limits.steer_rate_max_radps"].contains(&p)
+                };
                 let acceptable = match &m {
-                    Mutation::Remove(p) => ["name", "handling", "road"]
-                        .contains(&p.as_str()) || p == "dynamics" && cfg.model == ModelKind::KinematicBicycle,
-                    Mutation::Number(_, v) => v.is_finite(),
+                    Mutation::Remove(p) => ["name", "road"]
+                        .contains(&p.as_str()) || optional_limit(p) || p == "dynamics" && cfg.model == ModelKind::KinematicBicycle,
+                    Mutation::Number(p, v) => v.is_finite() || optional_limit(p) && *v == f64::INFINITY,
                     Mutation::Retype(p, toml::Value::String(_)) => p == "name" || p == "road.condition",
                     _ => false,
                 };
