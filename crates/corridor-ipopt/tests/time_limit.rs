@@ -7,15 +7,17 @@ use corridor_ipopt::{IpoptSettings, IpoptSolver};
 use corridor_nlp::{EvalError, EvalHook, Evaluation, Hooked, NlpSolver, SolveStatus};
 use std::time::{Duration, Instant};
 
-/// Sleeps `delay` before every objective evaluation and counts them.
+/// Sleeps `delay` before every objective evaluation and records when each one started.
 struct Delay {
     delay: Duration,
     evaluations: usize,
+    started: Vec<Instant>,
 }
 
 impl EvalHook for Delay {
     fn before(&mut self, what: Evaluation) -> Result<(), EvalError> {
         if what == Evaluation::Objective {
+            self.started.push(Instant::now());
             std::thread::sleep(self.delay);
             self.evaluations += 1;
         }
@@ -32,6 +34,7 @@ fn slow(delay: Duration) -> Slow {
         Delay {
             delay,
             evaluations: 0,
+            started: Vec::new(),
         },
     )
 }
@@ -44,7 +47,6 @@ fn wall_clock_limit_stops_a_slow_solve_promptly() {
     let unlimited = IpoptSolver::default().solve(&mut full, None).unwrap();
     assert_eq!(unlimited.status, SolveStatus::Solved);
     assert!(unlimited.iterations >= 15, "{}", unlimited.iterations);
-    let per_iteration = unlimited.solve_time / unlimited.iterations as u32;
 
     let limit = Duration::from_millis(60);
     let mut solver = IpoptSolver::new(IpoptSettings::default().with_time_limit(limit)).unwrap();
@@ -59,11 +61,22 @@ fn wall_clock_limit_stops_a_slow_solve_promptly() {
         s.iterations
     );
     assert!(elapsed >= limit, "stopped before the limit: {elapsed:?}");
-    // The limit is checked once per iteration: allow a few iterations' worth past it.
-    let slack = 4 * per_iteration + Duration::from_millis(50);
+    // The limit is checked once per iteration: after it has passed, at most the iteration in
+    // progress and the next one run (each evaluates the objective as often as the unlimited
+    // solve's iterations did, line search included), plus the evaluations Ipopt makes when it
+    // returns (2). Counted, not timed, so a loaded machine does not change the verdict.
+    let per_iteration = full.hook.evaluations.div_ceil(unlimited.iterations);
+    let late = limited
+        .hook
+        .started
+        .iter()
+        .filter(|&&e| e > t + limit)
+        .count();
     assert!(
-        elapsed < limit + slack,
-        "{elapsed:?} overran {limit:?} + {slack:?}"
+        late <= 2 * per_iteration + 2,
+        "{late} objective evaluations started after the limit ({} in all, {per_iteration} per \
+         iteration unlimited)",
+        limited.hook.evaluations
     );
     // The last iterate is returned, finite.
     assert!(s.x.iter().all(|v| v.is_finite()));
