@@ -12,7 +12,12 @@ pub enum FallbackReason {
     Solver(SolveStatus),
     /// The solver could not run or a callback failed; the message says what happened.
     SolverError(String),
-    /// The solver reported success but the point violates a constraint by this much.
+    /// A solution was refused for violating a constraint by this much (in the constraint's
+    /// units): the solver reported success but the point violates a constraint beyond the
+    /// feasibility tolerance, a soft-corridor plan leaves the corridor further than the car
+    /// already is, or a real-time iteration's rollout misses its checks. Labelled
+    /// `constraint-violation` (the solver's own local-infeasibility status is
+    /// `Solver(SolveStatus::Infeasible)`, labelled `infeasible`).
     Infeasible(f64),
 }
 
@@ -68,7 +73,9 @@ impl PlanStatus {
     }
 
     /// A short label (`solved`, `acceptable`, `solved:corridor-softened`,
-    /// `fallback-previous:max-iterations`, …).
+    /// `fallback-previous:maxiterations`, `fallback-braking:infeasible` — the solver found the
+    /// problem locally infeasible —, `fallback-braking:constraint-violation` — a solution was
+    /// refused for violating a constraint, see [`FallbackReason::Infeasible`] —, …).
     pub fn label(&self) -> String {
         let solved = |s: &SolveStatus| match s {
             SolveStatus::Solved => "solved".to_string(),
@@ -88,7 +95,8 @@ impl PlanStatus {
                 let reason = match reason {
                     FallbackReason::Solver(s) => format!("{s:?}").to_lowercase(),
                     FallbackReason::SolverError(_) => "solver-error".into(),
-                    FallbackReason::Infeasible(_) => "infeasible".into(),
+                    // Not "infeasible": that is the solver's own status (`Solver(Infeasible)`).
+                    FallbackReason::Infeasible(_) => "constraint-violation".into(),
                 };
                 format!("fallback-{kind}:{reason}")
             }
@@ -209,4 +217,29 @@ pub enum PlanError {
     /// The settings are invalid.
     #[error("invalid planner settings: {0}")]
     InvalidSettings(String),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_refused_solution_and_an_infeasible_problem_have_different_labels() {
+        let status = |reason| PlanStatus::Fallback {
+            reason,
+            kind: FallbackKind::Braking,
+        };
+        assert_eq!(
+            status(FallbackReason::Solver(SolveStatus::Infeasible)).label(),
+            "fallback-braking:infeasible"
+        );
+        assert_eq!(
+            status(FallbackReason::Infeasible(0.3)).label(),
+            "fallback-braking:constraint-violation"
+        );
+        assert_eq!(
+            status(FallbackReason::Solver(SolveStatus::MaxIterations)).label(),
+            "fallback-braking:maxiterations"
+        );
+    }
 }
