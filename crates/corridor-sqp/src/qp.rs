@@ -423,26 +423,21 @@ impl Qp {
                 self.q[c] += rho * jac[e] * (g[r] - gl[r]);
             }
         }
-        let mut k = 0;
-        for &j in &self.eq_rows {
-            self.b[k] = gl[j] - g[j];
-            k += 1;
-        }
-        for &j in &self.up_rows {
-            self.b[k] = gu[j] - g[j];
-            k += 1;
-        }
-        for &j in &self.lo_rows {
-            self.b[k] = g[j] - gl[j];
-            k += 1;
-        }
-        for &i in &self.xup {
-            self.b[k] = xu[i] - x[i];
-            k += 1;
-        }
-        for &i in &self.xlo {
-            self.b[k] = x[i] - xl[i];
-            k += 1;
+        let rows = qp_rows(
+            &self.eq_rows,
+            &self.up_rows,
+            &self.lo_rows,
+            &self.xup,
+            &self.xlo,
+        );
+        for (b, row) in self.b.iter_mut().zip(rows) {
+            *b = match row {
+                QpRow::Equality(j) => gl[j] - g[j],
+                QpRow::Upper(j) => gu[j] - g[j],
+                QpRow::Lower(j) => g[j] - gl[j],
+                QpRow::VariableUpper(i) => xu[i] - x[i],
+                QpRow::VariableLower(i) => x[i] - xl[i],
+            };
         }
     }
 
@@ -458,26 +453,21 @@ impl Qp {
         let Some(bq) = self.banded.as_mut() else {
             return;
         };
-        let mut k = 0;
-        for &j in &self.eq_rows {
-            self.start_y[k] = lambda[j];
-            k += 1;
-        }
-        for &j in &self.up_rows {
-            self.start_y[k] = lambda[j].max(0.0);
-            k += 1;
-        }
-        for &j in &self.lo_rows {
-            self.start_y[k] = (-lambda[j]).max(0.0);
-            k += 1;
-        }
-        for &i in &self.xup {
-            self.start_y[k] = z_upper[i];
-            k += 1;
-        }
-        for &i in &self.xlo {
-            self.start_y[k] = z_lower[i];
-            k += 1;
+        let rows = qp_rows(
+            &self.eq_rows,
+            &self.up_rows,
+            &self.lo_rows,
+            &self.xup,
+            &self.xlo,
+        );
+        for (y, row) in self.start_y.iter_mut().zip(rows) {
+            *y = match row {
+                QpRow::Equality(j) => lambda[j],
+                QpRow::Upper(j) => lambda[j].max(0.0),
+                QpRow::Lower(j) => (-lambda[j]).max(0.0),
+                QpRow::VariableUpper(i) => z_upper[i],
+                QpRow::VariableLower(i) => z_lower[i],
+            };
         }
         // Lengths match by construction; a non-finite multiplier just keeps the default start.
         let _ = bq.set_start(&self.start_d, &self.start_y, floor);
@@ -685,27 +675,44 @@ fn scatter(
     lambda.fill(0.0);
     z_lower.fill(0.0);
     z_upper.fill(0.0);
-    let mut k = 0;
-    for &j in eq_rows {
-        lambda[j] = z[k];
-        k += 1;
+    for (&zk, row) in z.iter().zip(qp_rows(eq_rows, up_rows, lo_rows, xup, xlo)) {
+        match row {
+            QpRow::Equality(j) => lambda[j] = zk,
+            QpRow::Upper(j) => lambda[j] += zk,
+            QpRow::Lower(j) => lambda[j] -= zk,
+            QpRow::VariableUpper(i) => z_upper[i] = zk,
+            QpRow::VariableLower(i) => z_lower[i] = zk,
+        }
     }
-    for &j in up_rows {
-        lambda[j] += z[k];
-        k += 1;
-    }
-    for &j in lo_rows {
-        lambda[j] -= z[k];
-        k += 1;
-    }
-    for &i in xup {
-        z_upper[i] = z[k];
-        k += 1;
-    }
-    for &i in xlo {
-        z_lower[i] = z[k];
-        k += 1;
-    }
+}
+
+/// What a row of the QP's stacked constraints is, in their order: the equality rows, the
+/// upper then the lower sides of the inequality rows (NLP row index `j`), then the upper and
+/// the lower variable bounds (variable index `i`).
+#[derive(Clone, Copy)]
+enum QpRow {
+    Equality(usize),
+    Upper(usize),
+    Lower(usize),
+    VariableUpper(usize),
+    VariableLower(usize),
+}
+
+/// The QP rows in their stacked order (see [`QpRow`]); the one place that order is written
+/// for the vectors (the matrix is assembled in the same order in `Qp::new`).
+fn qp_rows<'a>(
+    eq_rows: &'a [usize],
+    up_rows: &'a [usize],
+    lo_rows: &'a [usize],
+    xup: &'a [usize],
+    xlo: &'a [usize],
+) -> impl Iterator<Item = QpRow> + 'a {
+    let rows = |list: &'a [usize], kind: fn(usize) -> QpRow| list.iter().map(move |&j| kind(j));
+    rows(eq_rows, QpRow::Equality)
+        .chain(rows(up_rows, QpRow::Upper))
+        .chain(rows(lo_rows, QpRow::Lower))
+        .chain(rows(xup, QpRow::VariableUpper))
+        .chain(rows(xlo, QpRow::VariableLower))
 }
 
 fn qp_settings(
