@@ -27,7 +27,6 @@ use crate::reproduce::PLANT_SUBSTEPS;
 use crate::run::SimError;
 use crate::scenario::{Scenario, ScenarioError, World};
 use crate::staged::OutputTarget;
-use corridor_api::DesiredSpeed;
 use corridor_models::{KinematicBicycle, Plant, VehicleModel};
 use corridor_nlp::{KinematicTranscription, NlpSolver, ProblemData};
 use corridor_planner::{
@@ -401,17 +400,7 @@ pub fn closed_loop(
         }
         let d = &plan.diagnostics;
         solver_time_ms.push(d.solve_time.as_secs_f64() * 1e3);
-        steps.push(StepRecord {
-            t,
-            state,
-            control: plan.control,
-            desired_speed: speed.desired_speed(state.x, state.y, 0),
-            lateral_error_m: world.road.project(state.x, state.y).lateral,
-            solve_time_ms: d.step_time.as_secs_f64() * 1e3,
-            iterations: d.iterations,
-            status: d.status.label(),
-            fallback: d.status.is_fallback(),
-        });
+        steps.push(StepRecord::of_plan(world, t, state, &plan));
         z = plant.step(&z, &plan.control, dt);
         progress(i + 1, periods);
     }

@@ -1,7 +1,8 @@
 //! What a closed-loop run recorded, and the metrics computed from it.
 
 use crate::scenario::World;
-use corridor_api::{Control, State};
+use corridor_api::{Control, DesiredSpeed, State};
+use corridor_planner::Plan;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -27,6 +28,25 @@ pub struct StepRecord {
     pub status: String,
     /// Whether the applied plan was a fallback (the solver did not deliver a usable plan).
     pub fallback: bool,
+}
+
+impl StepRecord {
+    /// The record of the period starting at `t` in `world`, with the true plant `state` and
+    /// the `plan` whose control was applied.
+    pub fn of_plan(world: &World, t: f64, state: State, plan: &Plan) -> Self {
+        let d = &plan.diagnostics;
+        Self {
+            t,
+            state,
+            control: plan.control,
+            desired_speed: world.desired_speed().desired_speed(state.x, state.y, 0),
+            lateral_error_m: world.road.project(state.x, state.y).lateral,
+            solve_time_ms: d.step_time.as_secs_f64() * 1e3,
+            iterations: d.iterations,
+            status: d.status.label(),
+            fallback: d.status.is_fallback(),
+        }
+    }
 }
 
 /// Median, 99th percentile and maximum of a set of times, ms.

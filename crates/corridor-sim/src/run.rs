@@ -3,7 +3,7 @@
 use crate::metrics::{Metrics, StepRecord};
 use crate::output::RunRecord;
 use crate::scenario::{ScenarioError, World};
-use corridor_api::{DesiredSpeed, State};
+use corridor_api::State;
 use corridor_models::{Plant, VehicleModel};
 use corridor_planner::{PlanError, TrajectoryPlanner};
 use thiserror::Error;
@@ -86,18 +86,7 @@ pub fn simulate_measured<M: VehicleModel, const NS: usize>(
         let plan = planner
             .step(&measured, &speed, &world.road, &constraints)
             .map_err(|source| SimError::Plan { t, source })?;
-        let d = &plan.diagnostics;
-        steps.push(StepRecord {
-            t,
-            state,
-            control: plan.control,
-            desired_speed: speed.desired_speed(state.x, state.y, 0),
-            lateral_error_m: world.road.project(state.x, state.y).lateral,
-            solve_time_ms: d.step_time.as_secs_f64() * 1e3,
-            iterations: d.iterations,
-            status: d.status.label(),
-            fallback: d.status.is_fallback(),
-        });
+        steps.push(StepRecord::of_plan(world, t, state, &plan));
         z = plant.step(&z, &plan.control, dt);
         progress(i + 1, periods);
     }

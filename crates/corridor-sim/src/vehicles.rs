@@ -22,7 +22,6 @@ use crate::plot::{Chart, PlotError, Series};
 use crate::reproduce::{ReproduceError, PLANT_SUBSTEPS};
 use crate::run::SimError;
 use crate::scenario::World;
-use corridor_api::DesiredSpeed;
 use corridor_models::{
     ConfigError, DynamicBicycle, KinematicBicycle, ModelKind, Plant, VehicleConfig, VehicleModel,
 };
@@ -185,18 +184,7 @@ pub fn closed_loop<M: VehicleModel, const NS: usize, P: VehicleModel>(
             None => planner.step(&state, &speed, &world.road, &constraints),
         }
         .map_err(|source| SimError::Plan { t, source })?;
-        let d = &plan.diagnostics;
-        steps.push(StepRecord {
-            t,
-            state,
-            control: plan.control,
-            desired_speed: speed.desired_speed(state.x, state.y, 0),
-            lateral_error_m: world.road.project(state.x, state.y).lateral,
-            solve_time_ms: d.step_time.as_secs_f64() * 1e3,
-            iterations: d.iterations,
-            status: d.status.label(),
-            fallback: d.status.is_fallback(),
-        });
+        steps.push(StepRecord::of_plan(world, t, state, &plan));
         out.planned_lateral_accel_mps2
             .push(max_abs(&plan.lateral_accel));
         // The plant, substep by substep (as `plant.step` integrates), with the control as the
