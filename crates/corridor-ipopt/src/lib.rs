@@ -75,7 +75,12 @@
 //!   no setter, and its C interface re-initialises everything inside every `IpoptSolve`, so
 //!   creating, solving and freeing a problem per call costs the same as re-solving one
 //!   (measured). An MPC loop therefore just calls [`corridor_nlp::NlpSolver::solve`] every
-//!   step with the new data in its [`corridor_nlp::Nlp`].
+//!   step with the new data in its [`corridor_nlp::Nlp`]. Keeping one C++
+//!   `IpoptApplication` and re-solving with `ReOptimizeTNLP` (through a C++ shim) was
+//!   prototyped and measured on the double lane change: only ~8 % fewer instructions per
+//!   solve, because Ipopt 3.11 redoes MUMPS's symbolic analysis in every solve even with
+//!   `warm_start_same_structure`; not adopted (`vendor-notes/ipopt.md`, "Performance on the
+//!   double lane change", also for the MUMPS options measured there).
 //! - **A process-wide lock** covers each problem's whole life — create, options, solve and
 //!   free. Debian's Ipopt with sequential MUMPS is not thread-safe (two threads crash within
 //!   ~100 solves, sometimes via MUMPS's `MPI_ABORT` with exit status 0), and a lock around
