@@ -86,6 +86,22 @@ pub struct Solution {
     pub solve_time: Duration,
 }
 
+impl Solution {
+    /// A solution with empty vectors, to be filled by [`NlpSolver::solve_into`] (its status is
+    /// [`SolveStatus::Other`]`(0)` until then: nothing was solved).
+    pub fn empty() -> Self {
+        Self {
+            status: SolveStatus::Other(0),
+            x: Vec::new(),
+            objective: f64::NAN,
+            g: Vec::new(),
+            multipliers: Multipliers::default(),
+            iterations: 0,
+            solve_time: Duration::ZERO,
+        }
+    }
+}
+
 /// A solve could not run, or was corrupted by a failing callback.
 #[derive(Debug, Error)]
 #[non_exhaustive]
@@ -142,6 +158,25 @@ pub trait NlpSolver {
         nlp: &mut dyn Nlp,
         warm: Option<&Multipliers>,
     ) -> Result<Solution, SolverError>;
+
+    /// Solves `nlp` like [`solve`](NlpSolver::solve), writing the result into the
+    /// caller-owned `out` (its vectors are resized to `n` and `m`; a backend that overrides
+    /// this reuses their capacity, so a repeated solve of the same size need not allocate).
+    ///
+    /// The default implementation calls [`solve`](NlpSolver::solve) and moves its result
+    /// into `out`. On `Err`, `out` holds unspecified (but valid) contents.
+    ///
+    /// # Errors
+    /// As [`solve`](NlpSolver::solve).
+    fn solve_into(
+        &mut self,
+        nlp: &mut dyn Nlp,
+        warm: Option<&Multipliers>,
+        out: &mut Solution,
+    ) -> Result<(), SolverError> {
+        *out = self.solve(nlp, warm)?;
+        Ok(())
+    }
 }
 
 impl<T: NlpSolver + ?Sized> NlpSolver for Box<T> {
@@ -157,6 +192,14 @@ impl<T: NlpSolver + ?Sized> NlpSolver for Box<T> {
         warm: Option<&Multipliers>,
     ) -> Result<Solution, SolverError> {
         (**self).solve(nlp, warm)
+    }
+    fn solve_into(
+        &mut self,
+        nlp: &mut dyn Nlp,
+        warm: Option<&Multipliers>,
+        out: &mut Solution,
+    ) -> Result<(), SolverError> {
+        (**self).solve_into(nlp, warm, out)
     }
 }
 

@@ -598,6 +598,19 @@ impl BandedQp {
         Ok(())
     }
 
+    /// Sets the tolerance of the following solves ([`BandedQpSettings::tolerance`]; the
+    /// reduced tolerance is kept at least as loose). Ignored unless finite and `> 0`.
+    pub fn set_tolerance(&mut self, tolerance: f64) {
+        if tolerance.is_finite() && tolerance > 0.0 {
+            self.settings.tolerance = tolerance;
+        }
+    }
+
+    /// The tolerance of the following solves.
+    pub fn tolerance(&self) -> f64 {
+        self.settings.tolerance
+    }
+
     /// Interior-point iterations of the last solve.
     pub fn iterations(&self) -> u32 {
         self.iterations
@@ -955,7 +968,7 @@ impl BandedQp {
             if within(tol) {
                 return Ok(BandedQpStatus::Solved);
             }
-            let failed = if within(self.settings.reduced_tolerance) {
+            let failed = if within(self.settings.reduced_tolerance.max(tol)) {
                 BandedQpStatus::AlmostSolved
             } else {
                 BandedQpStatus::NumericalError

@@ -473,6 +473,14 @@ impl Qp {
         let _ = bq.set_start(&self.start_d, &self.start_y, floor);
     }
 
+    /// Sets the banded solver's tolerance for the following solves (Clarabel, the fallback,
+    /// keeps the fixed [`crate::SqpSettings::qp_tolerance`]).
+    pub(crate) fn set_tolerance(&mut self, tolerance: f64) {
+        if let Some(bq) = self.banded.as_mut() {
+            bq.set_tolerance(tolerance);
+        }
+    }
+
     /// Solves the QP with the current data, stopping at `deadline` (`None`: no deadline; a
     /// Clarabel QP stopped by it is `Failed`; the banded solver, ~40 µs per iteration, is not
     /// interrupted); on success `d` and the multipliers are set.

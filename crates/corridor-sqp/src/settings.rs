@@ -57,6 +57,19 @@ pub struct SqpSettings {
     /// Tolerance of the QP solvers (the banded solver's relative residual and gap tolerance,
     /// Clarabel's gap and feasibility tolerances; dimensionless, `> 0`).
     pub qp_tolerance: f64,
+    /// Inexact-Newton forcing of the banded QP's tolerance: the QP at an iterate whose scaled
+    /// KKT error is `err` is solved to the relative tolerance
+    /// `clamp(qp_forcing * err^2, qp_tolerance, qp_tolerance_max)` (dimensionless, `>= 0`;
+    /// `0` always uses [`SqpSettings::qp_tolerance`]). The QP's error then stays a fraction
+    /// `qp_forcing` of the linearisation error `O(err^2)` of the step itself, so the local
+    /// quadratic convergence is kept; the converged point is unchanged because termination is
+    /// decided on the NLP's own KKT error, never on the QP's. Far from the solution a QP
+    /// needs fewer interior-point iterations. Clarabel (fallback) always uses
+    /// `qp_tolerance`.
+    pub qp_forcing: f64,
+    /// The loosest banded QP tolerance [`SqpSettings::qp_forcing`] may choose (dimensionless,
+    /// `> 0`; below `qp_tolerance` it has no effect).
+    pub qp_tolerance_max: f64,
     /// Iteration limit of one QP solve, per QP solver (count, `>= 1`).
     pub qp_max_iterations: u32,
     /// Let Clarabel equilibrate (rescale) each QP before solving it. Off by default: on the
@@ -90,10 +103,12 @@ impl Default for SqpSettings {
             second_order_correction: true,
             rti: false,
             qp_tolerance: 1e-10,
+            qp_forcing: 1e-2,
+            qp_tolerance_max: 1e-6,
             qp_max_iterations: 200,
             qp_equilibration: false,
             qp_solver: QpSolver::Banded,
-            qp_warm_start: Some(1e-4),
+            qp_warm_start: Some(1e-6),
         }
     }
 }
@@ -171,6 +186,12 @@ impl SqpSettings {
         }
         if !positive(self.qp_tolerance) {
             return bad("qp_tolerance", self.qp_tolerance.to_string());
+        }
+        if !(self.qp_forcing.is_finite() && self.qp_forcing >= 0.0) {
+            return bad("qp_forcing", self.qp_forcing.to_string());
+        }
+        if !positive(self.qp_tolerance_max) {
+            return bad("qp_tolerance_max", self.qp_tolerance_max.to_string());
         }
         if self.qp_max_iterations == 0 {
             return bad("qp_max_iterations", "0".into());

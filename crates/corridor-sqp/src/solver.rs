@@ -602,7 +602,16 @@ impl SqpSolver {
             w.set_qp_vectors(false);
             report.preparation += t_prep.elapsed();
 
-            // Feedback: the QP.
+            // Feedback: the QP, solved as accurately as the Newton step is worth.
+            let qp_tol = (settings.qp_forcing * err * err)
+                .min(settings.qp_tolerance_max)
+                .max(settings.qp_tolerance);
+            // (NaN, from a NaN error, falls back on the fixed tolerance.)
+            w.qp.set_tolerance(if qp_tol.is_finite() {
+                qp_tol
+            } else {
+                settings.qp_tolerance
+            });
             if let Some(floor) = settings.qp_warm_start {
                 w.qp.warm_start(&w.lambda, &w.z_lower, &w.z_upper, floor);
             }
@@ -789,6 +798,20 @@ impl NlpSolver for SqpSolver {
         nlp: &mut dyn Nlp,
         warm: Option<&Multipliers>,
     ) -> Result<Solution, SolverError> {
+        let mut out = Solution::empty();
+        self.solve_into(nlp, warm, &mut out)?;
+        Ok(out)
+    }
+
+    /// Allocation-free when `nlp` has the shape of the previous solve (the workspace is kept)
+    /// and `out` already holds vectors of the right capacity (e.g. from a previous solve):
+    /// the result is copied into them.
+    fn solve_into(
+        &mut self,
+        nlp: &mut dyn Nlp,
+        warm: Option<&Multipliers>,
+        out: &mut Solution,
+    ) -> Result<(), SolverError> {
         let start = Instant::now();
         self.report = SolveReport::default();
         let (n, m) = Self::check_problem(nlp, warm)?;
@@ -810,18 +833,19 @@ impl NlpSolver for SqpSolver {
         let Some(w) = self.work.as_ref() else {
             return Err(SolverError::Backend("workspace missing".into()));
         };
-        Ok(Solution {
-            status: outcome.status,
-            x: w.x.clone(),
-            objective: outcome.objective,
-            g: w.g.clone(),
-            multipliers: Multipliers {
-                g: w.lambda.clone(),
-                x_lower: w.z_lower.clone(),
-                x_upper: w.z_upper.clone(),
-            },
-            iterations: outcome.iterations,
-            solve_time: start.elapsed(),
-        })
+        fn fill(dst: &mut Vec<f64>, src: &[f64]) {
+            dst.clear();
+            dst.extend_from_slice(src);
+        }
+        out.status = outcome.status;
+        fill(&mut out.x, &w.x);
+        out.objective = outcome.objective;
+        fill(&mut out.g, &w.g);
+        fill(&mut out.multipliers.g, &w.lambda);
+        fill(&mut out.multipliers.x_lower, &w.z_lower);
+        fill(&mut out.multipliers.x_upper, &w.z_upper);
+        out.iterations = outcome.iterations;
+        out.solve_time = start.elapsed();
+        Ok(())
     }
 }

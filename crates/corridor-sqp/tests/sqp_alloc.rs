@@ -1,24 +1,40 @@
-//! Allocations of `SqpSolver::solve` on an unchanged problem after the first solve: the only
-//! ones left are the five vectors of the returned `Solution` (`x`, `g` and the three
-//! multiplier vectors), which the `NlpSolver` API hands out by value. Counted with this test
-//! binary's own global allocator, around the solver call only (the problem's callbacks
-//! included), for full SQP and RTI on HS071 and on a DLC MPC step.
+//! Allocations of `SqpSolver::solve` and `SqpSolver::solve_into` on a problem of unchanged
+//! shape after the first solve. `solve` allocates exactly the five vectors of the returned
+//! `Solution` (`x`, `g` and the three multiplier vectors), which it hands out by value;
+//! `solve_into` a caller-owned `Solution` allocates nothing, also on the next MPC step (new
+//! initial state, new problem data, shifted warm start). Counted with this test binary's own
+//! global allocator, around the solver call only (the problem's callbacks included), for full
+//! SQP and RTI on HS071 and on DLC MPC steps.
 mod common;
 
 use common::{dlc_problem, transcribe, Hs071};
-use corridor_nlp::{Nlp, NlpSolver};
+use corridor_nlp::{Nlp, NlpSolver, Solution};
 use corridor_sqp::{SqpSettings, SqpSolver};
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
+
+thread_local! {
+    /// Allocations made by this thread (the test harness runs tests and its own bookkeeping
+    /// on other threads, whose allocations must not be counted). A `const` thread-local of a
+    /// `Cell<usize>` needs no allocation and no destructor, so the allocator may use it.
+    static THREAD_ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count_one() {
+    THREAD_ALLOCATIONS.with(|c| c.set(c.get() + 1));
+}
+
+/// This thread's allocations so far.
+fn allocations() -> usize {
+    THREAD_ALLOCATIONS.with(Cell::get)
+}
 
 struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
 
 // SAFETY: every call is forwarded unchanged to the system allocator; only a counter is added.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count_one();
         // SAFETY: the caller's contract for `alloc` is passed on as is.
         unsafe { System.alloc(layout) }
     }
@@ -27,7 +43,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count_one();
         // SAFETY: the caller's contract for `realloc` is passed on as is.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -41,9 +57,9 @@ fn warm_solve_allocations(nlp: &mut dyn Nlp, settings: SqpSettings) -> (usize, u
     let mut solver = SqpSolver::new(settings).unwrap();
     let first = solver.solve(nlp, None).unwrap();
     assert!(first.status.is_success(), "{:?}", first.status);
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     let s = solver.solve(nlp, Some(&first.multipliers));
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = allocations();
     let s = s.unwrap();
     assert!(s.status.is_success(), "{:?}", s.status);
     (after - before, solver.last_report().banded_qps)
@@ -62,5 +78,73 @@ fn warm_solves_allocate_only_the_returned_solution() {
         let (count, banded) = warm_solve_allocations(&mut nlp, settings.clone());
         assert!(banded > 0);
         assert_eq!(count, 5, "DLC step, rti = {}", settings.rti);
+    }
+}
+
+/// Allocations of one warm `solve_into` (after a first `solve_into` into the same `out`).
+fn warm_solve_into_allocations(nlp: &mut dyn Nlp, settings: SqpSettings) -> (usize, u32) {
+    let mut solver = SqpSolver::new(settings).unwrap();
+    let mut out = Solution::empty();
+    solver.solve_into(nlp, None, &mut out).unwrap();
+    assert!(out.status.is_success(), "{:?}", out.status);
+    let warm = out.multipliers.clone();
+    let first_x = out.x.clone();
+    let before = allocations();
+    let r = solver.solve_into(nlp, Some(&warm), &mut out);
+    let after = allocations();
+    r.unwrap();
+    assert!(out.status.is_success(), "{:?}", out.status);
+    assert_eq!(out.x.len(), first_x.len());
+    assert_eq!(out.g.len(), nlp.num_constraints());
+    assert_eq!(out.multipliers.x_upper.len(), nlp.num_variables());
+    (after - before, solver.last_report().banded_qps)
+}
+
+#[test]
+fn warm_solve_into_does_not_allocate() {
+    for settings in [SqpSettings::default(), SqpSettings::rti()] {
+        let (count, banded) = warm_solve_into_allocations(&mut Hs071::default(), settings.clone());
+        assert!(banded > 0);
+        assert_eq!(count, 0, "HS071, rti = {}", settings.rti);
+    }
+    for settings in [SqpSettings::default(), SqpSettings::rti()] {
+        let mut nlp = transcribe(&dlc_problem(20.0, 0.3, 1.0));
+        let (count, banded) = warm_solve_into_allocations(&mut nlp, settings.clone());
+        assert!(banded > 0);
+        assert_eq!(count, 0, "DLC step, rti = {}", settings.rti);
+    }
+}
+
+/// The MPC case: after a first step, the next step's problem (the car 1 m further along the
+/// road, new corridor samples) is loaded into the same transcription and started from the
+/// previous solution shifted by one stage with its multipliers; the solve of that new problem
+/// into the previous `Solution` allocates nothing, for full SQP and for the RTI feedback step.
+#[test]
+fn next_mpc_step_solve_into_does_not_allocate() {
+    for settings in [SqpSettings::default(), SqpSettings::rti()] {
+        let rti = settings.rti;
+        let mut nlp = transcribe(&dlc_problem(20.0, 0.3, 1.0));
+        let mut solver = SqpSolver::new(settings).unwrap();
+        let mut out = Solution::empty();
+        solver.solve_into(&mut nlp, None, &mut out).unwrap();
+        assert!(out.status.is_success(), "{:?}", out.status);
+        let f_first = out.objective;
+        // Next step: new data, the previous point shifted by one stage (last stage repeated).
+        nlp.update(&dlc_problem(21.0, 0.25, 1.0)).unwrap();
+        let layout = nlp.layout().clone();
+        let stride = layout.nx() + layout.nu();
+        let mut guess = out.x.clone();
+        guess.copy_within(stride..layout.num_shooting_variables(), 0);
+        nlp.set_initial_guess(&guess).unwrap();
+        let warm = out.multipliers.clone();
+        let before = allocations();
+        let r = solver.solve_into(&mut nlp, Some(&warm), &mut out);
+        let after = allocations();
+        r.unwrap();
+        assert!(out.status.is_success(), "rti = {rti}: {:?}", out.status);
+        assert!(solver.last_report().banded_qps > 0);
+        // A different problem was solved (not a replay of the first one).
+        assert!(out.objective != f_first);
+        assert_eq!(after - before, 0, "next MPC step, rti = {rti}");
     }
 }
