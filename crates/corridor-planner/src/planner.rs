@@ -115,6 +115,9 @@ pub struct TrajectoryPlanner<M: VehicleModel = KinematicBicycle, const NS: usize
     data: ProblemData,
     guess: Vec<f64>,
     steps_taken: usize,
+    /// Solutions of earlier steps whose vectors the next solves write into
+    /// ([`NlpSolver::solve_into`]), so a backend that supports it does not allocate them anew.
+    spare_solutions: Vec<Solution>,
 }
 
 impl<M: VehicleModel, const NS: usize> std::fmt::Debug for TrajectoryPlanner<M, NS> {
@@ -226,6 +229,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             data,
             guess: Vec::new(),
             steps_taken: 0,
+            spare_solutions: Vec::new(),
         })
     }
 
@@ -503,17 +507,23 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                         .unwrap_or(f64::INFINITY);
                     if violation > tolerance {
                         failure.get_or_insert(FallbackReason::Infeasible(violation));
+                        self.spare_solutions.push(sol);
                         continue;
                     }
                     if let Err(reason) = self.check_corridor_return(&sol.x, start_excess) {
                         failure.get_or_insert(reason);
+                        self.spare_solutions.push(sol);
                         continue;
                     }
                     if best
                         .as_ref()
                         .map_or(true, |b| sol.objective < b.1.objective)
                     {
-                        best = Some((kind, sol, violation));
+                        if let Some((_, old, _)) = best.replace((kind, sol, violation)) {
+                            self.spare_solutions.push(old);
+                        }
+                    } else {
+                        self.spare_solutions.push(sol);
                     }
                 }
                 Ok(sol) => {
@@ -562,13 +572,22 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                     _ => PlanStatus::Optimal(sol.status),
                 };
                 self.seed = None;
+                // Copied into the old previous solution's vectors (their capacity reused).
+                let (mut w, mut multipliers) = match self.previous.take() {
+                    Some(p) => (p.w, p.multipliers),
+                    None => (Vec::new(), Multipliers::default()),
+                };
+                w.clone_from(&sol.x);
+                multipliers.g.clone_from(&sol.multipliers.g);
+                multipliers.x_lower.clone_from(&sol.multipliers.x_lower);
+                multipliers.x_upper.clone_from(&sol.multipliers.x_upper);
                 self.previous = Some(Previous {
-                    w: sol.x.clone(),
-                    multipliers: sol.multipliers.clone(),
+                    w,
+                    multipliers,
                     user_counts,
                     remaining: controls[1..].to_vec(),
                 });
-                Plan {
+                let plan = Plan {
                     states,
                     controls,
                     control,
@@ -589,7 +608,9 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                         skipped_starts: 0,
                         desired_speed_clamped: None,
                     },
-                }
+                };
+                self.spare_solutions.push(sol);
+                plan
             }
             None => {
                 let reason = match failure {
@@ -753,10 +774,14 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             return (kind, Err(e.to_string()), started.elapsed());
         }
         self.solver.set_time_limit(limit);
-        let result = self
-            .solver
-            .solve(t as &mut dyn Nlp, multipliers)
-            .map_err(|e| e.to_string());
+        let mut out = self.spare_solutions.pop().unwrap_or_else(Solution::empty);
+        let result = match self.solver.solve_into(t as &mut dyn Nlp, multipliers, &mut out) {
+            Ok(()) => Ok(out),
+            Err(e) => {
+                self.spare_solutions.push(out);
+                Err(e.to_string())
+            }
+        };
         let result = result.and_then(|s| {
             if s.x.iter().all(|v| v.is_finite()) {
                 Ok(s)

@@ -213,6 +213,20 @@ impl NlpSolver for TimedSolver {
         self.timer.record(elapsed, &timed.hook);
         result
     }
+
+    fn solve_into(
+        &mut self,
+        nlp: &mut dyn Nlp,
+        warm: Option<&Multipliers>,
+        out: &mut Solution,
+    ) -> Result<(), SolverError> {
+        let mut timed: TimedNlp<'_> = Hooked::new(nlp, EvalTimes::default());
+        let started = Instant::now();
+        let result = self.inner.solve_into(&mut timed, warm, out);
+        let elapsed = started.elapsed();
+        self.timer.record(elapsed, &timed.hook);
+        result
+    }
 }
 
 /// The scenario every benchmark drives.
