@@ -6,7 +6,7 @@
 //!
 //! Prints, for full SQP and RTI: median and p90 of the per-step minima, SQP and
 //! interior-point iterations (total and per step), the time in QP solves (feedback) and the
-//! preparation, and the sum of the objectives (a checksum that the solutions did not change).
+//! preparation (minima over the repeats, mean over the steps), and the sum of the objectives (a checksum that the solutions did not change).
 //!
 //! ```text
 //! cargo run --release -p corridor-sqp --example step_profile [-- STEPS REPEATS]
@@ -54,6 +54,7 @@ fn run(name: &str, settings: SqpSettings, steps: usize, repeats: usize) {
         nlp.update(&data).expect("update");
         layout.shift_guess(&sol.x, &mut guess);
         let mut best = Duration::MAX;
+        let (mut best_prep, mut best_feed) = (Duration::MAX, Duration::MAX);
         for _ in 0..repeats {
             nlp.set_initial_guess(&guess).expect("guess");
             solver
@@ -64,6 +65,8 @@ fn run(name: &str, settings: SqpSettings, steps: usize, repeats: usize) {
                 )
                 .expect("solve");
             best = best.min(out.solve_time);
+            best_prep = best_prep.min(solver.last_report().preparation);
+            best_feed = best_feed.min(solver.last_report().feedback);
         }
         assert!(out.status.is_success(), "{name}: {:?}", out.status);
         let r = solver.last_report();
@@ -71,8 +74,8 @@ fn run(name: &str, settings: SqpSettings, steps: usize, repeats: usize) {
         sqp_it += out.iterations;
         qp_it += r.qp_iterations;
         qps += r.banded_qps + r.clarabel_qps;
-        prep += r.preparation;
-        feed += r.feedback;
+        prep += best_prep;
+        feed += best_feed;
         objective_sum += out.objective;
         std::mem::swap(&mut sol, &mut out);
     }
@@ -80,7 +83,7 @@ fn run(name: &str, settings: SqpSettings, steps: usize, repeats: usize) {
     let med = percentile(&mut times, 0.5);
     let p90 = percentile(&mut times, 0.9);
     println!(
-        "{name:8} median {:7.1} µs  p90 {:7.1} µs | SQP it/step {:.2}  QPs/step {:.2}  IP it/step {:.2} ({:.2} per QP) | prep {:6.1} µs  QP+step {:6.1} µs per step (last repeat) | sum f = {objective_sum:.12e}",
+        "{name:8} median {:7.1} µs  p90 {:7.1} µs | SQP it/step {:.2}  QPs/step {:.2}  IP it/step {:.2} ({:.2} per QP) | prep {:6.1} µs  QP+step {:6.1} µs per step (minima) | sum f = {objective_sum:.12e}",
         med.as_secs_f64() * 1e6,
         p90.as_secs_f64() * 1e6,
         sqp_it as f64 / n,

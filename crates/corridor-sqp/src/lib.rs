@@ -28,7 +28,9 @@
 //!      `J_E d + c_E = 0` this term and its gradient vanish, so the QP's solution and
 //!      multipliers are exactly those of the unmodified QP; it makes `B` positive definite
 //!      whenever the Hessian is positive definite on the null space of `J_E` (Finsler's lemma).
-//!      `rho` is tried from 0 upwards by factors of 10.
+//!      `rho` is tried from the last value / 10 upwards by factors of 10 (0 on the first
+//!      solve of a problem shape; the value is kept between solves of the same shape, so an
+//!      MPC step starts where the previous one ended).
 //!   2. only if that fails (negative curvature along the equality-feasible directions, e.g. a
 //!      keep-out circle's multiplier), add `delta I`, increased by factors of 8 from the last
 //!      value / 4 (Ipopt-style). This changes the step but keeps it a descent direction.

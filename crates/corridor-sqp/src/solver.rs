@@ -37,6 +37,9 @@ pub struct SolveReport {
     /// QPs answered by Clarabel (banded solver off, not applicable or not finished; elastic
     /// QPs).
     pub clarabel_qps: u32,
+    /// Positive-definiteness tests (envelope Cholesky factorisations of the QP Hessian) made
+    /// by the convexification, over all iterations.
+    pub convexification_tests: u32,
 }
 
 /// The SQP backend: full SQP, or real-time iteration with [`SqpSettings::rti`].
@@ -201,7 +204,7 @@ impl Workspace {
     /// Chooses `rho` (the exact augmented-Lagrangian term on the equality rows) and `delta`
     /// (an identity shift, the last resort) so that the QP Hessian is positive definite, and
     /// writes it into the QP. `None` if no shift up to a huge one works.
-    fn convexify(&mut self) -> Option<(f64, f64)> {
+    fn convexify(&mut self, tests: &mut u32) -> Option<(f64, f64)> {
         let (h_scale, j_scale) = self.qp.diagonal_scales(&self.hess, &self.jac);
         let scale = h_scale.max(1.0);
         let threshold = 1e-10 * scale;
@@ -230,6 +233,7 @@ impl Workspace {
             }
         }
         for &rho in &rhos[..count] {
+            *tests += 1;
             self.qp.set_hessian(&self.hess, &self.jac, rho, 0.0);
             if self.qp.is_positive_definite(threshold) {
                 self.rho = rho;
@@ -244,6 +248,7 @@ impl Workspace {
             1e-4 * scale
         };
         while delta < 1e12 * scale {
+            *tests += 1;
             self.qp.set_hessian(&self.hess, &self.jac, rho, delta);
             if self.qp.is_positive_definite(threshold) {
                 self.rho = rho;
@@ -436,7 +441,9 @@ impl SqpSolver {
                 w.z_upper.fill(0.0);
             }
         }
-        w.rho = 0.0;
+        // `rho` is kept from the last solve of this shape (a new shape starts at 0): the next
+        // MPC step's Hessian needs about the same, so the convexification usually tests
+        // `rho / 10` and `rho` only, instead of climbing from 0 every step.
         w.delta = 0.0;
         Ok(())
     }
@@ -590,7 +597,7 @@ impl SqpSolver {
                     iterations: iter,
                 });
             }
-            let Some(reg) = w.convexify() else {
+            let Some(reg) = w.convexify(&mut report.convexification_tests) else {
                 return Ok(Outcome {
                     status: SolveStatus::NumericalError,
                     objective: f,
