@@ -775,7 +775,10 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         }
         self.solver.set_time_limit(limit);
         let mut out = self.spare_solutions.pop().unwrap_or_else(Solution::empty);
-        let result = match self.solver.solve_into(t as &mut dyn Nlp, multipliers, &mut out) {
+        let result = match self
+            .solver
+            .solve_into(t as &mut dyn Nlp, multipliers, &mut out)
+        {
             Ok(()) => Ok(out),
             Err(e) => {
                 self.spare_solutions.push(out);

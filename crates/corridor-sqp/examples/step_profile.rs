@@ -106,10 +106,16 @@ fn main() {
         if let Some(t) = std::env::var("QP_TOL").ok().and_then(|v| v.parse().ok()) {
             s.qp_tolerance = t;
         }
-        if let Some(t) = std::env::var("QP_FORCING").ok().and_then(|v| v.parse().ok()) {
+        if let Some(t) = std::env::var("QP_FORCING")
+            .ok()
+            .and_then(|v| v.parse().ok())
+        {
             s.qp_forcing = t;
         }
-        if let Some(t) = std::env::var("QP_TOL_MAX").ok().and_then(|v| v.parse().ok()) {
+        if let Some(t) = std::env::var("QP_TOL_MAX")
+            .ok()
+            .and_then(|v| v.parse().ok())
+        {
             s.qp_tolerance_max = t;
         }
         if let Some(t) = std::env::var("QP_FLOOR").ok().and_then(|v| v.parse().ok()) {

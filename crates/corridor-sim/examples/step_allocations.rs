@@ -1,0 +1,180 @@
+//! Heap allocations of one warm planner step, and where they are made: inside the backend's
+//! solve, inside the three callables of higher-level software, and in the planner itself
+//! (problem building, transcription update, the plan returned). The double lane change
+//! (a = 1, default formulation, N = 30) in closed loop; counted by this binary's own global
+//! allocator on the planner's thread. A measurement for the documentation, not a test.
+//!
+//! ```text
+//! cargo run --release -p corridor-sim --example step_allocations [-- BACKEND [PERIODS]]
+//! ```
+use corridor_api::{
+    Constraint, ConstraintGenerator, CorridorSample, DesiredSpeed, DriveableCorridor, State,
+};
+use corridor_models::{KinematicBicycle, Plant, VehicleModel};
+use corridor_nlp::{Multipliers, Nlp, NlpSolver, Solution, SolverError, PAPER_DT};
+use corridor_planner::{backend_from_name, PlannerSettings, TrajectoryPlanner};
+use corridor_sim::Scenario;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::time::Duration;
+
+thread_local! {
+    /// Allocations made by this thread (`const`, no destructor: usable from the allocator).
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
+
+struct Counting;
+
+// SAFETY: every call is forwarded unchanged to the system allocator; only a counter is added.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        // SAFETY: the caller's contract for `alloc` is passed on as is.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: `ptr` was allocated by `System` with `layout` (see `alloc`).
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        // SAFETY: the caller's contract for `realloc` is passed on as is.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+thread_local! {
+    static IN_SOLVER: Cell<usize> = const { Cell::new(0) };
+    static IN_CALLABLES: Cell<usize> = const { Cell::new(0) };
+}
+
+fn add(counter: &'static std::thread::LocalKey<Cell<usize>>, n: usize) {
+    counter.with(|c| c.set(c.get() + n));
+}
+
+/// The backend, with the allocations of its solves counted.
+struct CountedSolver(Box<dyn NlpSolver + Send>);
+
+impl NlpSolver for CountedSolver {
+    fn name(&self) -> &str {
+        self.0.name()
+    }
+    fn set_time_limit(&mut self, limit: Option<Duration>) {
+        self.0.set_time_limit(limit)
+    }
+    fn solve(
+        &mut self,
+        nlp: &mut dyn Nlp,
+        warm: Option<&Multipliers>,
+    ) -> Result<Solution, SolverError> {
+        let before = allocations();
+        let r = self.0.solve(nlp, warm);
+        add(&IN_SOLVER, allocations() - before);
+        r
+    }
+    fn solve_into(
+        &mut self,
+        nlp: &mut dyn Nlp,
+        warm: Option<&Multipliers>,
+        out: &mut Solution,
+    ) -> Result<(), SolverError> {
+        let before = allocations();
+        let r = self.0.solve_into(nlp, warm, out);
+        add(&IN_SOLVER, allocations() - before);
+        r
+    }
+}
+
+/// A callable with the allocations of its calls counted (the returned `Vec`s included).
+struct Counted<'a, T>(&'a T);
+
+impl<T: DriveableCorridor> DriveableCorridor for Counted<'_, T> {
+    fn driveable_corridor(&self, x: f64, y: f64, s: f64) -> CorridorSample {
+        let before = allocations();
+        let r = self.0.driveable_corridor(x, y, s);
+        add(&IN_CALLABLES, allocations() - before);
+        r
+    }
+}
+
+impl<T: DesiredSpeed> DesiredSpeed for Counted<'_, T> {
+    fn desired_speed(&self, x: f64, y: f64, k: usize) -> f64 {
+        let before = allocations();
+        let r = self.0.desired_speed(x, y, k);
+        add(&IN_CALLABLES, allocations() - before);
+        r
+    }
+}
+
+impl<T: ConstraintGenerator> ConstraintGenerator for Counted<'_, T> {
+    fn constraint_generator(&self, z: &State, k: usize) -> Vec<Constraint> {
+        let before = allocations();
+        let r = self.0.constraint_generator(z, k);
+        add(&IN_CALLABLES, allocations() - before);
+        r
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let backend = args.get(1).map_or("sqp", String::as_str);
+    let periods: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(60);
+    let world = Scenario::paper_named("double-lane-change")
+        .expect("shipped scenario")
+        .world()
+        .expect("valid scenario");
+    let settings = PlannerSettings::default().with_comfort_weight(1.0);
+    let solver = CountedSolver(backend_from_name(backend).expect("known backend"));
+    let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
+        KinematicBicycle::paper(),
+        settings,
+        Box::new(solver),
+    )
+    .expect("valid settings");
+    let plant = Plant::new(KinematicBicycle::paper(), 10).expect("plant");
+    let model = *plant.model();
+    let speed_source = world.desired_speed();
+    let speed = Counted(&speed_source);
+    let road = Counted(&world.road);
+    let mut z = model.model_state(&world.initial_state());
+    let (mut total, mut solver_sum, mut callables_sum, mut counted) = (0, 0, 0, 0);
+    let mut fallbacks = 0;
+    for i in 0..periods {
+        let t = i as f64 * PAPER_DT;
+        let state = model.api_state(&z);
+        let generator = world.constraint_generator(t, PAPER_DT);
+        let constraints = Counted(&generator);
+        IN_SOLVER.with(|c| c.set(0));
+        IN_CALLABLES.with(|c| c.set(0));
+        let before = allocations();
+        let plan = planner
+            .step(&state, &speed, &road, &constraints)
+            .expect("planner step");
+        let all = allocations() - before;
+        // The first steps set everything up; count the warm ones.
+        if i >= 2 {
+            total += all;
+            solver_sum += IN_SOLVER.with(Cell::get);
+            callables_sum += IN_CALLABLES.with(Cell::get);
+            counted += 1;
+            fallbacks += usize::from(plan.diagnostics.status.is_fallback());
+        }
+        z = plant.step(&z, &plan.control, PAPER_DT);
+    }
+    let n = counted.max(1) as f64;
+    println!(
+        "{backend}: {counted} warm planner steps ({fallbacks} fallbacks), allocations per step: \
+         total {:.1} = backend solve {:.1} + callables {:.1} + planner {:.1}",
+        total as f64 / n,
+        solver_sum as f64 / n,
+        callables_sum as f64 / n,
+        (total - solver_sum - callables_sum) as f64 / n,
+    );
+}
