@@ -392,7 +392,11 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                 desired_heading,
             });
         }
-        self.data.initial_guess = Some(self.guess.clone());
+        // (Into the last step's vector: no allocation once the size is set.)
+        match self.data.initial_guess.as_mut() {
+            Some(g) => g.clone_from(&self.guess),
+            None => self.data.initial_guess = Some(self.guess.clone()),
+        }
 
         // 3. Transcribe (refilling numbers when the shape is unchanged).
         match self.transcription.as_mut() {
@@ -415,8 +419,8 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         // 4. Solve from the warm start, and around obstacles from pushed guesses.
         let warm_multipliers = match &self.previous {
             Some(prev) if warm => {
-                let layout = self.transcription.as_ref().map(|t| t.layout().clone());
-                layout.and_then(|l| shift_multipliers(&l, prev, &user_counts))
+                let layout = self.transcription.as_ref().map(|t| t.layout());
+                layout.and_then(|l| shift_multipliers(l, prev, &user_counts))
             }
             _ => None,
         };

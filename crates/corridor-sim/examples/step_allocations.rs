@@ -5,7 +5,7 @@
 //! allocator on the planner's thread. A measurement for the documentation, not a test.
 //!
 //! ```text
-//! cargo run --release -p corridor-sim --example step_allocations [-- BACKEND [PERIODS]]
+//! cargo run --release -p corridor-sim --features corridor-planner/sqp --example step_allocations [-- BACKEND [PERIODS]]
 //! ```
 use corridor_api::{
     Constraint, ConstraintGenerator, CorridorSample, DesiredSpeed, DriveableCorridor, State,
@@ -131,7 +131,15 @@ fn main() {
         .world()
         .expect("valid scenario");
     let settings = PlannerSettings::default().with_comfort_weight(1.0);
-    let solver = CountedSolver(backend_from_name(backend).expect("known backend"));
+    let solver = match backend_from_name(backend) {
+        Ok(b) => CountedSolver(b),
+        Err(e) => {
+            // (`sqp` and `sqp-rti` need the planner's `sqp` feature:
+            // `--features corridor-planner/sqp`.)
+            eprintln!("{e}");
+            std::process::exit(2);
+        }
+    };
     let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
         KinematicBicycle::paper(),
         settings,
