@@ -12,7 +12,6 @@
 //! cargo run --release -p corridor-sqp --example step_profile [-- STEPS REPEATS]
 //! ```
 #[path = "../tests/common/mod.rs"]
-#[allow(dead_code)]
 mod common;
 
 use corridor_nlp::{NlpSolver, ProblemData, Solution, PAPER_DT, PAPER_HORIZON};

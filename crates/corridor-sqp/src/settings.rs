@@ -60,12 +60,21 @@ pub struct SqpSettings {
     /// Inexact-Newton forcing of the banded QP's tolerance: the QP at an iterate whose scaled
     /// KKT error is `err` is solved to the relative tolerance
     /// `clamp(qp_forcing * err^2, qp_tolerance, qp_tolerance_max)` (dimensionless, `>= 0`;
-    /// `0` always uses [`SqpSettings::qp_tolerance`]). The QP's error then stays a fraction
-    /// `qp_forcing` of the linearisation error `O(err^2)` of the step itself, so the local
-    /// quadratic convergence is kept; the converged point is unchanged because termination is
-    /// decided on the NLP's own KKT error, never on the QP's. Far from the solution a QP
-    /// needs fewer interior-point iterations. Clarabel (fallback) always uses
-    /// `qp_tolerance`.
+    /// `0` always uses [`SqpSettings::qp_tolerance`]). The QP's error is then a fraction
+    /// `qp_forcing` of the step's own linearisation error `O(err^2)`, and termination is
+    /// decided on the NLP's KKT error, never on the QP's, so a full SQP still stops only at
+    /// a point meeting [`SqpSettings::tolerance`].
+    ///
+    /// Default 1e-2 (with `qp_tolerance_max` = 1e-6). Measured (`corridor bench`, DLC closed
+    /// loop, 320 steps): full SQP's interior-point iterations drop, but its mean SQP
+    /// iterations rise from 2.42 to 2.60 — these MPC problems are nearly quadratic, so one QP
+    /// step often takes the KKT error from 1e-2 to below 1e-8, and then the QP's own error
+    /// decides whether another iteration is needed. RTI's single QP (at `err` ≈ 1e-2, hence
+    /// 1e-6) needs 3 instead of 5 interior-point iterations; its step changes by about 1e-6
+    /// relative, a hundred times less than the RTI step's own distance to the optimum.
+    /// (With `0`, full SQP with the Gauss–Newton Hessian on a narrow-corridor DLC step of
+    /// `tests/dlc_step.rs` stalls at the iteration limit with the 1e-6 warm-start floor.)
+    /// Clarabel (fallback) always uses `qp_tolerance`.
     pub qp_forcing: f64,
     /// The loosest banded QP tolerance [`SqpSettings::qp_forcing`] may choose (dimensionless,
     /// `> 0`; below `qp_tolerance` it has no effect).
