@@ -610,15 +610,16 @@ impl SqpSolver {
             report.preparation += t_prep.elapsed();
 
             // Feedback: the QP, solved as accurately as the Newton step is worth.
-            let qp_tol = (settings.qp_forcing * err * err)
-                .min(settings.qp_tolerance_max)
-                .max(settings.qp_tolerance);
-            // (NaN, from a NaN error, falls back on the fixed tolerance.)
-            w.qp.set_tolerance(if qp_tol.is_finite() {
-                qp_tol
+            // (A non-finite error uses the fixed tolerance: `f64::min` would turn NaN into the
+            // loosest one.)
+            let qp_tol = if err.is_finite() {
+                (settings.qp_forcing * err * err)
+                    .min(settings.qp_tolerance_max)
+                    .max(settings.qp_tolerance)
             } else {
                 settings.qp_tolerance
-            });
+            };
+            w.qp.set_tolerance(qp_tol);
             if let Some(floor) = settings.qp_warm_start {
                 w.qp.warm_start(&w.lambda, &w.z_lower, &w.z_upper, floor);
             }
