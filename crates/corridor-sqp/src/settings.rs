@@ -70,8 +70,8 @@ pub struct SqpSettings {
     /// iterations rise from 2.42 to 2.60 — these MPC problems are nearly quadratic, so one QP
     /// step often takes the KKT error from 1e-2 to below 1e-8, and then the QP's own error
     /// decides whether another iteration is needed. RTI's single QP (at `err` ≈ 1e-2, hence
-    /// 1e-6) needs 3 instead of 5 interior-point iterations; its step changes by about 1e-6
-    /// relative, a hundred times less than the RTI step's own distance to the optimum.
+    /// 1e-6) needs 3 instead of 5 interior-point iterations; its objectives change by about
+    /// 1e-7 relative, a thousand times less than the RTI step's own distance to the optimum.
     /// (With `0`, full SQP with the Gauss–Newton Hessian on a narrow-corridor DLC step of
     /// `tests/dlc_step.rs` stalls at the iteration limit with the 1e-6 warm-start floor.)
     /// Clarabel (fallback) always uses `qp_tolerance`.
