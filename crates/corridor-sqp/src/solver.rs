@@ -37,6 +37,9 @@ pub struct SolveReport {
     /// QPs answered by Clarabel (banded solver off, not applicable or not finished; elastic
     /// QPs).
     pub clarabel_qps: u32,
+    /// Positive-definiteness tests (envelope Cholesky factorisations of the QP Hessian) made
+    /// by the convexification, over all iterations.
+    pub convexification_tests: u32,
 }
 
 /// The SQP backend: full SQP, or real-time iteration with [`SqpSettings::rti`].
@@ -201,7 +204,7 @@ impl Workspace {
     /// Chooses `rho` (the exact augmented-Lagrangian term on the equality rows) and `delta`
     /// (an identity shift, the last resort) so that the QP Hessian is positive definite, and
     /// writes it into the QP. `None` if no shift up to a huge one works.
-    fn convexify(&mut self) -> Option<(f64, f64)> {
+    fn convexify(&mut self, tests: &mut u32) -> Option<(f64, f64)> {
         let (h_scale, j_scale) = self.qp.diagonal_scales(&self.hess, &self.jac);
         let scale = h_scale.max(1.0);
         let threshold = 1e-10 * scale;
@@ -230,6 +233,7 @@ impl Workspace {
             }
         }
         for &rho in &rhos[..count] {
+            *tests += 1;
             self.qp.set_hessian(&self.hess, &self.jac, rho, 0.0);
             if self.qp.is_positive_definite(threshold) {
                 self.rho = rho;
@@ -244,6 +248,7 @@ impl Workspace {
             1e-4 * scale
         };
         while delta < 1e12 * scale {
+            *tests += 1;
             self.qp.set_hessian(&self.hess, &self.jac, rho, delta);
             if self.qp.is_positive_definite(threshold) {
                 self.rho = rho;
@@ -436,7 +441,9 @@ impl SqpSolver {
                 w.z_upper.fill(0.0);
             }
         }
-        w.rho = 0.0;
+        // `rho` is kept from the last solve of this shape (a new shape starts at 0): the next
+        // MPC step's Hessian needs about the same, so the convexification usually tests
+        // `rho / 10` and `rho` only, instead of climbing from 0 every step.
         w.delta = 0.0;
         Ok(())
     }
@@ -590,7 +597,7 @@ impl SqpSolver {
                     iterations: iter,
                 });
             }
-            let Some(reg) = w.convexify() else {
+            let Some(reg) = w.convexify(&mut report.convexification_tests) else {
                 return Ok(Outcome {
                     status: SolveStatus::NumericalError,
                     objective: f,
@@ -602,7 +609,17 @@ impl SqpSolver {
             w.set_qp_vectors(false);
             report.preparation += t_prep.elapsed();
 
-            // Feedback: the QP.
+            // Feedback: the QP, solved as accurately as the Newton step is worth.
+            // (A non-finite error uses the fixed tolerance: `f64::min` would turn NaN into the
+            // loosest one.)
+            let qp_tol = if err.is_finite() {
+                (settings.qp_forcing * err * err)
+                    .min(settings.qp_tolerance_max)
+                    .max(settings.qp_tolerance)
+            } else {
+                settings.qp_tolerance
+            };
+            w.qp.set_tolerance(qp_tol);
             if let Some(floor) = settings.qp_warm_start {
                 w.qp.warm_start(&w.lambda, &w.z_lower, &w.z_upper, floor);
             }
@@ -789,6 +806,20 @@ impl NlpSolver for SqpSolver {
         nlp: &mut dyn Nlp,
         warm: Option<&Multipliers>,
     ) -> Result<Solution, SolverError> {
+        let mut out = Solution::empty();
+        self.solve_into(nlp, warm, &mut out)?;
+        Ok(out)
+    }
+
+    /// Allocation-free when `nlp` has the shape of the previous solve (the workspace is kept)
+    /// and `out` already holds vectors of the right capacity (e.g. from a previous solve):
+    /// the result is copied into them.
+    fn solve_into(
+        &mut self,
+        nlp: &mut dyn Nlp,
+        warm: Option<&Multipliers>,
+        out: &mut Solution,
+    ) -> Result<(), SolverError> {
         let start = Instant::now();
         self.report = SolveReport::default();
         let (n, m) = Self::check_problem(nlp, warm)?;
@@ -810,18 +841,19 @@ impl NlpSolver for SqpSolver {
         let Some(w) = self.work.as_ref() else {
             return Err(SolverError::Backend("workspace missing".into()));
         };
-        Ok(Solution {
-            status: outcome.status,
-            x: w.x.clone(),
-            objective: outcome.objective,
-            g: w.g.clone(),
-            multipliers: Multipliers {
-                g: w.lambda.clone(),
-                x_lower: w.z_lower.clone(),
-                x_upper: w.z_upper.clone(),
-            },
-            iterations: outcome.iterations,
-            solve_time: start.elapsed(),
-        })
+        fn fill(dst: &mut Vec<f64>, src: &[f64]) {
+            dst.clear();
+            dst.extend_from_slice(src);
+        }
+        out.status = outcome.status;
+        fill(&mut out.x, &w.x);
+        out.objective = outcome.objective;
+        fill(&mut out.g, &w.g);
+        fill(&mut out.multipliers.g, &w.lambda);
+        fill(&mut out.multipliers.x_lower, &w.z_lower);
+        fill(&mut out.multipliers.x_upper, &w.z_upper);
+        out.iterations = outcome.iterations;
+        out.solve_time = start.elapsed();
+        Ok(())
     }
 }
