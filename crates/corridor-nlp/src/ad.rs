@@ -68,7 +68,7 @@ pub struct Dual2<const N: usize> {
 
 impl<const N: usize> Dual2<N> {
     /// A constant.
-    #[inline]
+    #[inline(always)]
     pub const fn constant(re: f64) -> Self {
         Self {
             re,
@@ -78,7 +78,7 @@ impl<const N: usize> Dual2<N> {
     }
 
     /// Input number `i` with value `re`. An `i >= N` gives a constant.
-    #[inline]
+    #[inline(always)]
     pub fn variable(re: f64, i: usize) -> Self {
         let mut d = Self::constant(re);
         if i < N {
@@ -88,14 +88,14 @@ impl<const N: usize> Dual2<N> {
     }
 
     /// The Hessian entry `d^2 / dx_i dx_j`.
-    #[inline]
+    #[inline(always)]
     pub fn hessian(&self, i: usize, j: usize) -> f64 {
         self.hess[i][j]
     }
 
     /// `f(self)` for a function with value `f0`, first derivative `f1` and second `f2` at
     /// `self.re`.
-    #[inline]
+    #[inline(always)]
     fn chain(self, f0: f64, f1: f64, f2: f64) -> Self {
         let mut out = Self::constant(f0);
         for i in 0..N {
@@ -110,7 +110,7 @@ impl<const N: usize> Dual2<N> {
 
     /// `f(a, b)` for a function of two arguments with the given partial derivatives.
     #[allow(clippy::too_many_arguments)]
-    #[inline]
+    #[inline(always)]
     fn chain2(a: Self, b: Self, f0: f64, fa: f64, fb: f64, faa: f64, fab: f64, fbb: f64) -> Self {
         let mut out = Self::constant(f0);
         for i in 0..N {
@@ -145,7 +145,7 @@ impl<const N: usize> Trace<N> {
     const FITS: () = assert!(N <= 64, "Trace<N> supports at most 64 inputs");
 
     /// A constant: depends on nothing.
-    #[inline]
+    #[inline(always)]
     pub const fn constant() -> Self {
         #[allow(clippy::let_unit_value)]
         let () = Self::FITS;
@@ -156,7 +156,7 @@ impl<const N: usize> Trace<N> {
     }
 
     /// Input number `i`. An `i >= N` gives a constant.
-    #[inline]
+    #[inline(always)]
     pub fn variable(i: usize) -> Self {
         let mut t = Self::constant();
         if i < N {
@@ -314,7 +314,7 @@ impl<const N: usize> Div<f64> for Dual<N> {
 
 impl<const N: usize> Add for Dual2<N> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn add(mut self, b: Self) -> Self {
         self.re += b.re;
         for i in 0..N {
@@ -329,7 +329,7 @@ impl<const N: usize> Add for Dual2<N> {
 
 impl<const N: usize> Sub for Dual2<N> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn sub(mut self, b: Self) -> Self {
         self.re -= b.re;
         for i in 0..N {
@@ -344,7 +344,7 @@ impl<const N: usize> Sub for Dual2<N> {
 
 impl<const N: usize> Mul for Dual2<N> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn mul(self, b: Self) -> Self {
         let (a, ar, br) = (&self, self.re, b.re);
         let mut out = Self::constant(ar * br);
@@ -363,7 +363,7 @@ impl<const N: usize> Mul for Dual2<N> {
 
 impl<const N: usize> Div for Dual2<N> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn div(self, b: Self) -> Self {
         // q = a / b:  q_i = (a_i - q b_i) / b,  q_ij = (a_ij - q b_ij - b_i q_j - b_j q_i) / b.
         let q = self.re / b.re;
@@ -386,7 +386,7 @@ impl<const N: usize> Div for Dual2<N> {
 
 impl<const N: usize> Neg for Dual2<N> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn neg(self) -> Self {
         self * -1.0
     }
@@ -394,7 +394,7 @@ impl<const N: usize> Neg for Dual2<N> {
 
 impl<const N: usize> Add<f64> for Dual2<N> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn add(mut self, c: f64) -> Self {
         self.re += c;
         self
@@ -403,7 +403,7 @@ impl<const N: usize> Add<f64> for Dual2<N> {
 
 impl<const N: usize> Sub<f64> for Dual2<N> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn sub(mut self, c: f64) -> Self {
         self.re -= c;
         self
@@ -412,7 +412,7 @@ impl<const N: usize> Sub<f64> for Dual2<N> {
 
 impl<const N: usize> Mul<f64> for Dual2<N> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn mul(mut self, c: f64) -> Self {
         self.re *= c;
         for i in 0..N {
@@ -427,7 +427,7 @@ impl<const N: usize> Mul<f64> for Dual2<N> {
 
 impl<const N: usize> Div<f64> for Dual2<N> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn div(mut self, c: f64) -> Self {
         self.re /= c;
         for i in 0..N {
@@ -594,42 +594,42 @@ impl<const N: usize> Scalar for Dual<N> {
 }
 
 impl<const N: usize> Scalar for Dual2<N> {
-    #[inline]
+    #[inline(always)]
     fn constant(c: f64) -> Self {
         Dual2::constant(c)
     }
-    #[inline]
+    #[inline(always)]
     fn value(&self) -> f64 {
         self.re
     }
-    #[inline]
+    #[inline(always)]
     fn sin(self) -> Self {
         let (s, c) = self.re.sin_cos();
         self.chain(s, c, -s)
     }
-    #[inline]
+    #[inline(always)]
     fn cos(self) -> Self {
         let (s, c) = self.re.sin_cos();
         self.chain(c, -s, -c)
     }
-    #[inline]
+    #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
         let (s, c) = self.re.sin_cos();
         (self.chain(s, c, -s), self.chain(c, -s, -c))
     }
-    #[inline]
+    #[inline(always)]
     fn tan(self) -> Self {
         let t = self.re.tan();
         let d = 1.0 + t * t;
         self.chain(t, d, 2.0 * t * d)
     }
-    #[inline]
+    #[inline(always)]
     fn atan(self) -> Self {
         let a = self.re;
         let d = 1.0 / (1.0 + a * a);
         self.chain(a.atan(), d, -2.0 * a * d * d)
     }
-    #[inline]
+    #[inline(always)]
     fn atan2(self, x: Self) -> Self {
         // f(a, b) = atan2(a, b): f_a = b/r², f_b = -a/r², f_aa = -2ab/r⁴, f_bb = 2ab/r⁴,
         // f_ab = (a² - b²)/r⁴.
@@ -647,28 +647,28 @@ impl<const N: usize> Scalar for Dual2<N> {
             2.0 * a * b / r4,
         )
     }
-    #[inline]
+    #[inline(always)]
     fn sqrt(self) -> Self {
         let s = self.re.sqrt();
         self.chain(s, 0.5 / s, -0.25 / (s * self.re))
     }
-    #[inline]
+    #[inline(always)]
     fn exp(self) -> Self {
         let e = self.re.exp();
         self.chain(e, e, e)
     }
-    #[inline]
+    #[inline(always)]
     fn ln(self) -> Self {
         let r = 1.0 / self.re;
         self.chain(self.re.ln(), r, -r * r)
     }
-    #[inline]
+    #[inline(always)]
     fn tanh(self) -> Self {
         let t = self.re.tanh();
         let d = 1.0 - t * t;
         self.chain(t, d, -2.0 * t * d)
     }
-    #[inline]
+    #[inline(always)]
     fn powi(self, n: i32) -> Self {
         let (d1, d2) = powi_derivatives(self.re, n);
         self.chain(self.re.powi(n), d1, d2)
@@ -716,5 +716,308 @@ impl<const N: usize> Scalar for Trace<N> {
             1 => self,
             _ => self.nonlinear(),
         }
+    }
+}
+
+// ---------------------------------------------------------------- Dual2Packed
+
+/// A second-order dual number over `N` inputs with the Hessian's lower triangle packed
+/// row by row into `T = N (N + 1) / 2` entries (a compile-time error otherwise).
+///
+/// For the few inputs of the transcription's dynamics curvature (4 for the kinematic
+/// bicycle): `Dual2Packed<4, 10>` is 15 numbers, small enough to be copied in registers,
+/// where `Dual2<4>` (21) is copied through `memcpy` calls on every operation of the
+/// generic model code (measured: those calls were 40 % of the Hessian's time).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Dual2Packed<const N: usize, const T: usize> {
+    re: f64,
+    grad: [f64; N],
+    /// `hess[t]` is `d^2 / dx_i dx_j` for `(i, j) = PAIRS[t]`, `i >= j`.
+    hess: [f64; T],
+}
+
+impl<const N: usize, const T: usize> Dual2Packed<N, T> {
+    /// The `(i, j)`, `i >= j`, of each packed entry.
+    const PAIRS: [(usize, usize); T] = {
+        assert!(T == N * (N + 1) / 2, "T must be N (N + 1) / 2");
+        let mut out = [(0, 0); T];
+        let (mut t, mut i) = (0, 0);
+        while i < N {
+            let mut j = 0;
+            while j <= i {
+                out[t] = (i, j);
+                t += 1;
+                j += 1;
+            }
+            i += 1;
+        }
+        out
+    };
+
+    #[inline(always)]
+    const fn constant(re: f64) -> Self {
+        Self {
+            re,
+            grad: [0.0; N],
+            hess: [0.0; T],
+        }
+    }
+
+    /// Input number `i` with value `re`. An `i >= N` gives a constant.
+    #[inline(always)]
+    pub(crate) fn variable(re: f64, i: usize) -> Self {
+        let mut d = Self::constant(re);
+        if i < N {
+            d.grad[i] = 1.0;
+        }
+        d
+    }
+
+    /// The Hessian entry `d^2 / dx_i dx_j` (0 outside `0..N`).
+    pub(crate) fn hessian(&self, i: usize, j: usize) -> f64 {
+        let (i, j) = if i >= j { (i, j) } else { (j, i) };
+        if i >= N {
+            return 0.0;
+        }
+        self.hess[i * (i + 1) / 2 + j]
+    }
+
+    #[inline(always)]
+    fn chain(self, f0: f64, f1: f64, f2: f64) -> Self {
+        let mut out = Self::constant(f0);
+        for i in 0..N {
+            out.grad[i] = f1 * self.grad[i];
+        }
+        for (t, &(i, j)) in Self::PAIRS.iter().enumerate() {
+            out.hess[t] = f1 * self.hess[t] + f2 * self.grad[i] * self.grad[j];
+        }
+        out
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn chain2(a: Self, b: Self, f0: f64, fa: f64, fb: f64, faa: f64, fab: f64, fbb: f64) -> Self {
+        let mut out = Self::constant(f0);
+        for i in 0..N {
+            out.grad[i] = fa * a.grad[i] + fb * b.grad[i];
+        }
+        for (t, &(i, j)) in Self::PAIRS.iter().enumerate() {
+            let (ai, aj, bi, bj) = (a.grad[i], a.grad[j], b.grad[i], b.grad[j]);
+            out.hess[t] = fa * a.hess[t]
+                + fb * b.hess[t]
+                + faa * ai * aj
+                + fab * (ai * bj + bi * aj)
+                + fbb * bi * bj;
+        }
+        out
+    }
+
+    #[inline(always)]
+    fn scaled(mut self, c: f64) -> Self {
+        self.re *= c;
+        for g in &mut self.grad {
+            *g *= c;
+        }
+        for h in &mut self.hess {
+            *h *= c;
+        }
+        self
+    }
+}
+
+impl<const N: usize, const T: usize> Add for Dual2Packed<N, T> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(mut self, b: Self) -> Self {
+        self.re += b.re;
+        for i in 0..N {
+            self.grad[i] += b.grad[i];
+        }
+        for t in 0..T {
+            self.hess[t] += b.hess[t];
+        }
+        self
+    }
+}
+
+impl<const N: usize, const T: usize> Sub for Dual2Packed<N, T> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(mut self, b: Self) -> Self {
+        self.re -= b.re;
+        for i in 0..N {
+            self.grad[i] -= b.grad[i];
+        }
+        for t in 0..T {
+            self.hess[t] -= b.hess[t];
+        }
+        self
+    }
+}
+
+impl<const N: usize, const T: usize> Mul for Dual2Packed<N, T> {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, b: Self) -> Self {
+        let (ar, br) = (self.re, b.re);
+        let mut out = Self::constant(ar * br);
+        for i in 0..N {
+            out.grad[i] = ar * b.grad[i] + br * self.grad[i];
+        }
+        for (t, &(i, j)) in Self::PAIRS.iter().enumerate() {
+            out.hess[t] = ar * b.hess[t]
+                + br * self.hess[t]
+                + self.grad[i] * b.grad[j]
+                + b.grad[i] * self.grad[j];
+        }
+        out
+    }
+}
+
+impl<const N: usize, const T: usize> Div for Dual2Packed<N, T> {
+    type Output = Self;
+    #[inline(always)]
+    fn div(self, b: Self) -> Self {
+        // q = a / b:  q_i = (a_i - q b_i) / b,  q_ij = (a_ij - q b_ij - b_i q_j - b_j q_i) / b.
+        let q = self.re / b.re;
+        let mut out = Self::constant(q);
+        for i in 0..N {
+            out.grad[i] = (self.grad[i] - q * b.grad[i]) / b.re;
+        }
+        for (t, &(i, j)) in Self::PAIRS.iter().enumerate() {
+            out.hess[t] =
+                (self.hess[t] - q * b.hess[t] - b.grad[i] * out.grad[j] - b.grad[j] * out.grad[i])
+                    / b.re;
+        }
+        out
+    }
+}
+
+impl<const N: usize, const T: usize> Neg for Dual2Packed<N, T> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        self.scaled(-1.0)
+    }
+}
+
+impl<const N: usize, const T: usize> Add<f64> for Dual2Packed<N, T> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(mut self, c: f64) -> Self {
+        self.re += c;
+        self
+    }
+}
+
+impl<const N: usize, const T: usize> Sub<f64> for Dual2Packed<N, T> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(mut self, c: f64) -> Self {
+        self.re -= c;
+        self
+    }
+}
+
+impl<const N: usize, const T: usize> Mul<f64> for Dual2Packed<N, T> {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, c: f64) -> Self {
+        self.scaled(c)
+    }
+}
+
+impl<const N: usize, const T: usize> Div<f64> for Dual2Packed<N, T> {
+    type Output = Self;
+    #[inline(always)]
+    fn div(mut self, c: f64) -> Self {
+        self.re /= c;
+        for g in &mut self.grad {
+            *g /= c;
+        }
+        for h in &mut self.hess {
+            *h /= c;
+        }
+        self
+    }
+}
+
+impl<const N: usize, const T: usize> Scalar for Dual2Packed<N, T> {
+    #[inline(always)]
+    fn constant(c: f64) -> Self {
+        Dual2Packed::constant(c)
+    }
+    #[inline(always)]
+    fn value(&self) -> f64 {
+        self.re
+    }
+    #[inline(always)]
+    fn sin(self) -> Self {
+        let (s, c) = self.re.sin_cos();
+        self.chain(s, c, -s)
+    }
+    #[inline(always)]
+    fn cos(self) -> Self {
+        let (s, c) = self.re.sin_cos();
+        self.chain(c, -s, -c)
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        let (s, c) = self.re.sin_cos();
+        (self.chain(s, c, -s), self.chain(c, -s, -c))
+    }
+    #[inline(always)]
+    fn tan(self) -> Self {
+        let t = self.re.tan();
+        let d = 1.0 + t * t;
+        self.chain(t, d, 2.0 * t * d)
+    }
+    #[inline(always)]
+    fn atan(self) -> Self {
+        let a = self.re;
+        let d = 1.0 / (1.0 + a * a);
+        self.chain(a.atan(), d, -2.0 * a * d * d)
+    }
+    #[inline(always)]
+    fn atan2(self, x: Self) -> Self {
+        let (a, b) = (self.re, x.re);
+        let r2 = a * a + b * b;
+        let r4 = r2 * r2;
+        Dual2Packed::chain2(
+            self,
+            x,
+            a.atan2(b),
+            b / r2,
+            -a / r2,
+            -2.0 * a * b / r4,
+            (a * a - b * b) / r4,
+            2.0 * a * b / r4,
+        )
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        let s = self.re.sqrt();
+        self.chain(s, 0.5 / s, -0.25 / (s * self.re))
+    }
+    #[inline(always)]
+    fn exp(self) -> Self {
+        let e = self.re.exp();
+        self.chain(e, e, e)
+    }
+    #[inline(always)]
+    fn ln(self) -> Self {
+        let r = 1.0 / self.re;
+        self.chain(self.re.ln(), r, -r * r)
+    }
+    #[inline(always)]
+    fn tanh(self) -> Self {
+        let t = self.re.tanh();
+        let d = 1.0 - t * t;
+        self.chain(t, d, -2.0 * t * d)
+    }
+    #[inline(always)]
+    fn powi(self, n: i32) -> Self {
+        let (d1, d2) = powi_derivatives(self.re, n);
+        self.chain(self.re.powi(n), d1, d2)
     }
 }

@@ -1,7 +1,7 @@
 //! The multiple-shooting transcription of the MPC problem into an [`Nlp`] with exact sparse
 //! derivatives by automatic differentiation.
 
-use crate::ad::{Dual, Dual2, Trace};
+use crate::ad::{Dual, Dual2, Dual2Packed, Trace};
 use crate::data::{
     validate_guess, CorridorConstraint, CostWeights, DataError, ProblemData, SpeedTerm,
 };
@@ -127,6 +127,18 @@ struct Structure {
     /// the interval depend on (0 without the rows).
     lateral_dep: [u64; 2],
 
+    /// The stage inputs with dynamics curvature (those in a nonzero Hessian entry of the RK4
+    /// step or the lateral acceleration), ascending.
+    dyn_active: Vec<usize>,
+    /// Per stage input: its position in `dyn_active`, or `usize::MAX` (a constant for the
+    /// dynamics part's `Dual2`).
+    dyn_pos: Vec<usize>,
+    /// The stage inputs with curvature in the two state-cost parts (accuracy; speed term
+    /// through the velocity and corridor rows; see `cost_lagrangian`), ascending; the
+    /// user constraints are not included.
+    cost_active: [Vec<usize>; 2],
+    /// Per part and stage input: its position in `cost_active`, or `usize::MAX`.
+    cost_pos: [Vec<usize>; 2],
     /// Lower Hessian pattern of the dynamics (union over outputs), local to a stage.
     dyn_hess: Vec<(usize, usize)>,
     /// Lower Hessian pattern of the state terms (cost, corridor), local to a stage.
@@ -739,10 +751,171 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         (z, u)
     }
 
+    /// The dynamics part of the Lagrangian of stage `k < N`, a function of `(z_k, u_k)`:
+    /// minus the multipliers times the RK4 step `F(z_k, u_k)` (the `z_{k+1}` part of the
+    /// dynamics rows is linear), plus the multipliers times the lateral-acceleration rows
+    /// (at the end of the interval through `F`). The steering-rate rows are linear.
+    fn dynamics_lagrangian<S: Scalar>(
+        &self,
+        z: &M::Vector<S>,
+        u: &[S; NU],
+        k: usize,
+        lambda: &[f64],
+    ) -> S {
+        let mut lag = S::constant(0.0);
+        let f = rk4_step(&self.model, z, u, self.dt);
+        let rows = self.layout.dynamics_rows(k);
+        for (i, fi) in f.as_ref().iter().enumerate() {
+            lag = lag - *fi * lambda[rows.start + i];
+        }
+        let lat = self.layout.lateral_accel_rows(k);
+        if !lat.is_empty() {
+            lag = lag
+                + self.model.lateral_accel(z, u) * lambda[lat.start]
+                + self.model.lateral_accel(&f, u) * lambda[lat.start + 1];
+        }
+        lag
+    }
+
+    /// The state-cost part of the Lagrangian of stage `k >= 1`, split in two: `sigma` times
+    /// the weighted accuracy term, and `sigma` times the weighted speed term (through the
+    /// dynamics' velocity when `k < N`) plus the multipliers times the corridor rows (the
+    /// slack part is linear). Their sum is `sigma` times [`Self::state_objective`] plus the
+    /// corridor rows; apart they depend on fewer inputs (the accuracy term on the position
+    /// alone).
+    fn cost_lagrangian<S: Scalar>(
+        &self,
+        z: &M::Vector<S>,
+        u: &[S; NU],
+        k: usize,
+        sigma: f64,
+        lambda: &[f64],
+    ) -> (S, S) {
+        let st = &self.steps[k - 1];
+        let p = self.model.api_array(z);
+        let vel = self.stage_velocity(k, z, u);
+        let (acc, spd) = state_cost(&p, vel, st, self.speed_term);
+        let mut rest = spd * (self.weights.speed * sigma);
+        let rows = self.layout.corridor_rows(k);
+        for (side, plane) in st.planes.iter().enumerate() {
+            rest = rest + corridor_row(&p, plane) * lambda[rows.start + side];
+        }
+        (acc * (self.weights.accuracy * sigma), rest)
+    }
+
+    /// The user-constraint part of the Lagrangian of stage `k >= 1`: the multipliers times
+    /// the stage's user constraints (functions of `z_k`).
+    fn user_lagrangian<S: Scalar>(
+        &self,
+        z: &M::Vector<S>,
+        k: usize,
+        lambda: &[f64],
+        stack: &mut Vec<S>,
+    ) -> S {
+        let p = self.model.api_array(z);
+        let mut lag = S::constant(0.0);
+        let first_user = self.layout.all_user_rows().start;
+        for c in self.user_programs(k) {
+            let ops = &self.user.ops[self.user.programs[c].clone()];
+            let gk = program::evaluate(ops, &p, stack).unwrap_or(S::constant(f64::NAN));
+            lag = lag + gk * lambda[first_user + c];
+        }
+        lag
+    }
+
+    /// Adds the Hessian of part `which` (0: accuracy, 1: the rest, see
+    /// [`Self::cost_lagrangian`]) of the state-cost part of stage `k >= 1`'s Lagrangian to
+    /// `block`, by `Dual2Packed<K, T>` over only that part's Hessian-active inputs
+    /// ([`Structure::cost_active`]), as [`Self::add_dynamics_curvature`].
+    #[allow(clippy::too_many_arguments)]
+    fn add_cost_curvature<const K: usize, const T: usize>(
+        &self,
+        w: &[f64],
+        k: usize,
+        which: usize,
+        sigma: f64,
+        lambda: &[f64],
+        block: &mut [[f64; NS]; NS],
+    ) {
+        let pos = &self.structure.cost_pos[which];
+        let (z, u) = self.seed(w, k, |v, j| Dual2Packed::<K, T>::variable(v, pos[j]));
+        let parts = self.cost_lagrangian(&z, &u, k, sigma, lambda);
+        let lag = if which == 0 { parts.0 } else { parts.1 };
+        let active = &self.structure.cost_active[which];
+        for (a, &i) in active.iter().enumerate() {
+            for (b, &j) in active.iter().enumerate() {
+                block[i][j] += lag.hessian(a, b);
+            }
+        }
+    }
+
+    /// Adds the Hessian of the dynamics part of stage `k < N`'s Lagrangian to `block`
+    /// (indexed by stage input), by `Dual2<K>` over only its Hessian-active inputs (see
+    /// [`Structure::dyn_active`]; `K` at least their number): the others enter the RK4 step
+    /// and the lateral acceleration linearly, so they are seeded as constants. Exact: the
+    /// second derivatives in the active inputs do not depend on whether the others are
+    /// held fixed, and every other entry is structurally zero.
+    fn add_dynamics_curvature<const K: usize, const T: usize>(
+        &self,
+        w: &[f64],
+        k: usize,
+        lambda: &[f64],
+        block: &mut [[f64; NS]; NS],
+    ) {
+        let pos = &self.structure.dyn_pos;
+        let (z, u) = self.seed(w, k, |v, j| Dual2Packed::<K, T>::variable(v, pos[j]));
+        let lag = self.dynamics_lagrangian(&z, &u, k, lambda);
+        let active = &self.structure.dyn_active;
+        for (a, &i) in active.iter().enumerate() {
+            for (b, &j) in active.iter().enumerate() {
+                block[i][j] += lag.hessian(a, b);
+            }
+        }
+    }
+
+    /// [`Self::add_dynamics_curvature`] for more than 8 active inputs: `Dual2<NS>` over all.
+    fn add_dynamics_curvature_full(
+        &self,
+        w: &[f64],
+        k: usize,
+        lambda: &[f64],
+        block: &mut [[f64; NS]; NS],
+    ) {
+        let (z, u) = self.seed(w, k, Dual2::<NS>::variable);
+        let lag = self.dynamics_lagrangian(&z, &u, k, lambda);
+        add_full(block, &lag);
+    }
+
+    /// Adds `sigma` times the Hessians of the control elements `(u_{k-1}, u_k)` (jerk,
+    /// steering, acceleration; `Dual2<4>`) to the Hessian values.
+    fn add_control_curvature(&self, w: &[f64], sigma: f64, values: &mut [f64]) {
+        for k in 0..self.layout.horizon() {
+            let u = self.control(w, k);
+            let cur = [Dual2::<4>::variable(u[0], 2), Dual2::variable(u[1], 3)];
+            let prev = self
+                .prev_control(w, k)
+                .map(|p| [Dual2::<4>::variable(p[0], 0), Dual2::variable(p[1], 1)]);
+            let lag = self.control_objective(prev, cur) * sigma;
+            let s = &self.structure;
+            for e in &s.ctrl_scatter[s.ctrl_start[k]..s.ctrl_start[k + 1]] {
+                values[e.idx] += lag.hess[e.i][e.j];
+            }
+        }
+    }
+
     fn user_programs(&self, k: usize) -> Range<usize> {
         let rows = self.layout.user_rows(k);
         let first = self.layout.all_user_rows().start;
         rows.start - first..rows.end - first
+    }
+}
+
+/// Adds the full Hessian of `lag` to `block`.
+fn add_full<const NS: usize>(block: &mut [[f64; NS]; NS], lag: &Dual2<NS>) {
+    for (row, h) in block.iter_mut().zip(&lag.hess) {
+        for (b, &x) in row.iter_mut().zip(h) {
+            *b += x;
+        }
     }
 }
 
@@ -926,6 +1099,9 @@ fn build_structure<M: VehicleModel, const NS: usize>(
     let vel = Some([xdot[0], xdot[1]]);
     let (_, vv_u) = state_cost(&p, vel, &st, SpeedTerm::VelocityVector);
     let (_, dir_u) = state_cost(&p, vel, &st, SpeedTerm::Directional);
+    // The dynamics part of the stage Lagrangian alone (RK4 step, lateral acceleration):
+    // which inputs have curvature there.
+    let mut dyn_part = dyn_union;
     let mut dyn_union = dyn_union + vv_u + dir_u;
     // The model's lateral acceleration, a stage function of (z_k, u_k), when it is limited.
     let mut lateral_dep = [0; 2];
@@ -934,7 +1110,12 @@ fn build_structure<M: VehicleModel, const NS: usize>(
         let end = model.lateral_accel(&f, &u);
         lateral_dep = [start.dep, end.dep];
         dyn_union = dyn_union + start + end;
+        dyn_part = dyn_part + start + end;
     }
+    let (dyn_active, dyn_pos) = active_inputs(&dyn_part);
+    let (acc_active, acc_pos) = active_inputs(&acc);
+    let (rest_active, rest_pos) = active_inputs(&(paper + vv + dir + row + vv_u + dir_u));
+    let (cost_active, cost_pos) = ([acc_active, rest_active], [acc_pos, rest_pos]);
     // Control element over (a_{k-1}, delta_{k-1}, a_k, delta_k).
     let prev = [Trace::<4>::variable(0), Trace::variable(1)];
     let cur = [Trace::<4>::variable(2), Trace::variable(3)];
@@ -942,6 +1123,10 @@ fn build_structure<M: VehicleModel, const NS: usize>(
     let ctrl = j + s + a;
 
     let mut structure = Structure {
+        dyn_active,
+        dyn_pos,
+        cost_active,
+        cost_pos,
         dyn_deps,
         corridor_dep: row.dep,
         lateral_dep,
@@ -1033,6 +1218,17 @@ fn build_structure<M: VehicleModel, const NS: usize>(
     structure.ctrl_start.push(structure.ctrl_scatter.len());
     rebuild_user_structure(layout, user, &mut structure);
     structure
+}
+
+/// The inputs in a (structurally) nonzero Hessian entry of `t`, ascending, and per input
+/// its position among them (`usize::MAX` if not one).
+fn active_inputs<const N: usize>(t: &Trace<N>) -> (Vec<usize>, Vec<usize>) {
+    let active: Vec<usize> = (0..N).filter(|&i| t.hess[i] != 0).collect();
+    let mut pos = vec![usize::MAX; N];
+    for (a, &i) in active.iter().enumerate() {
+        pos[i] = a;
+    }
+    (active, pos)
 }
 
 /// Global index of local input `l` of the control element `k` (`(u_{k-1}, u_k)`).
@@ -1449,65 +1645,63 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
         }
         values.fill(0.0);
         let horizon = self.layout.horizon();
-        let first_user = self.layout.all_user_rows().start;
+        let mut stack = std::mem::take(&mut self.scratch.stack_dual2);
         for k in 0..=horizon {
-            let (z, u) = self.seed(w, k, |v, j| {
-                if k < horizon || j < M::NX {
-                    Dual2::<NS>::variable(v, j)
-                } else {
-                    Dual2::constant(v)
-                }
-            });
-            let mut lag = Dual2::<NS>::constant(0.0);
+            let mut block = [[0.0; NS]; NS];
             if k < horizon {
-                let f = rk4_step(&self.model, &z, &u, self.dt);
-                let rows = self.layout.dynamics_rows(k);
-                for (i, fi) in f.as_ref().iter().enumerate() {
-                    // Row: z_{k+1,i} - F_i (the z_{k+1} part is linear).
-                    lag = lag - *fi * lambda[rows.start + i];
-                }
-                // The steering-rate rows are linear; the lateral acceleration is not (at the
-                // end of the interval it is taken through the RK4 step).
-                let lat = self.layout.lateral_accel_rows(k);
-                if !lat.is_empty() {
-                    lag = lag
-                        + self.model.lateral_accel(&z, &u) * lambda[lat.start]
-                        + self.model.lateral_accel(&f, &u) * lambda[lat.start + 1];
+                // Monomorphised for a few sizes: 4 for the kinematic bicycle (psi, v, a,
+                // delta), 6 for the dynamic one (x, y enter linearly).
+                match self.structure.dyn_active.len() {
+                    0 => {}
+                    1..=3 => self.add_dynamics_curvature::<3, 6>(w, k, lambda, &mut block),
+                    4 => self.add_dynamics_curvature::<4, 10>(w, k, lambda, &mut block),
+                    5 => self.add_dynamics_curvature::<5, 15>(w, k, lambda, &mut block),
+                    6 => self.add_dynamics_curvature::<6, 21>(w, k, lambda, &mut block),
+                    7 => self.add_dynamics_curvature::<7, 28>(w, k, lambda, &mut block),
+                    8 => self.add_dynamics_curvature::<8, 36>(w, k, lambda, &mut block),
+                    _ => self.add_dynamics_curvature_full(w, k, lambda, &mut block),
                 }
             }
             if k >= 1 {
-                let st = &self.steps[k - 1];
-                let p = self.model.api_array(&z);
-                let vel = self.stage_velocity(k, &z, &u);
-                lag = lag + self.state_objective(&p, vel, st) * sigma;
-                let rows = self.layout.corridor_rows(k);
-                for (side, plane) in st.planes.iter().enumerate() {
-                    lag = lag + corridor_row(&p, plane) * lambda[rows.start + side];
+                for which in 0..2 {
+                    match self.structure.cost_active[which].len() {
+                        0 => {}
+                        1..=2 => {
+                            self.add_cost_curvature::<2, 3>(w, k, which, sigma, lambda, &mut block)
+                        }
+                        3 => {
+                            self.add_cost_curvature::<3, 6>(w, k, which, sigma, lambda, &mut block)
+                        }
+                        4 => {
+                            self.add_cost_curvature::<4, 10>(w, k, which, sigma, lambda, &mut block)
+                        }
+                        5 => {
+                            self.add_cost_curvature::<5, 15>(w, k, which, sigma, lambda, &mut block)
+                        }
+                        6 => {
+                            self.add_cost_curvature::<6, 21>(w, k, which, sigma, lambda, &mut block)
+                        }
+                        _ => {
+                            let (z, u) = self.seed(w, k, Dual2::<NS>::variable);
+                            let parts = self.cost_lagrangian(&z, &u, k, sigma, lambda);
+                            add_full(&mut block, if which == 0 { &parts.0 } else { &parts.1 });
+                        }
+                    }
                 }
-                for c in self.user_programs(k) {
-                    let ops = &self.user.ops[self.user.programs[c].clone()];
-                    let gk = program::evaluate(ops, &p, &mut self.scratch.stack_dual2)
-                        .unwrap_or(Dual2::constant(f64::NAN));
-                    lag = lag + gk * lambda[first_user + c];
+                if !self.user_programs(k).is_empty() {
+                    // Functions of z_k only (the control, if any, is seeded but unused).
+                    let (z, _) = self.seed(w, k, Dual2::<NS>::variable);
+                    let lag = self.user_lagrangian(&z, k, lambda, &mut stack);
+                    add_full(&mut block, &lag);
                 }
             }
             let s = &self.structure;
             for e in &s.block_scatter[s.block_start[k]..s.block_start[k + 1]] {
-                values[e.idx] += lag.hess[e.i][e.j];
+                values[e.idx] += block[e.i][e.j];
             }
         }
-        for k in 0..horizon {
-            let u = self.control(w, k);
-            let cur = [Dual2::<4>::variable(u[0], 2), Dual2::variable(u[1], 3)];
-            let prev = self
-                .prev_control(w, k)
-                .map(|p| [Dual2::<4>::variable(p[0], 0), Dual2::variable(p[1], 1)]);
-            let lag = self.control_objective(prev, cur) * sigma;
-            let s = &self.structure;
-            for e in &s.ctrl_scatter[s.ctrl_start[k]..s.ctrl_start[k + 1]] {
-                values[e.idx] += lag.hess[e.i][e.j];
-            }
-        }
+        self.scratch.stack_dual2 = stack;
+        self.add_control_curvature(w, sigma, values);
         if let Some(i) = first_non_finite(values) {
             let (r, c) = (
                 self.structure.hessian.rows()[i],
@@ -1519,5 +1713,169 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
             ));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The Hessian with the dynamics part over its active inputs only against the previous
+    //! evaluation (one `Dual2` over all stage inputs of the whole stage Lagrangian) on random
+    //! points, entry by entry.
+
+    use super::*;
+    use crate::data::CorridorConstraint;
+    use corridor_api::{Constraint, CorridorSample, Expr, State};
+    use corridor_models::{
+        DynamicBicycle, DynamicParams, Geometry, KinematicBicycle, Limits, VehicleModel,
+    };
+
+    struct Rng(u64);
+
+    impl Rng {
+        fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let unit = (self.0 >> 11) as f64 / (1u64 << 53) as f64;
+            lo + (hi - lo) * unit
+        }
+    }
+
+    impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
+        /// The Hessian of the Lagrangian by the previous path: each stage's whole Lagrangian
+        /// evaluated on `Dual2<NS>` over all its inputs.
+        fn hessian_values_dual2(&self, w: &[f64], sigma: f64, lambda: &[f64], values: &mut [f64]) {
+            values.fill(0.0);
+            let mut stack = Vec::new();
+            let horizon = self.layout.horizon();
+            for k in 0..=horizon {
+                let (z, u) = self.seed(w, k, |v, j| {
+                    if k < horizon || j < M::NX {
+                        Dual2::<NS>::variable(v, j)
+                    } else {
+                        Dual2::constant(v)
+                    }
+                });
+                let mut lag = Dual2::<NS>::constant(0.0);
+                if k < horizon {
+                    lag = lag + self.dynamics_lagrangian(&z, &u, k, lambda);
+                }
+                if k >= 1 {
+                    let (acc, rest) = self.cost_lagrangian(&z, &u, k, sigma, lambda);
+                    lag = lag + acc + rest + self.user_lagrangian(&z, k, lambda, &mut stack);
+                }
+                let s = &self.structure;
+                for e in &s.block_scatter[s.block_start[k]..s.block_start[k + 1]] {
+                    values[e.idx] += lag.hess[e.i][e.j];
+                }
+            }
+            self.add_control_curvature(w, sigma, values);
+        }
+    }
+
+    fn limits() -> Limits {
+        Limits {
+            lateral_accel_max_mps2: Some(3.0),
+            steer_rate_max_radps: Some(0.5),
+            ..Limits::PAPER
+        }
+    }
+
+    fn corridor(x: f64, _y: f64, s: f64) -> CorridorSample {
+        let xc = x + s;
+        CorridorSample::new(xc, 2.0 * (0.1 * xc).sin(), 0.2 * (0.1 * xc).cos(), 2.5, 2.0)
+    }
+
+    fn data(speed_term: SpeedTerm, soft: bool, horizon: usize) -> ProblemData {
+        let mut data = ProblemData::on_road(
+            State::new(1.0, 0.3, 0.1, 9.0),
+            &corridor,
+            10.0,
+            horizon,
+            0.075,
+            1.0,
+        );
+        data.speed_term = speed_term;
+        if soft {
+            data.corridor = CorridorConstraint::Soft { penalty: 40.0 };
+        }
+        data.previous_control = Some(corridor_api::Control::new(0.3, -0.02));
+        for (i, step) in data.steps.iter_mut().enumerate() {
+            if i % 2 == 0 {
+                step.constraints
+                    .push(Constraint::keep_out_circle(15.0, 1.0, 1.5));
+            }
+            step.constraints.push(Constraint::custom(
+                Expr::y().atan2(Expr::x() + 50.0) * Expr::v() - Expr::psi().sin() * Expr::x(),
+            ));
+        }
+        data
+    }
+
+    /// Compares both paths at random points and multipliers; returns the largest mixed
+    /// error `|a - b| / max(1, |a|, |b|)` and the largest entry.
+    fn compare<M: VehicleModel, const NS: usize>(model: M) -> (f64, f64) {
+        let mut rng = Rng(7);
+        let (mut worst, mut largest): (f64, f64) = (0.0, 0.0);
+        for speed_term in [
+            SpeedTerm::Paper,
+            SpeedTerm::VelocityVector,
+            SpeedTerm::Directional,
+        ] {
+            for soft in [false, true] {
+                let data = data(speed_term, soft, 12);
+                let mut nlp = MpcTranscription::<M, NS>::new(model.clone(), &data).unwrap();
+                assert!(!nlp.layout().all_model_rows().is_empty());
+                let mut w = nlp.initial_guess().to_vec();
+                let m = nlp.num_constraints();
+                let nnz = nlp.hessian_pattern().nnz();
+                let (mut fast, mut reference) = (vec![0.0; nnz], vec![0.0; nnz]);
+                for _ in 0..4 {
+                    for (i, x) in w.iter_mut().enumerate() {
+                        // States and controls near the guess, speeds well above zero.
+                        *x += rng.uniform(-0.3, 0.3) * if i % 7 == 3 { 5.0 } else { 1.0 };
+                    }
+                    let lambda: Vec<f64> = (0..m).map(|_| rng.uniform(-2.0, 2.0)).collect();
+                    let sigma = rng.uniform(0.1, 2.0);
+                    nlp.hessian_values(&w, sigma, &lambda, &mut fast).unwrap();
+                    nlp.hessian_values_dual2(&w, sigma, &lambda, &mut reference);
+                    for (a, b) in fast.iter().zip(&reference) {
+                        worst = worst.max((a - b).abs() / 1f64.max(a.abs()).max(b.abs()));
+                        largest = largest.max(b.abs());
+                    }
+                }
+            }
+        }
+        (worst, largest)
+    }
+
+    #[test]
+    fn reduced_hessian_equals_the_full_stage_dual2_for_the_kinematic_bicycle() {
+        let model = KinematicBicycle::new(2.67, 2.10, limits()).unwrap();
+        let (worst, largest) = compare::<_, 6>(model);
+        assert!(largest > 1.0, "nothing compared ({largest})");
+        assert!(worst <= 1e-12, "largest mixed difference {worst:e}");
+    }
+
+    #[test]
+    fn reduced_hessian_equals_the_full_stage_dual2_for_the_dynamic_bicycle() {
+        let model = DynamicBicycle::new(
+            Geometry {
+                l_f_m: 1.2,
+                l_r_m: 1.6,
+            },
+            DynamicParams {
+                mass_kg: 1500.0,
+                yaw_inertia_kgm2: 2500.0,
+                cornering_stiffness_front_n_per_rad: 80_000.0,
+                cornering_stiffness_rear_n_per_rad: 90_000.0,
+            },
+            limits(),
+        )
+        .unwrap();
+        let (worst, largest) = compare::<_, 8>(model);
+        assert!(largest > 1.0, "nothing compared ({largest})");
+        assert!(worst <= 1e-12, "largest mixed difference {worst:e}");
     }
 }
