@@ -4,12 +4,17 @@
 //! - [`Dual2<N>`]: value, gradient and Hessian over `N` inputs (second order). The full
 //!   symmetric matrix is kept: computing only the lower triangle does less arithmetic but
 //!   its triangular loops do not vectorise, and measured 1.45x slower on the RK4 step
-//!   (`benches/ad_engines.rs`).
+//!   (`benches/ad_engines.rs`). Its operations are `#[inline(always)]`: a `Dual2<6>` is 344
+//!   bytes, and every call left out of line copies its operands through `memcpy`.
+//! - `Dual2Packed<N, T>` (crate-internal): the same with the lower triangle packed into
+//!   `T = N (N + 1) / 2` entries, for the few inputs (≤ 8) the transcription's Hessian
+//!   parts have curvature in. For 2–4 inputs it is small enough (≤ 15 numbers) to be copied
+//!   in registers, which outweighs the triangular loops.
 //! - [`Trace<N>`]: no numbers at all, only which inputs a value depends on and which pairs
 //!   of inputs meet nonlinearly: evaluating a function on it once gives the structural
 //!   sparsity of its gradient and Hessian.
 //!
-//! All three are `Copy`, live on the stack and implement [`corridor_models::Scalar`], so
+//! All are `Copy`, live on the stack and implement [`corridor_models::Scalar`], so
 //! the models' dynamics and the constraint expressions are differentiated by evaluating
 //! them on these types — nothing is differentiated by hand. `N` is at most 64 for
 //! [`Trace`] (a bit mask per input).

@@ -180,10 +180,14 @@ struct Scratch<const NS: usize> {
 ///
 /// Derivatives come from evaluating the model's dynamics (through [`rk4_step`]), the cost
 /// terms and the user expressions on the dual numbers of [`crate::ad`]: gradient and
-/// Jacobian on [`Dual`], the Hessian of the Lagrangian on [`Dual2`], one stage at a time
-/// (`sigma` times the stage's cost plus the multipliers times the stage's constraints,
-/// differentiated twice). Sparsity patterns come from one evaluation on [`Trace`] per
-/// problem shape.
+/// Jacobian on [`Dual`], the Hessian of the Lagrangian on second-order duals, one stage at a
+/// time (`sigma` times the stage's cost plus the multipliers times the stage's constraints,
+/// differentiated twice). The stage Lagrangian is differentiated in parts — the dynamics
+/// (RK4 step and lateral acceleration), the accuracy term, the speed term with the corridor
+/// rows, the user constraints — each over only the stage inputs it has curvature in (known
+/// from [`Trace`]; e.g. `psi, v, a, delta` for the kinematic bicycle's RK4 step), with the
+/// others held as constants: exact, as those enter the part linearly. Sparsity patterns come
+/// from one evaluation on [`Trace`] per problem shape.
 ///
 /// # Model-owned constraints
 ///
