@@ -854,7 +854,7 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
     }
 
     /// Adds the Hessian of the dynamics part of stage `k < N`'s Lagrangian to `block`
-    /// (indexed by stage input), by `Dual2<K>` over only its Hessian-active inputs (see
+    /// (indexed by stage input), by `Dual2Packed<K, T>` over only its Hessian-active inputs (see
     /// [`Structure::dyn_active`]; `K` at least their number): the others enter the RK4 step
     /// and the lateral acceleration linearly, so they are seeded as constants. Exact: the
     /// second derivatives in the active inputs do not depend on whether the others are
@@ -1855,16 +1855,26 @@ mod tests {
     }
 
     #[test]
-    fn reduced_hessian_equals_the_full_stage_dual2_for_the_kinematic_bicycle() {
-        let model = KinematicBicycle::new(2.67, 2.10, limits()).unwrap();
-        let (worst, largest) = compare::<_, 6>(model);
-        assert!(largest > 1.0, "nothing compared ({largest})");
-        assert!(worst <= 1e-12, "largest mixed difference {worst:e}");
+    fn curvature_inputs_of_the_parts_are_the_nonlinear_ones() {
+        // Kinematic bicycle (x, y, psi, v | a, delta): x and y enter the RK4 step linearly;
+        // the speed term sees psi, v and, through the velocity, delta.
+        let d = data(SpeedTerm::Directional, true, 4);
+        let kin = KinematicBicycle::new(2.67, 2.10, limits()).unwrap();
+        let s = MpcTranscription::<_, 6>::new(kin, &d).unwrap().structure;
+        assert_eq!(s.dyn_active, [2, 3, 4, 5]);
+        assert_eq!(s.cost_active, [vec![0, 1], vec![2, 3, 5]]);
+        assert_eq!(s.dyn_pos, [usize::MAX, usize::MAX, 0, 1, 2, 3]);
+        // Dynamic bicycle (x, y, psi, v_x, v_y, r | a, delta): its velocity does not depend
+        // on the yaw rate or the control.
+        let s = MpcTranscription::<_, 8>::new(dynamic(), &d)
+            .unwrap()
+            .structure;
+        assert_eq!(s.dyn_active, [2, 3, 4, 5, 6, 7]);
+        assert_eq!(s.cost_active, [vec![0, 1], vec![2, 3, 4]]);
     }
 
-    #[test]
-    fn reduced_hessian_equals_the_full_stage_dual2_for_the_dynamic_bicycle() {
-        let model = DynamicBicycle::new(
+    fn dynamic() -> DynamicBicycle {
+        DynamicBicycle::new(
             Geometry {
                 l_f_m: 1.2,
                 l_r_m: 1.6,
@@ -1877,8 +1887,20 @@ mod tests {
             },
             limits(),
         )
-        .unwrap();
-        let (worst, largest) = compare::<_, 8>(model);
+        .unwrap()
+    }
+
+    #[test]
+    fn reduced_hessian_equals_the_full_stage_dual2_for_the_kinematic_bicycle() {
+        let model = KinematicBicycle::new(2.67, 2.10, limits()).unwrap();
+        let (worst, largest) = compare::<_, 6>(model);
+        assert!(largest > 1.0, "nothing compared ({largest})");
+        assert!(worst <= 1e-12, "largest mixed difference {worst:e}");
+    }
+
+    #[test]
+    fn reduced_hessian_equals_the_full_stage_dual2_for_the_dynamic_bicycle() {
+        let (worst, largest) = compare::<_, 8>(dynamic());
         assert!(largest > 1.0, "nothing compared ({largest})");
         assert!(worst <= 1e-12, "largest mixed difference {worst:e}");
     }
