@@ -891,18 +891,19 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
     }
 
     /// Adds `sigma` times the Hessians of the control elements `(u_{k-1}, u_k)` (jerk,
-    /// steering, acceleration; `Dual2<4>`) to the Hessian values.
+    /// steering, acceleration; `Dual2Packed<4, 10>`) to the Hessian values.
     fn add_control_curvature(&self, w: &[f64], sigma: f64, values: &mut [f64]) {
+        type D = Dual2Packed<4, 10>;
         for k in 0..self.layout.horizon() {
             let u = self.control(w, k);
-            let cur = [Dual2::<4>::variable(u[0], 2), Dual2::variable(u[1], 3)];
+            let cur = [D::variable(u[0], 2), D::variable(u[1], 3)];
             let prev = self
                 .prev_control(w, k)
-                .map(|p| [Dual2::<4>::variable(p[0], 0), Dual2::variable(p[1], 1)]);
+                .map(|p| [D::variable(p[0], 0), D::variable(p[1], 1)]);
             let lag = self.control_objective(prev, cur) * sigma;
             let s = &self.structure;
             for e in &s.ctrl_scatter[s.ctrl_start[k]..s.ctrl_start[k + 1]] {
-                values[e.idx] += lag.hess[e.i][e.j];
+                values[e.idx] += lag.hessian(e.i, e.j);
             }
         }
     }
@@ -1748,7 +1749,7 @@ mod tests {
 
     impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         /// The Hessian of the Lagrangian by the previous path: each stage's whole Lagrangian
-        /// evaluated on `Dual2<NS>` over all its inputs.
+        /// evaluated on `Dual2<NS>` over all its inputs, each control element on `Dual2<4>`.
         fn hessian_values_dual2(&self, w: &[f64], sigma: f64, lambda: &[f64], values: &mut [f64]) {
             values.fill(0.0);
             let mut stack = Vec::new();
@@ -1774,7 +1775,18 @@ mod tests {
                     values[e.idx] += lag.hess[e.i][e.j];
                 }
             }
-            self.add_control_curvature(w, sigma, values);
+            for k in 0..horizon {
+                let u = self.control(w, k);
+                let cur = [Dual2::<4>::variable(u[0], 2), Dual2::variable(u[1], 3)];
+                let prev = self
+                    .prev_control(w, k)
+                    .map(|p| [Dual2::<4>::variable(p[0], 0), Dual2::variable(p[1], 1)]);
+                let lag = self.control_objective(prev, cur) * sigma;
+                let s = &self.structure;
+                for e in &s.ctrl_scatter[s.ctrl_start[k]..s.ctrl_start[k + 1]] {
+                    values[e.idx] += lag.hess[e.i][e.j];
+                }
+            }
         }
     }
 
