@@ -3,7 +3,7 @@
 use crate::{emit, progress_bar, CliError};
 use corridor_sim::campaign::{
     merge, parse_replay, run_campaign, run_case, write_replay_chart, CampaignConfig, CampaignError,
-    CampaignReport, Outcome, Shard,
+    CampaignReport, Outcome, PlannerCar, Shard,
 };
 use corridor_sim::output::write_atomic;
 use corridor_sim::RunSummary;
@@ -63,12 +63,25 @@ pub(crate) struct CampaignOptions<'a> {
     pub jobs: Option<usize>,
     pub max_duration: Option<f64>,
     pub replay: Option<&'a str>,
+    pub planner_car: &'a str,
+    pub deadline_ms: Option<f64>,
 }
 
 pub(crate) fn run(o: &CampaignOptions<'_>) -> Result<ExitCode, CliError> {
     let mut config = CampaignConfig::new(o.seed, o.runs, o.backend);
     if let Some(cap) = o.max_duration {
         config = config.with_max_duration(cap);
+    }
+    let car = PlannerCar::named(o.planner_car).ok_or_else(|| {
+        CliError::Input(format!(
+            "unknown planner car `{}`; known: {}",
+            o.planner_car,
+            PlannerCar::NAMES.join(", ")
+        ))
+    })?;
+    config = config.with_planner_car(car);
+    if let Some(ms) = o.deadline_ms {
+        config = config.with_deadline_ms(ms);
     }
     if let Some(reference) = o.replay {
         return replay(reference, &config, o.out);
@@ -132,6 +145,13 @@ fn run_jobs(config: &CampaignConfig, jobs: usize, out: &Path) -> Result<ExitCode
         if let Some(cap) = config.max_duration_s {
             cmd.arg("--max-duration").arg(cap.to_string());
         }
+        if let Some(ms) = config.deadline_ms {
+            cmd.arg("--deadline-ms").arg(ms.to_string());
+        }
+        let car = config.planner_car.name().ok_or_else(|| {
+            CliError::Failed("the campaign's planner car has no name to pass to a shard".into())
+        })?;
+        cmd.arg("--planner-car").arg(car);
         cmd.stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::piped());
@@ -200,7 +220,7 @@ fn replay(reference: &str, config: &CampaignConfig, out: &Path) -> Result<ExitCo
         .world()
         .map_err(|e| CliError::Failed(format!("generated scenario {seed}:{index}: {e}")))?;
     create_out(out)?;
-    let (record, result) = run_case(&case, &config.backend);
+    let (record, result) = run_case(&case, &config.backend, config.deadline_ms);
     let stem = format!("replay_{seed}_{index}");
     let mut written = Vec::new();
     let mut put = |name: String, contents: String| -> Result<(), CliError> {
@@ -278,7 +298,14 @@ fn toml_of(case: &corridor_sim::campaign::CampaignCase) -> Result<String, String
     let body = toml::to_string(&case.scenario).map_err(|e| e.to_string())?;
     Ok(format!(
         "# Campaign run {}:{} as a scenario file. `corridor run` drives it without the\n\
-         # campaign's plant mismatch (l_f {:.4} m, l_r {:.4} m) and measurement noise.\n{body}",
-        case.seed, case.index, case.plant_l_f_m, case.plant_l_r_m
+         # campaign's plant mismatch (l_f {:.4} m, l_r {:.4} m) and measurement noise, and\n\
+         # with its own vehicle (the campaign's planner car: lateral acceleration {:?} m/s²,\n\
+         # steering rate {:?} rad/s).\n{body}",
+        case.seed,
+        case.index,
+        case.plant_l_f_m,
+        case.plant_l_r_m,
+        case.planner_car.limits.lateral_accel_max_mps2,
+        case.planner_car.limits.steer_rate_max_radps
     ))
 }

@@ -9,8 +9,8 @@
 //! corridor solve PROBLEM.json [--backend B]
 //! corridor bench [--backend B] [--formulation paper|default] [--repeats R] [--quick] [--out FILE.json]
 //! corridor compare [--out DIR] [--max-duration SECONDS]
-//! corridor campaign [--runs N] [--seed S] [--backend B] [--out DIR] [--shard K/N] [--jobs J] [--max-duration SECONDS]
-//! corridor campaign --replay SEED:INDEX [--backend B] [--out DIR] [--max-duration SECONDS]
+//! corridor campaign [--runs N] [--seed S] [--backend B] [--out DIR] [--shard K/N] [--jobs J] [--max-duration SECONDS] [--planner-car dry|paper] [--deadline-ms MS]
+//! corridor campaign --replay SEED:INDEX [--backend B] [--out DIR] [--max-duration SECONDS] [--planner-car dry|paper] [--deadline-ms MS]
 //! corridor campaign merge DIR... [--out DIR]
 //! ```
 //!
@@ -41,17 +41,24 @@
 //! - `campaign` runs a robustness campaign (see `corridor_sim::campaign`): N random scenarios
 //!   generated feasible by construction from `(seed, run index)` (roads, corridor widths
 //!   3–8 m, speeds 2–20 m/s, obstacles, lead cars, stop signs, ±30 % plant `l_f`/`l_r`
-//!   mismatch, measurement noise), each run in closed loop under `catch_unwind`; writes
+//!   mismatch, measurement noise; lead cars that brake, stop, go again or accelerate), driven
+//!   by the planner car `--planner-car` (default `dry`: the paper car with a lateral-
+//!   acceleration limit of 4 m/s² and a steering-rate limit of 0.5 rad/s; `paper`: section V's
+//!   limits only), each run in closed loop under `catch_unwind`; writes
 //!   `campaign.json` and `campaign.md` into DIR (default `campaign/`) and prints the Markdown.
 //!   `--shard K/N` runs only the runs `i` with `i % N == K` (K counts from 0);
 //!   `corridor campaign merge DIR...` combines shard directories into the whole campaign's
 //!   report, equal to a single-process run (wall-clock times aside), and refuses shards of
-//!   different campaigns (seed, runs, backend, duration cap, generator version), duplicates
+//!   different campaigns (seed, runs, backend, duration cap, planner car, deadline, generator
+//!   version), duplicates
 //!   and gaps. `--jobs J` runs J shards as child processes of this executable (Ipopt solves
 //!   are serialized within a process) into `DIR/shards/` and merges them into DIR.
 //!   `--replay SEED:INDEX` re-runs one case and writes `replay_SEED_INDEX.csv`,
 //!   `.summary.json`, `.result.json`, `.case.json`, `.toml` and a path figure
-//!   (`_path.png`/`.svg`). Exits with 1 if any run panicked.
+//!   (`_path.png`/`.svg`). Exits with 1 if any run panicked. There is no planner deadline by
+//!   default, so the counts are reproducible by seed; `--deadline-ms MS` sets one (a step
+//!   that runs out applies a fallback plan, so the counts then depend on the machine), and
+//!   the deadline misses are reported under `timing`.
 //!
 //!   Spreading a campaign over a batch system (each task writes its shard; one merge at the
 //!   end):
@@ -209,10 +216,12 @@ enum Command {
     /// Runs N random scenarios, each generated feasible by construction from (seed, run index)
     /// alone: straight or curved roads (curvature bounded so the lateral acceleration at the
     /// desired speed is at most 2 m/s²), corridor widths 3–8 m, desired speeds 2–20 m/s,
-    /// keep-out circles with a free band, lead cars, stop signs; the plant's l_f, l_r off by up
-    /// to ±30 %; measurement noise on the planner's state. Writes campaign.json and
-    /// campaign.md into DIR: statuses, fallbacks, corridor violations > 1 cm, collisions,
-    /// overshoots, steps over dt, panics, worst cases with their replay commands.
+    /// keep-out circles with a free band and swerve room, lead cars (constant speed, braking,
+    /// stopping, stop-and-go, accelerating), stop signs; the plant's l_f, l_r off by up to
+    /// ±30 %; measurement noise on the planner's state. Writes campaign.json and campaign.md
+    /// into DIR: statuses, fallbacks, corridor violations > 1 cm, collisions, overshoots,
+    /// deadline misses (with --deadline-ms), steps over dt, panics, worst cases with their
+    /// replay commands.
     /// Exits with 1 if a run panicked.
     Campaign(CampaignArgs),
     /// Compare ipopt, sqp and sqp-rti on every paper scenario; write compare.json, compare.md, plots.
@@ -267,14 +276,45 @@ struct CampaignArgs {
     /// summary, case, scenario file and path figure into DIR.
     #[arg(long, value_name = "SEED:INDEX", conflicts_with_all = ["shard", "jobs"])]
     replay: Option<String>,
+    /// The planner's car: `dry` (the paper car with a dry road's limits: lateral
+    /// acceleration 4 m/s², steering rate 0.5 rad/s) or `paper` (section V's limits only).
+    #[arg(long, value_name = "NAME", default_value = "dry", value_parser = parse_planner_car)]
+    planner_car: String,
+    /// Give the planner a per-step wall-clock deadline, in milliseconds (default: none). A
+    /// step that runs out applies a fallback plan, so the counts then depend on the machine
+    /// and its load and are no longer reproducible by seed; deadline misses are reported
+    /// under `timing`.
+    #[arg(long, value_name = "MS", value_parser = parse_deadline_ms,
+          allow_negative_numbers = true)]
+    deadline_ms: Option<f64>,
+}
+
+fn parse_planner_car(text: &str) -> Result<String, String> {
+    match corridor_sim::campaign::PlannerCar::named(text.trim()) {
+        Some(_) => Ok(text.trim().to_string()),
+        None => Err(format!(
+            "unknown planner car `{text}`; known: {}",
+            corridor_sim::campaign::PlannerCar::NAMES.join(", ")
+        )),
+    }
+}
+
+fn parse_deadline_ms(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(ms) if ms.is_finite() && ms > 0.0 && ms <= 1e6 => Ok(ms),
+        Ok(ms) => Err(format!(
+            "must be a positive number of milliseconds (at most 1e6), got {ms}"
+        )),
+        Err(_) => Err(format!("`{text}` is not a number")),
+    }
 }
 
 #[derive(Debug, Subcommand)]
 enum CampaignCommand {
     /// Combine shard directories (each with a campaign.json) into the whole campaign.
     ///
-    /// Refuses shards of different campaigns (seed, runs, backend, duration cap, generator
-    /// version), a run in two shards, and missing runs.
+    /// Refuses shards of different campaigns (seed, runs, backend, duration cap, planner car,
+    /// deadline, generator version), a run in two shards, and missing runs.
     Merge {
         /// Shard directories.
         #[arg(value_name = "DIR", required = true, num_args = 1..)]
@@ -464,6 +504,8 @@ pub fn run(cli: Cli) -> ExitCode {
                 jobs: args.jobs,
                 max_duration: args.max_duration,
                 replay: args.replay.as_deref(),
+                planner_car: &args.planner_car,
+                deadline_ms: args.deadline_ms,
             }),
         },
     };

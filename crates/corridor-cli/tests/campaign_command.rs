@@ -81,6 +81,13 @@ fn shards_jobs_and_merge_equal_the_single_run() {
         .collect();
     assert_eq!(indices, [0, 1, 2, 3]);
     assert!(whole["shard"].is_null());
+    // The planner car is part of the campaign: the paper car with a dry road's limits.
+    let car = &whole["config"]["planner_car"];
+    assert_eq!(car["l_f_m"], 2.67, "{car}");
+    assert_eq!(car["limits"]["lateral_accel_max_mps2"], 4.0, "{car}");
+    assert_eq!(car["limits"]["steer_rate_max_radps"], 0.5, "{car}");
+    assert!(whole["config"]["deadline_ms"].is_null());
+    assert_eq!(t["timing"]["deadline_misses"], 0, "{t}");
 
     // Two shards in two processes, merged.
     let s0 = campaign(&["--shard", "0/2"], &dir.join("s0"));
@@ -200,6 +207,55 @@ fn runs_as_a_scenario(path: &Path) -> bool {
     output.status.code() == Some(0)
 }
 
+/// With `--deadline-ms` the planner has that budget per step, and the misses are counted
+/// under `timing` (a budget of 1 µs: every step misses it, whatever the machine), the
+/// deadline is part of the campaign and of the replay command, and the paper car can be
+/// chosen instead of the default one.
+#[test]
+fn a_deadline_is_counted_under_timing() {
+    let dir = scratch("campaign-deadline");
+    let out = dir.join("tiny");
+    let args = [
+        "campaign",
+        "--runs",
+        "1",
+        "--seed",
+        SEED,
+        "--max-duration",
+        "0.3",
+        "--deadline-ms",
+        "0.001",
+        "--planner-car",
+        "paper",
+        "--out",
+        &out.to_string_lossy(),
+    ];
+    let output = corridor(&args);
+    let (stdout, stderr) = text(&output);
+    assert_eq!(output.status.code(), Some(0), "{stdout}\n{stderr}");
+    let report = read(&out);
+    let t = &report["totals"];
+    assert_eq!(t["steps"], 4, "{t}");
+    assert_eq!(t["timing"]["deadline_misses"], 4, "{t}");
+    assert_eq!(t["timing"]["runs_with_deadline_misses"], 1, "{t}");
+    let r = &report["results"][0];
+    assert_eq!(
+        r["timing"]["deadline_miss_steps"],
+        serde_json::json!([0, 1, 2, 3])
+    );
+    // Every step ran out before a solve converged: the fallback plan, labelled so.
+    let statuses = t["status_counts"].as_object().unwrap();
+    assert!(
+        statuses.keys().all(|k| k.contains("timelimit")),
+        "{statuses:?}"
+    );
+    assert_eq!(report["config"]["deadline_ms"], 0.001);
+    assert!(report["config"]["planner_car"]["limits"]["lateral_accel_max_mps2"].is_null());
+    let md = std::fs::read_to_string(out.join("campaign.md")).unwrap();
+    assert!(md.contains("not reproducible"), "{md}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn bad_campaign_arguments_are_input_errors() {
     for args in [
@@ -209,6 +265,9 @@ fn bad_campaign_arguments_are_input_errors() {
         &["campaign", "--runs", "0"][..],
         &["campaign", "--jobs", "0"][..],
         &["campaign", "--backend", "nonesuch"][..],
+        &["campaign", "--deadline-ms", "0"][..],
+        &["campaign", "--deadline-ms", "-3"][..],
+        &["campaign", "--planner-car", "nonesuch"][..],
     ] {
         let output = corridor(args);
         let (_, stderr) = text(&output);

@@ -1,7 +1,8 @@
 //! Robustness campaigns: many random closed-loop runs, generated feasible by construction,
 //! deterministic by seed, shardable, merged exactly.
 //!
-//! A campaign is `(seed, runs)` plus the backend and an optional cap on the simulated time.
+//! A campaign is `(seed, runs)` plus the backend, the planner's car ([`PlannerCar`]), an
+//! optional planner deadline and an optional cap on the simulated time.
 //! Run `i` (`0 <= i < runs`) is generated from `(seed, i)` alone by [`generate`]: a
 //! [`SplitMix64`] generator seeded with [`run_seed`]`(seed, i)` draws the road, the speeds,
 //! the event (obstacles, a lead car or a stop sign), the plant mismatch and the noise level,
@@ -17,11 +18,27 @@
 //!   and right. The corridor bounds the vehicle's reference point (as the planner treats it).
 //! - **Speeds**: desired speed `v_des` uniform in 2–20 m/s, constant (or the stop-sign profile);
 //!   start speed `v_0 = v_des` × U(0.8, 1).
-//! - **Event** (one per run): none (20 %), one or two keep-out circles (35 %), a lead car at
-//!   constant speed 0.3–0.8 `v_des` (25 %), or a stop sign with a hard stop line (20 %).
-//! - **Plant mismatch**: the planner always models the paper's car (`l_f = 2.67`,
-//!   `l_r = 2.10` m); the simulated plant is a kinematic bicycle with `l_f`, `l_r` each scaled
-//!   by U(0.7, 1.3) (±30 %, as in Chebly et al.), same limits.
+//! - **Event** (one per run): none (20 %), one or two keep-out circles (35 %), a lead car
+//!   (25 %), or a stop sign with a hard stop line (20 %).
+//! - **Lead cars** start at 0.3–0.8 `v_des` and follow a speed profile ([`LeadProfile`]):
+//!   constant (40 %); braking to 0.2–0.7 of that speed (20 %); braking to a stop (15 %);
+//!   stop-and-go, braking to a stop or to at most half the speed, waiting 1–3 s, then
+//!   accelerating back to 0.8–1.2 of it (at most `v_des`) (15 %); accelerating to up to
+//!   1.2 `v_des` (10 %). Changes start at 1 s to 0.6 of the run's duration; the lead brakes at
+//!   1 to [`LEAD_DECEL_MAX_MPS2`] and accelerates at 0.5–2 m/s²
+//!   ([`crate::scenario::LeadSpeedChange`]). The planner's constraint predicts the lead at
+//!   constant speed from its position and speed at the start of each period, so a speed
+//!   change reaches the plan one period late (see
+//!   [`crate::scenario::ConstraintSpec::LeadVehicle`]).
+//! - **Planner car** ([`CampaignConfig::planner_car`], default [`PlannerCar::default`]): the
+//!   paper car's geometry (`l_f = 2.67`, `l_r = 2.10` m) and bounds with the limits of a real
+//!   car on a dry road, 4 m/s² of lateral acceleration and 0.5 rad/s of steering rate (the dry
+//!   sedan preset's). The paper car itself has neither, and with speeds up to 20 m/s its
+//!   planner planned full steering lock at 15 m/s (~45 m/s²), far outside where a kinematic
+//!   bicycle is a valid model (below about 4–5 m/s²).
+//! - **Plant mismatch**: the simulated plant is a kinematic bicycle with the planner car's
+//!   `l_f`, `l_r` each scaled by U(0.7, 1.3) (±30 %, as in Chebly et al.), same limits (its
+//!   controls are clamped to the speed, acceleration and steering bounds).
 //! - **Measurement noise**: the planner gets the true state plus independent Gaussian noise,
 //!   clipped at 3 σ, with σ_pos up to 5 cm (x and y), σ_psi up to 0.5°, σ_v up to 0.1 m/s
 //!   (each run draws its σ's uniformly from 0 to these).
@@ -37,10 +54,20 @@
 //! made so ([`CampaignCase::check_feasibility`] checks every item on the generated data, and a
 //! test runs it over thousands of seeds):
 //!
+//! - **The car**: [`PlannerCar::check`] — it brakes at least [`DESIGN_MARGIN`] ×
+//!   [`DESIGN_DECEL_MPS2`] (and [`LEAD_DECEL_RESERVE_MPS2`] more than any lead), its lateral
+//!   limit is at least [`DESIGN_MARGIN`] × [`LATERAL_ACCEL_DESIGN_MPS2`] (the default car:
+//!   4 m/s² = 2 × 2 m/s²), and it reaches 20 m/s. A campaign with a car that fails this is
+//!   refused.
 //! - **Curvature**: the arc radius is at least `max(v_des² / LATERAL_ACCEL_DESIGN_MPS2,
 //!   MIN_RADIUS_M)`, so following the centre line at the desired speed needs at most 2 m/s²
-//!   of lateral acceleration, and 30 m is well above the plant's smallest turning radius
-//!   (≈ 7 m with the steering limit π/4 and the longest mismatched wheelbase).
+//!   of lateral acceleration (`v² kappa <= a_lat_max / 2`), and 30 m is well above the
+//!   plant's smallest turning radius (≈ 7 m with the steering limit π/4 and the longest
+//!   mismatched wheelbase): the arc needs at most half the steering limit even with the
+//!   longest plant. The arc joins the straight without a transition curve, so a car with a
+//!   steering-rate limit cuts in by the shift of the clothoid its steering ramp drives
+//!   ([`PlannerCar::arc_entry_shift_m`]); it is at most [`ARC_ENTRY_SHIFT_MAX_M`] (with 0.5
+//!   rad/s: below 1 cm at every generated speed and radius).
 //! - **Widths**: 3–8 m for the reference point; the start is at least [`START_EDGE_MARGIN_M`]
 //!   from both edges (with noise clipped at 3 σ_pos ≤ 15 cm, the measured start is inside
 //!   too), heading within ±2° of the road, on the initial straight.
@@ -50,11 +77,27 @@
 //!   keep-out edge and one corridor edge (checked geometrically, curvature included). The
 //!   first one's keep-out edge is more than the stopping distance `v_0² / (2 ·
 //!   DESIGN_DECEL_MPS2)` + 5 m ahead of the start; a second one is 25–45 m further on.
-//!   (Stopping in front of them is always possible; the free band makes passing possible.)
-//! - **Lead car**: constant speed (its deceleration is 0, inside the ego's braking limit);
-//!   minimum gap 6–10 m between reference points (more than [`CAR_LENGTH_M`]); start gap at
-//!   least the minimum gap + `(v_0² − v_lead²) / (2 · DESIGN_DECEL_MPS2)` + 5 m, more than
-//!   the closing distance of braking to the lead's speed.
+//!   Stopping in front of them is always possible. **Swerve room**: the road before each
+//!   obstacle's keep-out edge (from the start, or from the previous obstacle's rear edge) is
+//!   at least the length of a swerve from where the car was (its start offset, then the
+//!   previous band's middle) to the middle of a free band, plus [`SWERVE_MARGIN_M`], at the
+//!   start speed and at the desired speed ([`PlannerCar::swerve_length_m`]: two arcs at the
+//!   design lateral acceleration, curvature at most [`SWERVE_CURVATURE_MAX`], plus the
+//!   steering-rate ramps). The check tries every choice of band per obstacle.
+//! - **Lead car**: minimum gap 6–10 m between reference points (more than
+//!   [`CAR_LENGTH_M`]). Two arguments, both checked on the case's lead profile:
+//!   - *From the start*: a witness follower that holds `v_0` for one period
+//!     ([`REACTION_S`]), then brakes at [`DESIGN_DECEL_MPS2`] (half its limit) down to the
+//!     lead's lowest speed over the run and holds it keeps at least the minimum gap + 5 m
+//!     throughout ([`lead_witness_closing_m`]): the start gap is drawn as minimum gap +
+//!     witness closing + [`GAP_MARGIN_M`] + U(0, 15) m.
+//!   - *While following*: a speed change starts at 1 s or later and brakes at most
+//!     [`LEAD_DECEL_MAX_MPS2`], at least [`LEAD_DECEL_RESERVE_MPS2`] below the car's braking
+//!     limit, so a follower at the minimum gap at the lead's speed that brakes at its limit
+//!     one period after the lead does closes at most [`following_closing_m`] (2.1 cm at
+//!     3 m/s² against 5 m/s²), far less than the 1.2–5.2 m between the minimum gap and bumper
+//!     contact. (That is no promise of no gap shortfall above 1 cm, which the campaign
+//!     counts; it is one of no contact.)
 //! - **Stop sign**: the desired speed falls linearly with distance over `d ≥ v_des² /
 //!   DESIGN_DECEL_MPS2` before the line (the ramp then asks for at most 2.5 m/s²), and the
 //!   line is at least `d` + 5 m ahead of the start (beyond the stopping distance).
@@ -67,33 +110,46 @@
 //! circle), **collisions** (reference point closer to an obstacle's centre than its physical
 //! radius + [`CAR_RADIUS_M`], i.e. the car's footprint disc touches the obstacle; or a gap to
 //! the lead below [`CAR_LENGTH_M`], bumpers touching), lead-gap violations (> 1 cm below the
-//! minimum gap), stop-line overshoots (> 1 cm), runs that ended with a planner error, and
-//! panics (each run is inside `catch_unwind`). The planner settings have no per-step
-//! deadline in this build, so instead of deadline misses the campaign counts
-//! `steps_over_period`: steps whose planner wall time exceeded the control period `dt`
-//! (wall-clock, so in `timing`, not compared across machines).
+//! minimum gap, the lead's true position), stop-line overshoots (> 1 cm), runs that ended
+//! with a planner error, and panics (each run is inside `catch_unwind`).
+//!
+//! # Deadlines
+//!
+//! By default the planner has **no deadline**, and every count above is a function of
+//! `(seed, run, backend, car)` alone: shards merge to exactly the single-process report. A
+//! wall-clock deadline would break that, because a deadline miss changes the run: the step
+//! returns the fallback plan (the previous plan shifted, else braking; status
+//! `fallback-…:timelimit`), that control is applied, and every later state, status and
+//! count depends on how fast the machine was at that moment. So the deadline is opt-in
+//! ([`CampaignConfig::deadline_ms`], `--deadline-ms`): then the planner has that per-step
+//! budget, the misses ([`corridor_planner::Diagnostics::deadline_missed`]) and their step
+//! indices are in the `timing` parts of the report, and the report says its counts are not
+//! reproducible. Without a deadline, `timing.steps_over_period` counts the steps whose
+//! planner wall time exceeded the control period `dt` — the steps a deadline of `dt` would
+//! have cut short — without changing the run.
 
 use crate::output::RunRecord;
 use crate::plot::{Chart, PlotError, Series};
 use crate::reproduce::PLANT_SUBSTEPS;
 use crate::run::simulate_measured;
 use crate::scenario::{
-    ConstraintSpec, InitialState, RoadSpec, Scenario, ScenarioError, SpeedSpec, World,
+    lead_motion, ConstraintSpec, InitialState, LeadSpeedChange, RoadSpec, Scenario, ScenarioError,
+    SpeedSpec, World,
 };
 use corridor_api::State;
-use corridor_models::{KinematicBicycle, Limits, Plant};
+use corridor_models::{ConfigError, KinematicBicycle, Limits, Plant};
 use corridor_nlp::NlpSolver;
 use corridor_planner::{backend_from_name, PlannerSettings, TrajectoryPlanner};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 use thiserror::Error;
 
 /// Version of the generator: campaigns with different versions are different campaigns
 /// ([`merge`] refuses to combine them).
-pub const GENERATOR_VERSION: u32 = 1;
+pub const GENERATOR_VERSION: u32 = 2;
 /// Lateral acceleration the curvature bound allows at the desired speed, m/s².
 pub const LATERAL_ACCEL_DESIGN_MPS2: f64 = 2.0;
 /// Smallest arc radius, m.
@@ -124,6 +180,246 @@ pub const NOISE_HEADING_MAX_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
 pub const NOISE_SPEED_MAX_MPS: f64 = 0.1;
 /// How many worst cases the report lists.
 pub const WORST_LISTED: usize = 10;
+/// Margin factor of the generator's design values over the planner car's limits: the car
+/// must brake at least this × [`DESIGN_DECEL_MPS2`] and turn at least this ×
+/// [`LATERAL_ACCEL_DESIGN_MPS2`] ([`PlannerCar::check`]).
+pub const DESIGN_MARGIN: f64 = 2.0;
+/// Reaction time of the "can still keep the gap" arguments: one control period of the
+/// paper's planner (0.075 s), the delay before a lead's speed change reaches the plan.
+pub const REACTION_S: f64 = 0.075;
+/// Strongest deceleration of a lead car, m/s².
+pub const LEAD_DECEL_MAX_MPS2: f64 = 3.0;
+/// How much harder than any lead the planner car must be able to brake, m/s².
+pub const LEAD_DECEL_RESERVE_MPS2: f64 = 2.0;
+/// Margin every "keeps the gap" argument adds to the minimum gap, m.
+pub const GAP_MARGIN_M: f64 = 5.0;
+/// Margin the obstacles' swerve room adds to the swerve's length, m.
+pub const SWERVE_MARGIN_M: f64 = 5.0;
+/// Largest path curvature a swerve may use, 1/m (radius 15 m, about twice the plant's
+/// smallest turning radius with the longest mismatched wheelbase).
+pub const SWERVE_CURVATURE_MAX: f64 = 1.0 / 15.0;
+/// Largest lateral shift of the path a steering-rate-limited entry into an arc may cause, m.
+pub const ARC_ENTRY_SHIFT_MAX_M: f64 = 0.1;
+/// Cap on the step indices listed per run in [`RunTiming::deadline_miss_steps`].
+pub const DEADLINE_STEPS_LISTED: usize = 50;
+
+/// The planner's car in a campaign: a kinematic bicycle (`l_f`, `l_r`) with the limits the
+/// planner plans for. The plant drives the same limits with its mismatched geometry.
+///
+/// The default is the paper car's geometry (`l_f` = 2.67 m, `l_r` = 2.10 m) and speed,
+/// acceleration and steering-angle bounds, with the two limits of a real car on a dry road
+/// that the paper states none of: the dry sedan preset's lateral acceleration of 4 m/s²
+/// (comfort limit for automated driving, within `0.5 mu g` = 4.4 m/s² at `mu` = 0.9) and
+/// front-wheel steering rate of 0.5 rad/s. Without them the planner plans what a kinematic
+/// bicycle allows — full steering lock at 15 m/s, ~45 m/s² — far outside the model's
+/// validity (a kinematic bicycle is a fair model below about 4–5 m/s²).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlannerCar {
+    /// Centre of mass to front axle, m.
+    pub l_f_m: f64,
+    /// Centre of mass to rear axle, m.
+    pub l_r_m: f64,
+    /// The limits (the plant is clamped to the same speed, acceleration and steering bounds).
+    pub limits: Limits,
+}
+
+impl Default for PlannerCar {
+    fn default() -> Self {
+        let paper = KinematicBicycle::paper();
+        Self {
+            l_f_m: paper.l_f(),
+            l_r_m: paper.l_r(),
+            limits: Limits {
+                lateral_accel_max_mps2: Some(4.0),
+                steer_rate_max_radps: Some(0.5),
+                ..Limits::PAPER
+            },
+        }
+    }
+}
+
+impl PlannerCar {
+    /// The paper car as section V states it (no lateral or steering-rate limit), for
+    /// comparison with campaigns before generator version 2.
+    pub fn paper() -> Self {
+        Self {
+            limits: Limits::PAPER,
+            ..Self::default()
+        }
+    }
+
+    /// The named cars (`--planner-car NAME`): `dry` ([`PlannerCar::default`]) and `paper`
+    /// ([`PlannerCar::paper`]).
+    pub const NAMES: [&'static str; 2] = ["dry", "paper"];
+
+    /// The car called `name` (see [`PlannerCar::NAMES`]).
+    pub fn named(name: &str) -> Option<Self> {
+        match name {
+            "dry" => Some(Self::default()),
+            "paper" => Some(Self::paper()),
+            _ => None,
+        }
+    }
+
+    /// The name of this car, if it is one of [`PlannerCar::NAMES`].
+    pub fn name(&self) -> Option<&'static str> {
+        Self::NAMES
+            .into_iter()
+            .find(|n| Self::named(n).as_ref() == Some(self))
+    }
+
+    /// The planner's model.
+    ///
+    /// # Errors
+    /// [`ConfigError`] for unusable geometry or limits.
+    pub fn model(&self) -> Result<KinematicBicycle, ConfigError> {
+        KinematicBicycle::new(self.l_f_m, self.l_r_m, self.limits)
+    }
+
+    /// Wheelbase `l_f + l_r`, m.
+    pub fn wheelbase_m(&self) -> f64 {
+        self.l_f_m + self.l_r_m
+    }
+
+    /// Strongest braking, m/s² (positive).
+    pub fn braking_mps2(&self) -> f64 {
+        -self.limits.accel_min_mps2
+    }
+
+    /// Whether the generator's arguments hold for this car: it brakes at least
+    /// [`DESIGN_MARGIN`] × [`DESIGN_DECEL_MPS2`] and [`LEAD_DECEL_RESERVE_MPS2`] harder than
+    /// [`LEAD_DECEL_MAX_MPS2`], its lateral limit (if any) is at least [`DESIGN_MARGIN`] ×
+    /// [`LATERAL_ACCEL_DESIGN_MPS2`], it reaches 20 m/s, and its model accepts the values.
+    ///
+    /// # Errors
+    /// [`CampaignError::Invalid`] naming the value.
+    pub fn check(&self) -> Result<(), CampaignError> {
+        let bad = |what: String| Err(CampaignError::Invalid(format!("planner car: {what}")));
+        if let Err(e) = self.model() {
+            return bad(e.to_string());
+        }
+        let braking = self.braking_mps2();
+        if braking < DESIGN_MARGIN * DESIGN_DECEL_MPS2 {
+            return bad(format!(
+                "brakes at {braking} m/s², the generator needs {}",
+                DESIGN_MARGIN * DESIGN_DECEL_MPS2
+            ));
+        }
+        if braking < LEAD_DECEL_MAX_MPS2 + LEAD_DECEL_RESERVE_MPS2 {
+            return bad(format!(
+                "brakes at {braking} m/s², leads brake at up to {LEAD_DECEL_MAX_MPS2} + reserve {LEAD_DECEL_RESERVE_MPS2}"
+            ));
+        }
+        if let Some(a) = self.limits.lateral_accel_limit() {
+            if a < DESIGN_MARGIN * LATERAL_ACCEL_DESIGN_MPS2 {
+                return bad(format!(
+                    "lateral limit {a} m/s², the generator needs {}",
+                    DESIGN_MARGIN * LATERAL_ACCEL_DESIGN_MPS2
+                ));
+            }
+        }
+        if self.limits.speed_max_mps < 20.0 {
+            return bad(format!(
+                "speed limit {} m/s below the campaign's 20 m/s",
+                self.limits.speed_max_mps
+            ));
+        }
+        Ok(())
+    }
+
+    /// Length of road a swerve by `dy` metres sideways needs at speed `v` (m/s), m: two arcs
+    /// of curvature `kappa = min(LATERAL_ACCEL_DESIGN_MPS2 / v², SWERVE_CURVATURE_MAX)`
+    /// (`2 sqrt(|dy| / kappa)`), plus the travel while the steering turns through its four
+    /// ramps (0 → `delta` → `-delta` → 0, `4 delta / rate`, `delta = atan(L kappa)`) when the
+    /// car has a steering-rate limit.
+    pub fn swerve_length_m(&self, v: f64, dy: f64) -> f64 {
+        let v = v.max(0.1);
+        let kappa = (LATERAL_ACCEL_DESIGN_MPS2 / (v * v)).min(SWERVE_CURVATURE_MAX);
+        let arcs = 2.0 * (dy.abs() / kappa).sqrt();
+        let ramps = self.limits.steer_rate_limit().map_or(0.0, |rate| {
+            v * 4.0 * (self.wheelbase_m() * kappa).atan() / rate
+        });
+        arcs + ramps
+    }
+
+    /// Lateral shift of the path when the car enters an arc of `radius` (m) at speed `v`
+    /// (m/s) with its steering-rate limit: the steering ramps to `atan(L / radius)` over
+    /// `T = angle / rate`, a clothoid of length `v T`, whose shift is `(v T)² / (24 radius)`
+    /// (0 without a rate limit).
+    pub fn arc_entry_shift_m(&self, v: f64, radius: f64) -> f64 {
+        self.limits.steer_rate_limit().map_or(0.0, |rate| {
+            let length = v * (self.wheelbase_m() / radius).atan() / rate;
+            length * length / (24.0 * radius)
+        })
+    }
+}
+
+/// How a lead car's speed changes over a run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LeadProfile {
+    /// Constant speed.
+    Constant,
+    /// Brakes to a lower speed and keeps it.
+    Brake,
+    /// Brakes to a stop and stays.
+    Stop,
+    /// Brakes to a low speed or a stop, then accelerates again.
+    StopAndGo,
+    /// Accelerates to a higher speed.
+    Accelerate,
+}
+
+/// Relative closing (m) of the "can keep the gap" witness behind a lead: the follower holds
+/// `v0` for [`REACTION_S`], then brakes at [`DESIGN_DECEL_MPS2`] down to the lead's lowest
+/// speed over `[0, duration]` and holds that. Returns the largest
+/// `s_follower(t) - (s_lead(t) - s_lead(0))` over `[0, duration]` (sampled every 5 ms) — the
+/// start gap must exceed the minimum gap by this (plus [`GAP_MARGIN_M`]) for the witness to
+/// keep the minimum gap throughout.
+pub fn lead_witness_closing_m(
+    v0: f64,
+    v_lead: f64,
+    changes: &[LeadSpeedChange],
+    duration: f64,
+) -> f64 {
+    const SAMPLE_S: f64 = 0.005;
+    let samples = (duration / SAMPLE_S).ceil() as usize;
+    let v_min = (0..=samples)
+        .map(|j| lead_motion(0.0, v_lead, changes, j as f64 * SAMPLE_S).1)
+        .fold(v_lead, f64::min);
+    let follower = |t: f64| {
+        if t <= REACTION_S {
+            return v0 * t;
+        }
+        let d = v0 * REACTION_S;
+        let tb = t - REACTION_S;
+        let dv = (v0 - v_min).max(0.0);
+        let t_brake = dv / DESIGN_DECEL_MPS2;
+        if tb <= t_brake {
+            d + v0 * tb - 0.5 * DESIGN_DECEL_MPS2 * tb * tb
+        } else {
+            d + v0 * t_brake - 0.5 * DESIGN_DECEL_MPS2 * t_brake * t_brake
+                + v0.min(v_min) * (tb - t_brake)
+        }
+    };
+    (0..=samples)
+        .map(|j| {
+            let t = (j as f64 * SAMPLE_S).min(duration);
+            follower(t) - lead_motion(0.0, v_lead, changes, t).0
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Closing (m) of a follower driving at the lead's speed when the lead starts braking at
+/// `lead_decel` (m/s²), if the follower brakes at `braking` (m/s², > `lead_decel`) after
+/// [`REACTION_S`]: `a τ² / 2` while it has not reacted, then the relative speed `a τ` decays
+/// at `braking - a` (`(a τ)² / (2 (braking - a))`). An upper bound also when the lead stops
+/// first (the relative speed then decays at `braking`).
+pub fn following_closing_m(lead_decel: f64, braking: f64) -> f64 {
+    let a = lead_decel;
+    let tau = REACTION_S;
+    0.5 * a * tau * tau + (a * tau).powi(2) / (2.0 * (braking - a))
+}
 
 /// SplitMix64 (Steele, Lea & Flood 2014): a 64-bit state advanced by the golden-ratio
 /// increment and scrambled by two xor-shift-multiply rounds. Small, fast, and the same on
@@ -218,19 +514,27 @@ pub struct CampaignCase {
     pub event: EventKind,
     /// The scenario (road, desired speed, constraints, start, duration).
     pub scenario: Scenario,
+    /// How the lead car's speed changes (lead runs only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lead_profile: Option<LeadProfile>,
     /// Physical radius of each obstacle, m, in the order of the keep-out constraints
     /// (the keep-out radius is this + [`CAR_RADIUS_M`] + [`KEEP_OUT_MARGIN_M`]).
     pub obstacle_radii_m: Vec<f64>,
-    /// The plant's centre-of-mass-to-front-axle distance, m (the planner's is 2.67 m).
+    /// The planner's car (the plant has its limits and the geometry below).
+    pub planner_car: PlannerCar,
+    /// The plant's centre-of-mass-to-front-axle distance, m.
     pub plant_l_f_m: f64,
-    /// The plant's centre-of-mass-to-rear-axle distance, m (the planner's is 2.10 m).
+    /// The plant's centre-of-mass-to-rear-axle distance, m.
     pub plant_l_r_m: f64,
     /// Measurement noise.
     pub noise: NoiseSpec,
 }
 
-/// Generates run `index` of the campaign with seed `seed` (see the [module docs](self)).
-pub fn generate(seed: u64, index: u64) -> CampaignCase {
+/// Generates run `index` of the campaign with seed `seed` for the planner car `car` (see
+/// the [module docs](self)). The scenario does not depend on the car (only the plant's
+/// geometry, scaled from the car's, does); [`CampaignCase::check_feasibility`] says whether
+/// the generator's arguments hold for the car.
+pub fn generate(seed: u64, index: u64, car: &PlannerCar) -> CampaignCase {
     let mut rng = SplitMix64::new(run_seed(seed, index));
     let v_des = rng.uniform(2.0, 20.0);
     let v0 = v_des * rng.uniform(0.8, 1.0);
@@ -274,12 +578,16 @@ pub fn generate(seed: u64, index: u64) -> CampaignCase {
     let mut desired_speed = SpeedSpec::Constant { speed_mps: v_des };
     let mut constraints = Vec::new();
     let mut obstacle_radii_m = Vec::new();
+    let mut lead_profile = None;
     match event {
         EventKind::Free => {}
         EventKind::Obstacles => {
             let count = if rng.chance(0.4) { 2 } else { 1 };
-            let mut s_edge = s0 + stopping + 5.0 + rng.uniform(0.0, 0.3 * travel);
-            for _ in 0..count {
+            // Where the car comes from sideways (the start, then the previous band).
+            let mut from_lateral = lateral_m;
+            let mut s_from = s0;
+            let mut from_slack = 0.0;
+            for n in 0..count {
                 // Physical radius, shrunk on narrow corridors so a free band remains.
                 let r_max =
                     (width - FREE_BAND_M - CAR_RADIUS_M - KEEP_OUT_MARGIN_M - 0.3).clamp(0.3, 1.2);
@@ -304,26 +612,80 @@ pub fn generate(seed: u64, index: u64) -> CampaignCase {
                     let hi = left_m.max(lo);
                     rng.uniform(lo, hi)
                 };
-                let s_m = s_edge + keep_out;
+                // The middle of the free band, where the swerve aims.
+                let target = if free_left {
+                    0.5 * (lateral + keep_out + left_m)
+                } else {
+                    0.5 * (lateral - keep_out - right_m)
+                };
+                // Room to swerve there at the start and at the desired speed (the slacks
+                // cover the curvature's error in the bands' middles).
+                let dy = (target - from_lateral).abs() + slack + from_slack;
+                let swerve = car
+                    .swerve_length_m(v0, dy)
+                    .max(car.swerve_length_m(v_des, dy));
+                let spacing = if n == 0 {
+                    (stopping + 5.0).max(swerve + SWERVE_MARGIN_M) + rng.uniform(0.0, 0.3 * travel)
+                } else {
+                    rng.uniform(25.0, 45.0).max(swerve + SWERVE_MARGIN_M)
+                };
+                let s_m = s_from + spacing + keep_out;
                 constraints.push(ConstraintSpec::KeepOutCircle {
                     s_m,
                     lateral_m: lateral,
                     radius_m: keep_out,
                 });
                 obstacle_radii_m.push(r);
-                s_edge = s_m + keep_out + rng.uniform(25.0, 45.0);
+                s_from = s_m + keep_out;
+                from_lateral = target;
+                from_slack = slack;
             }
         }
         EventKind::Lead => {
             let v_lead = v_des * rng.uniform(0.3, 0.8);
             let min_gap_m = rng.uniform(6.0, 10.0);
-            let closing = (v0 * v0 - v_lead * v_lead).max(0.0) / (2.0 * DESIGN_DECEL_MPS2);
-            let gap0 = min_gap_m + closing + 5.0 + rng.uniform(0.0, 15.0);
+            let pick = rng.unit();
+            let t_change = rng.uniform(1.0, (0.6 * duration_s).max(1.5));
+            let decel = rng.uniform(1.0, LEAD_DECEL_MAX_MPS2);
+            let accel = rng.uniform(0.5, 2.0);
+            let change = |start_t_s: f64, speed_mps: f64, accel_mps2: f64| LeadSpeedChange {
+                start_t_s,
+                speed_mps,
+                accel_mps2,
+            };
+            let (profile, speed_changes) = if pick < 0.4 {
+                (LeadProfile::Constant, Vec::new())
+            } else if pick < 0.6 {
+                let low = v_lead * rng.uniform(0.2, 0.7);
+                (LeadProfile::Brake, vec![change(t_change, low, decel)])
+            } else if pick < 0.75 {
+                (LeadProfile::Stop, vec![change(t_change, 0.0, decel)])
+            } else if pick < 0.9 {
+                let low = if rng.chance(0.5) {
+                    0.0
+                } else {
+                    v_lead * rng.uniform(0.0, 0.5)
+                };
+                let dwell = rng.uniform(1.0, 3.0);
+                let again = (v_lead * rng.uniform(0.8, 1.2)).min(v_des);
+                let go = t_change + (v_lead - low) / decel + dwell;
+                (
+                    LeadProfile::StopAndGo,
+                    vec![change(t_change, low, decel), change(go, again, accel)],
+                )
+            } else {
+                let high = v_lead + (1.2 * v_des - v_lead) * rng.uniform(0.2, 1.0);
+                (LeadProfile::Accelerate, vec![change(t_change, high, accel)])
+            };
+            let closing = lead_witness_closing_m(v0, v_lead, &speed_changes, duration_s);
+            let gap0 = min_gap_m + closing + GAP_MARGIN_M + rng.uniform(0.0, 15.0);
             constraints.push(ConstraintSpec::LeadVehicle {
                 start_s_m: s0 + gap0,
                 speed_mps: v_lead,
                 min_gap_m,
+                speed_changes,
             });
+            lead_profile = Some(profile);
         }
         EventKind::Stop => {
             let detect_distance_m = v_des * v_des / DESIGN_DECEL_MPS2 * rng.uniform(1.0, 1.5);
@@ -337,9 +699,8 @@ pub fn generate(seed: u64, index: u64) -> CampaignCase {
         }
     }
     let scale = |rng: &mut SplitMix64| rng.uniform(1.0 - MISMATCH_MAX, 1.0 + MISMATCH_MAX);
-    let paper = KinematicBicycle::paper();
-    let plant_l_f_m = paper.l_f() * scale(&mut rng);
-    let plant_l_r_m = paper.l_r() * scale(&mut rng);
+    let plant_l_f_m = car.l_f_m * scale(&mut rng);
+    let plant_l_r_m = car.l_r_m * scale(&mut rng);
     let noise = NoiseSpec {
         position_m: rng.uniform(0.0, NOISE_POS_MAX_M),
         heading_rad: rng.uniform(0.0, NOISE_HEADING_MAX_RAD),
@@ -364,7 +725,9 @@ pub fn generate(seed: u64, index: u64) -> CampaignCase {
         index,
         event,
         scenario,
+        lead_profile,
         obstacle_radii_m,
+        planner_car: *car,
         plant_l_f_m,
         plant_l_r_m,
         noise,
@@ -411,6 +774,10 @@ impl CampaignCase {
             Ok(w) => w,
             Err(e) => return fail(format!("scenario invalid: {e}")),
         };
+        let car = &self.planner_car;
+        if let Err(e) = car.check() {
+            return fail(e.to_string());
+        }
         let v_des = self.desired_speed_mps();
         if !(2.0..=20.0).contains(&v_des) {
             return fail(format!("desired speed {v_des} outside 2..20 m/s"));
@@ -441,6 +808,18 @@ impl CampaignCase {
                         v_des * v_des / radius_m
                     ));
                 }
+                let shift = car.arc_entry_shift_m(v_des, radius_m);
+                if shift > ARC_ENTRY_SHIFT_MAX_M {
+                    return fail(format!(
+                        "entering the arc at {v_des:.2} m/s with the steering-rate limit shifts the path {shift:.3} m (> {ARC_ENTRY_SHIFT_MAX_M} m)"
+                    ));
+                }
+                let steer = ((1.0 + MISMATCH_MAX) * car.wheelbase_m() / radius_m).atan();
+                if steer > 0.5 * car.limits.steer_max_rad {
+                    return fail(format!(
+                        "the arc needs {steer:.3} rad of steering with the longest plant, over half the limit"
+                    ));
+                }
                 if i.s_m + 10.0 > straight_m {
                     return fail(format!(
                         "start at s = {} not on the initial straight ({straight_m} m)",
@@ -469,6 +848,8 @@ impl CampaignCase {
         }
         let stopping = v0 * v0 / (2.0 * DESIGN_DECEL_MPS2);
         let start = world.initial_state();
+        // Per obstacle: (rear edge s, road before its front edge, swerve aims).
+        let mut passes: Vec<(f64, f64, Vec<f64>)> = Vec::new();
         let obstacles = world.obstacles();
         if obstacles.len() != self.obstacle_radii_m.len() {
             return fail("one physical radius per obstacle".into());
@@ -505,28 +886,99 @@ impl CampaignCase {
                     "obstacle {n}: free bands {free_left:.3} m (left), {free_right:.3} m (right) < {FREE_BAND_M} m"
                 ));
             }
+            // Where the swerve can aim (the middle of each wide enough band), and how much
+            // road there is from the previous obstacle's rear edge (or the start) to this
+            // one's front edge.
+            let mut aims = Vec::new();
+            if free_left >= FREE_BAND_M {
+                aims.push(0.5 * (hi + left));
+            }
+            if free_right >= FREE_BAND_M {
+                aims.push(0.5 * (lo - right));
+            }
+            let from = passes.last().map_or(i.s_m, |&(s_rear, _, _)| s_rear);
+            passes.push((c.s + o.radius, c.s - o.radius - from, aims));
             let d0 = ((start.x - o.x).powi(2) + (start.y - o.y).powi(2)).sqrt();
             if d0 <= o.radius {
                 return fail(format!("obstacle {n}: start inside its keep-out"));
             }
         }
+        // Swerve room: some choice of band per obstacle lets the car swerve from where it
+        // was (the start, then the previous band) within the road before each obstacle.
+        if !passes.is_empty() {
+            let v_des_start = v_des;
+            let fits = |v: f64, dy: f64, room: f64| {
+                car.swerve_length_m(v, dy) + SWERVE_MARGIN_M <= room + 1e-9
+            };
+            // Depth-first over the (at most 2 × 2) band choices.
+            fn search(
+                passes: &[(f64, f64, Vec<f64>)],
+                from: f64,
+                fits: &dyn Fn(f64, f64) -> bool,
+            ) -> bool {
+                match passes.split_first() {
+                    None => true,
+                    Some(((_, room, aims), rest)) => aims
+                        .iter()
+                        .any(|&aim| fits(aim - from, *room) && search(rest, aim, fits)),
+                }
+            }
+            let ok = search(&passes, i.lateral_m, &|dy, room| {
+                fits(v0, dy, room) && fits(v_des_start, dy, room)
+            });
+            if !ok {
+                let rooms: Vec<String> = passes.iter().map(|p| format!("{:.1} m", p.1)).collect();
+                return fail(format!(
+                    "no swerve past the obstacles fits at {v0:.2}–{v_des:.2} m/s (road before each: {})",
+                    rooms.join(", ")
+                ));
+            }
+        }
         if let Some((lead_s, min_gap)) = world.lead_s(0.0) {
-            let v_lead = match self.scenario.constraints.iter().find_map(|c| match c {
-                ConstraintSpec::LeadVehicle { speed_mps, .. } => Some(*speed_mps),
+            let Some((v_lead, changes)) = self.scenario.constraints.iter().find_map(|c| match c {
+                ConstraintSpec::LeadVehicle {
+                    speed_mps,
+                    speed_changes,
+                    ..
+                } => Some((*speed_mps, speed_changes.as_slice())),
                 _ => None,
-            }) {
-                Some(v) => v,
-                None => return fail("lead vehicle without a speed".into()),
+            }) else {
+                return fail("lead vehicle without a speed".into());
             };
             if min_gap <= CAR_LENGTH_M {
                 return fail(format!("minimum gap {min_gap} m not above the car length"));
             }
-            let closing = (v0 * v0 - v_lead * v_lead).max(0.0) / (2.0 * DESIGN_DECEL_MPS2);
+            let closing = lead_witness_closing_m(v0, v_lead, changes, self.scenario.duration_s);
             let gap0 = lead_s - i.s_m;
-            if gap0 < min_gap + closing + 5.0 - 1e-9 {
+            if gap0 < min_gap + closing + GAP_MARGIN_M - 1e-9 {
                 return fail(format!(
-                    "start gap {gap0:.2} m < min gap {min_gap:.2} + closing {closing:.2} + 5 m"
+                    "start gap {gap0:.2} m < min gap {min_gap:.2} + witness closing {closing:.2} + {GAP_MARGIN_M} m"
                 ));
+            }
+            let braking = car.braking_mps2();
+            for (j, c) in changes.iter().enumerate() {
+                if c.start_t_s < 1.0 - 1e-12 {
+                    return fail(format!(
+                        "lead speed change {j} starts at {} s, before 1 s",
+                        c.start_t_s
+                    ));
+                }
+                if c.accel_mps2 > LEAD_DECEL_MAX_MPS2 + 1e-12 {
+                    return fail(format!(
+                        "lead speed change {j} at {} m/s², above {LEAD_DECEL_MAX_MPS2}",
+                        c.accel_mps2
+                    ));
+                }
+                let follow = following_closing_m(c.accel_mps2, braking);
+                if c.accel_mps2 > braking - LEAD_DECEL_RESERVE_MPS2 + 1e-12
+                    || follow >= min_gap - CAR_LENGTH_M
+                {
+                    return fail(format!(
+                        "lead speed change {j} at {} m/s²: a follower at the minimum gap braking at {braking} m/s² after {REACTION_S} s closes {follow:.3} m of the {:.2} m to contact",
+                        c.accel_mps2,
+                        min_gap - CAR_LENGTH_M
+                    ));
+                }
             }
         }
         if let SpeedSpec::StopSign {
@@ -547,10 +999,9 @@ impl CampaignCase {
                 ));
             }
         }
-        let paper = KinematicBicycle::paper();
         for (name, plant, planner) in [
-            ("l_f", self.plant_l_f_m, paper.l_f()),
-            ("l_r", self.plant_l_r_m, paper.l_r()),
+            ("l_f", self.plant_l_f_m, car.l_f_m),
+            ("l_r", self.plant_l_r_m, car.l_r_m),
         ] {
             if (plant / planner - 1.0).abs() > MISMATCH_MAX + 1e-12 {
                 return fail(format!("plant {name} {plant} off by more than 30 %"));
@@ -572,6 +1023,14 @@ pub struct CampaignConfig {
     pub backend: String,
     /// Cap on each run's simulated time, s (`None`: the generated 8–15 s).
     pub max_duration_s: Option<f64>,
+    /// The planner's car (default: [`PlannerCar::default`], the paper car with a dry road's
+    /// lateral-acceleration and steering-rate limits).
+    pub planner_car: PlannerCar,
+    /// The planner's per-step wall-clock deadline, ms (`None`, the default: none). With a
+    /// deadline, a step that runs out of time applies a fallback plan, so the outcome counts
+    /// depend on the machine and its load, and merged shards equal a single run only without
+    /// one (see the [module docs](self)).
+    pub deadline_ms: Option<f64>,
     /// [`GENERATOR_VERSION`] of the generator that made the runs.
     pub generator_version: u32,
 }
@@ -584,8 +1043,22 @@ impl CampaignConfig {
             runs,
             backend: backend.to_string(),
             max_duration_s: None,
+            planner_car: PlannerCar::default(),
+            deadline_ms: None,
             generator_version: GENERATOR_VERSION,
         }
+    }
+
+    /// Uses `car` as the planner's car.
+    pub fn with_planner_car(mut self, car: PlannerCar) -> Self {
+        self.planner_car = car;
+        self
+    }
+
+    /// Gives the planner a per-step deadline of `ms` milliseconds.
+    pub fn with_deadline_ms(mut self, ms: f64) -> Self {
+        self.deadline_ms = Some(ms);
+        self
     }
 
     /// Caps each run's simulated time at `seconds`.
@@ -596,7 +1069,7 @@ impl CampaignConfig {
 
     /// The case of run `index`, with the duration cap applied.
     pub fn case(&self, index: u64) -> CampaignCase {
-        let mut case = generate(self.seed, index);
+        let mut case = generate(self.seed, index, &self.planner_car);
         if let Some(cap) = self.max_duration_s {
             case.scenario.duration_s = case.scenario.duration_s.min(cap);
         }
@@ -711,15 +1184,20 @@ pub enum Outcome {
 }
 
 /// Wall-clock measurements of a run (machine-dependent; ignored when comparing campaigns).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct RunTiming {
     /// Median planner time per step, ms.
     pub step_ms_median: f64,
     /// Largest planner time of a step, ms.
     pub step_ms_max: f64,
-    /// Steps whose planner time exceeded the control period `dt` (no planner deadline in
-    /// this build; see the [module docs](self)).
+    /// Steps whose planner time exceeded the control period `dt`: the steps a deadline of
+    /// `dt` would have cut short (counted with or without a deadline).
     pub steps_over_period: usize,
+    /// Steps that missed the planner's deadline ([`CampaignConfig::deadline_ms`];
+    /// [`corridor_planner::Diagnostics::deadline_missed`]); always 0 without one.
+    pub deadline_misses: usize,
+    /// The first [`DEADLINE_STEPS_LISTED`] of those steps (control-period indices).
+    pub deadline_miss_steps: Vec<usize>,
     /// Wall time of the whole run, s.
     pub elapsed_s: f64,
 }
@@ -734,13 +1212,16 @@ pub struct RunResult {
     pub run_seed: u64,
     /// The event.
     pub event: EventKind,
+    /// How the lead car's speed changes (lead runs only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lead_profile: Option<LeadProfile>,
     /// Desired (cruise) speed, m/s.
     pub desired_speed_mps: f64,
     /// Corridor width (left + right), m.
     pub width_m: f64,
     /// Arc radius of the road, m (`None`: straight).
     pub radius_m: Option<f64>,
-    /// Plant `l_f` / planner `l_f`.
+    /// Plant `l_f` / planner `l_f` (the campaign's [`PlannerCar`]).
     pub l_f_ratio: f64,
     /// Plant `l_r` / planner `l_r`.
     pub l_r_ratio: f64,
@@ -791,16 +1272,16 @@ impl RunResult {
                 ..
             } => (left_m + right_m, Some(radius_m)),
         };
-        let paper = KinematicBicycle::paper();
         Self {
             index: case.index,
             run_seed: run_seed(case.seed, case.index),
             event: case.event,
+            lead_profile: case.lead_profile,
             desired_speed_mps: case.desired_speed_mps(),
             width_m,
             radius_m,
-            l_f_ratio: case.plant_l_f_m / paper.l_f(),
-            l_r_ratio: case.plant_l_r_m / paper.l_r(),
+            l_f_ratio: case.plant_l_f_m / case.planner_car.l_f_m,
+            l_r_ratio: case.plant_l_r_m / case.planner_car.l_r_m,
             outcome: Outcome::Completed,
             steps: 0,
             status_counts: BTreeMap::new(),
@@ -861,6 +1342,15 @@ impl RunResult {
         self.timing.step_ms_median = m.solve_time_ms.median;
         self.timing.step_ms_max = m.solve_time_ms.max;
         self.timing.steps_over_period = times.iter().filter(|&&t| t > record.dt * 1e3).count();
+        let missed: Vec<usize> = record
+            .steps
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| r.deadline_missed)
+            .map(|(k, _)| k)
+            .collect();
+        self.timing.deadline_misses = missed.len();
+        self.timing.deadline_miss_steps = missed.into_iter().take(DEADLINE_STEPS_LISTED).collect();
     }
 
     /// Whether the run reached its end.
@@ -953,12 +1443,17 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "non-string panic payload".into())
 }
 
-/// Runs one case in closed loop on `backend`: the paper car's planner (default settings and
-/// formulation) with the measurement noise, driving the mismatched plant. Returns the record
-/// (when the run completed) and the result; a planner error or a panic is an [`Outcome`],
-/// never an `Err` or an unwind.
-pub fn run_case(case: &CampaignCase, backend: &str) -> (Option<RunRecord>, RunResult) {
-    run_case_with(case, &|| {
+/// Runs one case in closed loop on `backend`: a planner for the case's [`PlannerCar`]
+/// (default settings and formulation, and the per-step deadline `deadline_ms` if given) with
+/// the measurement noise, driving the mismatched plant. Returns the record (when the run
+/// completed) and the result; a planner error or a panic is an [`Outcome`], never an `Err`
+/// or an unwind.
+pub fn run_case(
+    case: &CampaignCase,
+    backend: &str,
+    deadline_ms: Option<f64>,
+) -> (Option<RunRecord>, RunResult) {
+    run_case_with(case, deadline_ms, &|| {
         backend_from_name(backend).map_err(|e| e.to_string())
     })
 }
@@ -970,6 +1465,7 @@ pub type SolverFactory<'a> = &'a dyn Fn() -> Result<Box<dyn NlpSolver + Send>, S
 /// panic, like any other inside the run).
 pub fn run_case_with(
     case: &CampaignCase,
+    deadline_ms: Option<f64>,
     solver: SolverFactory<'_>,
 ) -> (Option<RunRecord>, RunResult) {
     let started = Instant::now();
@@ -978,15 +1474,21 @@ pub fn run_case_with(
         || -> Result<(World, RunRecord), String> {
             let world = case.scenario.world().map_err(|e| e.to_string())?;
             let solver = solver()?;
+            let mut settings = PlannerSettings::default();
+            if let Some(ms) = deadline_ms {
+                let budget = Duration::try_from_secs_f64(ms / 1e3)
+                    .map_err(|e| format!("deadline {ms} ms: {e}"))?;
+                settings = settings.with_deadline(budget);
+            }
+            let car = &case.planner_car;
             let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
-                KinematicBicycle::paper(),
-                PlannerSettings::default(),
+                car.model().map_err(|e| e.to_string())?,
+                settings,
                 solver,
             )
             .map_err(|e| e.to_string())?;
-            let plant_model =
-                KinematicBicycle::new(case.plant_l_f_m, case.plant_l_r_m, Limits::PAPER)
-                    .map_err(|e| e.to_string())?;
+            let plant_model = KinematicBicycle::new(case.plant_l_f_m, case.plant_l_r_m, car.limits)
+                .map_err(|e| e.to_string())?;
             let plant = Plant::new(plant_model, PLANT_SUBSTEPS).map_err(|e| e.to_string())?;
             let mut noise_rng =
                 SplitMix64::new(run_seed(case.seed, case.index) ^ 0x6E6F_6973_655F_7331);
@@ -1065,6 +1567,8 @@ pub struct Totals {
     pub stop_overshoots: usize,
     /// Runs per event kind.
     pub events: BTreeMap<String, usize>,
+    /// Lead runs per lead speed profile.
+    pub lead_profiles: BTreeMap<String, usize>,
     /// Wall-clock totals.
     pub timing: TotalsTiming,
 }
@@ -1074,6 +1578,10 @@ pub struct Totals {
 pub struct TotalsTiming {
     /// Steps whose planner time exceeded `dt`.
     pub steps_over_period: usize,
+    /// Steps that missed the planner's deadline (0 without one).
+    pub deadline_misses: usize,
+    /// Runs with at least one deadline miss.
+    pub runs_with_deadline_misses: usize,
     /// Largest planner time of any step, ms.
     pub step_ms_max: f64,
     /// Median over runs of each run's median step time, ms.
@@ -1096,12 +1604,7 @@ impl Totals {
                 Outcome::Error { .. } => t.errors += 1,
                 Outcome::Panic { .. } => t.panics += 1,
             }
-            *t.events
-                .entry(serde_json::to_value(r.event).map_or_else(
-                    |_| format!("{:?}", r.event),
-                    |v| v.as_str().unwrap_or_default().to_string(),
-                ))
-                .or_default() += 1;
+            *t.events.entry(label_of(&r.event)).or_default() += 1;
             t.steps += r.steps;
             for (k, v) in &r.status_counts {
                 *t.status_counts.entry(k.clone()).or_default() += v;
@@ -1114,7 +1617,12 @@ impl Totals {
             t.lead_collisions += usize::from(r.lead_collision);
             t.gap_violations += usize::from(r.max_gap_shortfall_m > VIOLATION_TOL_M);
             t.stop_overshoots += usize::from(r.stop_overshoot_m > VIOLATION_TOL_M);
+            if let Some(p) = r.lead_profile {
+                *t.lead_profiles.entry(label_of(&p)).or_default() += 1;
+            }
             t.timing.steps_over_period += r.timing.steps_over_period;
+            t.timing.deadline_misses += r.timing.deadline_misses;
+            t.timing.runs_with_deadline_misses += usize::from(r.timing.deadline_misses > 0);
             t.timing.step_ms_max = t.timing.step_ms_max.max(r.timing.step_ms_max);
             t.timing.run_seconds += r.timing.elapsed_s;
             if r.completed() {
@@ -1124,6 +1632,14 @@ impl Totals {
         t.timing.step_ms_median_of_medians = crate::metrics::TimeStats::of(&medians).median;
         t
     }
+}
+
+/// The serde name of a unit variant (`lead`, `stop_and_go`).
+fn label_of<T: Serialize + std::fmt::Debug>(value: &T) -> String {
+    serde_json::to_value(value).map_or_else(
+        |_| format!("{value:?}"),
+        |v| v.as_str().unwrap_or_default().to_string(),
+    )
 }
 
 /// One of the worst runs, with what it takes to replay it.
@@ -1214,10 +1730,53 @@ impl CampaignReport {
             "Generator v{}: feasible by construction (see `corridor_sim::campaign`). Counts are runs unless they say steps.\n",
             c.generator_version
         );
+        let car = &c.planner_car;
+        let limit = |v: Option<f64>, unit: &str| {
+            v.filter(|x| x.is_finite())
+                .map_or_else(|| "none".to_string(), |x| format!("{x} {unit}"))
+        };
+        let _ = writeln!(
+            s,
+            "Planner car: kinematic bicycle l_f {} m, l_r {} m; acceleration {} to {} m/s², steering ±{:.3} rad, lateral acceleration {}, steering rate {}.\n",
+            car.l_f_m,
+            car.l_r_m,
+            car.limits.accel_min_mps2,
+            car.limits.accel_max_mps2,
+            car.limits.steer_max_rad,
+            limit(car.limits.lateral_accel_max_mps2, "m/s²"),
+            limit(car.limits.steer_rate_max_radps, "rad/s"),
+        );
+        match c.deadline_ms {
+            Some(ms) => {
+                let _ = writeln!(
+                    s,
+                    "Planner deadline {ms} ms per step: a step that runs out applies a fallback plan, so these counts depend on the machine's speed and load (not reproducible by seed).\n"
+                );
+            }
+            None => {
+                let _ = writeln!(
+                    s,
+                    "No planner deadline (deterministic by seed); the steps a deadline of dt would have cut short are the wall-clock \"steps over dt\".\n"
+                );
+            }
+        }
         let _ = writeln!(s, "| what | count |\n|---|---|");
         let events: Vec<String> = t.events.iter().map(|(k, v)| format!("{k} {v}")).collect();
-        let rows: [(&str, String); 16] = [
+        let profiles: Vec<String> = t
+            .lead_profiles
+            .iter()
+            .map(|(k, v)| format!("{k} {v}"))
+            .collect();
+        let deadline_misses = match c.deadline_ms {
+            Some(_) => format!(
+                "{} in {} runs",
+                t.timing.deadline_misses, t.timing.runs_with_deadline_misses
+            ),
+            None => "– (no deadline; `--deadline-ms`)".to_string(),
+        };
+        let rows: [(&str, String); 18] = [
             ("runs", format!("{} ({})", t.runs, events.join(", "))),
+            ("lead speed profiles", profiles.join(", ")),
             ("completed", t.completed.to_string()),
             ("panics", t.panics.to_string()),
             ("planner errors", t.errors.to_string()),
@@ -1236,8 +1795,9 @@ impl CampaignReport {
             ),
             ("lead-gap shortfalls > 1 cm", t.gap_violations.to_string()),
             ("stop-line overshoots > 1 cm", t.stop_overshoots.to_string()),
+            ("deadline misses (steps; wall clock)", deadline_misses),
             (
-                "steps over the control period dt (wall clock; no planner deadline in this build)",
+                "steps over the control period dt (wall clock)",
                 t.timing.steps_over_period.to_string(),
             ),
             (
@@ -1274,12 +1834,16 @@ impl CampaignReport {
                 let Some(r) = self.results.iter().find(|r| r.index == w.index) else {
                     continue;
                 };
+                let event = match r.lead_profile {
+                    Some(p) => format!("{:?} ({})", r.event, label_of(&p)),
+                    None => format!("{:?}", r.event),
+                };
                 let _ = writeln!(
                     s,
-                    "| {}:{} | {:?} | {:.2} | {:.2} | {} | {:.2}, {:.2} | {} | `{}` |",
+                    "| {}:{} | {} | {:.2} | {:.2} | {} | {:.2}, {:.2} | {} | `{}` |",
                     w.seed,
                     w.index,
-                    r.event,
+                    event,
                     r.desired_speed_mps,
                     r.width_m,
                     r.radius_m
@@ -1320,6 +1884,16 @@ pub fn replay_command(config: &CampaignConfig, index: u64) -> String {
     if let Some(cap) = config.max_duration_s {
         let _ = write!(s, " --max-duration {cap}");
     }
+    if let Some(ms) = config.deadline_ms {
+        let _ = write!(s, " --deadline-ms {ms}");
+    }
+    match config.planner_car.name() {
+        Some("dry") => {}
+        Some(name) => {
+            let _ = write!(s, " --planner-car {name}");
+        }
+        None => s.push_str(" (with this campaign's planner car, see campaign.json)"),
+    }
     s
 }
 
@@ -1357,6 +1931,15 @@ pub fn run_campaign(
             "max_duration_s must be positive, got {cap}"
         )));
     }
+    if let Some(ms) = config
+        .deadline_ms
+        .filter(|ms| !(ms.is_finite() && *ms > 0.0 && *ms <= 1e6))
+    {
+        return Err(CampaignError::Invalid(format!(
+            "deadline_ms must be positive and at most 1e6 ms, got {ms}"
+        )));
+    }
+    config.planner_car.check()?;
     backend_from_name(&config.backend).map_err(|e| CampaignError::Invalid(e.to_string()))?;
     let indices: Vec<u64> = match shard {
         Some(sh) => sh.indices(config.runs).collect(),
@@ -1365,7 +1948,7 @@ pub fn run_campaign(
     let total = indices.len();
     let mut results = Vec::with_capacity(total);
     for (done, index) in indices.into_iter().enumerate() {
-        let (_, result) = run_case(&config.case(index), &config.backend);
+        let (_, result) = run_case(&config.case(index), &config.backend, config.deadline_ms);
         results.push(result);
         progress(done + 1, total);
     }
@@ -1384,7 +1967,7 @@ pub fn merge(reports: Vec<CampaignReport>) -> Result<CampaignReport, CampaignErr
     let first = reports.first().ok_or(CampaignError::Empty)?.config.clone();
     for r in &reports[1..] {
         let c = &r.config;
-        let checks: [(&'static str, String, String); 5] = [
+        let checks: [(&'static str, String, String); 7] = [
             ("seed", first.seed.to_string(), c.seed.to_string()),
             ("runs", first.runs.to_string(), c.runs.to_string()),
             ("backend", first.backend.clone(), c.backend.clone()),
@@ -1392,6 +1975,16 @@ pub fn merge(reports: Vec<CampaignReport>) -> Result<CampaignReport, CampaignErr
                 "max_duration_s",
                 format!("{:?}", first.max_duration_s),
                 format!("{:?}", c.max_duration_s),
+            ),
+            (
+                "planner_car",
+                format!("{:?}", first.planner_car),
+                format!("{:?}", c.planner_car),
+            ),
+            (
+                "deadline_ms",
+                format!("{:?}", first.deadline_ms),
+                format!("{:?}", c.deadline_ms),
             ),
             (
                 "generator_version",
@@ -1545,32 +2138,43 @@ mod tests {
 
     #[test]
     fn generation_is_deterministic_and_seeds_differ() {
-        assert_eq!(generate(7, 3), generate(7, 3));
-        assert_ne!(generate(7, 3).scenario, generate(7, 4).scenario);
-        assert_ne!(generate(7, 3).scenario, generate(8, 3).scenario);
+        let car = PlannerCar::default();
+        assert_eq!(generate(7, 3, &car), generate(7, 3, &car));
+        assert_ne!(generate(7, 3, &car).scenario, generate(7, 4, &car).scenario);
+        assert_ne!(generate(7, 3, &car).scenario, generate(8, 3, &car).scenario);
+        // The scenario does not depend on the car; the plant's geometry scales with it.
+        let paper = generate(7, 3, &PlannerCar::paper());
+        assert_eq!(paper.scenario, generate(7, 3, &car).scenario);
         assert_ne!(run_seed(1, 2), run_seed(2, 1));
     }
 
     #[test]
     fn generated_cases_are_feasible_by_construction() {
         let mut events = BTreeMap::new();
+        let mut profiles = BTreeMap::new();
+        let car = PlannerCar::default();
         for seed in [0u64, 1, 42, u64::MAX] {
             for index in 0..500 {
-                let case = generate(seed, index);
+                let case = generate(seed, index, &car);
                 if let Err(e) = case.check_feasibility() {
                     panic!("{e}");
                 }
                 *events.entry(format!("{:?}", case.event)).or_insert(0) += 1;
+                if let Some(p) = case.lead_profile {
+                    *profiles.entry(p).or_insert(0) += 1;
+                }
             }
         }
-        // Every kind of event is generated.
+        // Every kind of event and of lead speed profile is generated.
         assert_eq!(events.len(), 4, "{events:?}");
+        assert_eq!(profiles.len(), 5, "{profiles:?}");
     }
 
     #[test]
     fn the_check_catches_broken_promises() {
+        let car = PlannerCar::default();
         let case = (0..200)
-            .map(|i| generate(5, i))
+            .map(|i| generate(5, i, &car))
             .find(|c| c.event == EventKind::Obstacles)
             .unwrap();
         let mut bad = case.clone();
@@ -1591,6 +2195,37 @@ mod tests {
         let mut fast = case.clone();
         fast.scenario.initial_state.speed_mps = 40.0;
         assert!(fast.check_feasibility().is_err());
+        // No room to swerve: the first obstacle right beyond the stopping distance, with
+        // its only free band on the far side of the start.
+        let mut close = case.clone();
+        let v0 = close.scenario.initial_state.speed_mps;
+        let start_s = close.scenario.initial_state.s_m;
+        close.scenario.desired_speed = SpeedSpec::Constant { speed_mps: v0 };
+        close.scenario.initial_state.lateral_m = 0.0;
+        close.scenario.constraints.truncate(1);
+        close.obstacle_radii_m.truncate(1);
+        if let ConstraintSpec::KeepOutCircle { s_m, radius_m, .. } =
+            &mut close.scenario.constraints[0]
+        {
+            *s_m = start_s + v0 * v0 / (2.0 * DESIGN_DECEL_MPS2) + 5.0 + *radius_m + 0.01;
+        }
+        let err = close.check_feasibility().unwrap_err();
+        assert!(err.what.contains("swerve"), "{err}");
+        // A car that cannot turn or brake as the generator assumes is refused by name.
+        let mut timid = case.clone();
+        timid.planner_car.limits.lateral_accel_max_mps2 = Some(1.0);
+        assert!(timid
+            .check_feasibility()
+            .unwrap_err()
+            .what
+            .contains("lateral limit"));
+        let mut weak = case.clone();
+        weak.planner_car.limits.accel_min_mps2 = -3.0;
+        assert!(weak
+            .check_feasibility()
+            .unwrap_err()
+            .what
+            .contains("brakes"));
         let mut mismatch = case;
         mismatch.plant_l_r_m = 2.10 * 1.5;
         assert!(mismatch
@@ -1601,9 +2236,59 @@ mod tests {
     }
 
     #[test]
+    fn the_check_catches_broken_lead_promises() {
+        let car = PlannerCar::default();
+        let case = (0..400)
+            .map(|i| generate(5, i, &car))
+            .find(|c| c.lead_profile == Some(LeadProfile::Stop))
+            .unwrap();
+        case.check_feasibility().unwrap();
+        fn lead(c: &mut CampaignCase) -> (&mut f64, &mut Vec<LeadSpeedChange>) {
+            match &mut c.scenario.constraints[0] {
+                ConstraintSpec::LeadVehicle {
+                    start_s_m,
+                    speed_changes,
+                    ..
+                } => (start_s_m, speed_changes),
+                _ => panic!("lead case has its lead first"),
+            }
+        }
+        // A lead braking harder than the car's reserve allows.
+        let mut hard = case.clone();
+        lead(&mut hard).1[0].accel_mps2 = 4.5;
+        let err = hard.check_feasibility().unwrap_err();
+        assert!(err.what.contains("m/s²"), "{err}");
+        // A start gap the witness cannot keep: the lead 2 m beyond the minimum gap.
+        let mut near = case.clone();
+        let min_gap = near.scenario.world().unwrap().lead_s(0.0).unwrap().1;
+        let start = near.scenario.initial_state.s_m;
+        *lead(&mut near).0 = start + min_gap + 2.0;
+        let err = near.check_feasibility().unwrap_err();
+        assert!(err.what.contains("witness closing"), "{err}");
+        // The witness: a follower at 20 m/s behind a lead at 10 m/s that stops at 3 m/s²
+        // from 1 s: it holds 20 m/s for one period, then brakes at 2.5 m/s² to a stop
+        // (0.075 · 20 + 20² / 5 = 81.5 m); the lead covers 10 + 10² / 6 = 26.67 m.
+        let stop = [LeadSpeedChange {
+            start_t_s: 1.0,
+            speed_mps: 0.0,
+            accel_mps2: 3.0,
+        }];
+        let closing = lead_witness_closing_m(20.0, 10.0, &stop, 30.0);
+        assert!(
+            (closing - (81.5 - (10.0 + 100.0 / 6.0))).abs() < 1e-3,
+            "{closing}"
+        );
+        // Behind a constant lead at the same speed nothing closes.
+        assert!(lead_witness_closing_m(10.0, 10.0, &[], 10.0) < 1e-12);
+        // Following at the lead's speed: a few centimetres at the strongest lead braking.
+        let c = following_closing_m(LEAD_DECEL_MAX_MPS2, 5.0);
+        assert!(c > 0.0 && c < 0.03, "{c}");
+    }
+
+    #[test]
     fn a_panic_or_an_error_in_a_run_is_counted_not_fatal() {
-        let case = generate(3, 0);
-        let (record, result) = run_case_with(&case, &|| panic!("solver factory exploded"));
+        let case = generate(3, 0, &PlannerCar::default());
+        let (record, result) = run_case_with(&case, None, &|| panic!("solver factory exploded"));
         assert!(record.is_none());
         assert_eq!(
             result.outcome,
@@ -1611,7 +2296,7 @@ mod tests {
                 message: "solver factory exploded".into()
             }
         );
-        let (_, refused) = run_case_with(&case, &|| Err("no such backend".into()));
+        let (_, refused) = run_case_with(&case, None, &|| Err("no such backend".into()));
         assert!(
             matches!(refused.outcome, Outcome::Error { ref message } if message == "no such backend")
         );

@@ -563,6 +563,7 @@ mod tests {
                     iterations: 3,
                     status: "solved".into(),
                     fallback: false,
+                    deadline_missed: false,
                 }
             })
             .collect();

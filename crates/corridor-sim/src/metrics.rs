@@ -28,6 +28,10 @@ pub struct StepRecord {
     pub status: String,
     /// Whether the applied plan was a fallback (the solver did not deliver a usable plan).
     pub fallback: bool,
+    /// Whether the step missed the planner's deadline
+    /// ([`corridor_planner::Diagnostics::deadline_missed`]; `false` without a deadline).
+    #[serde(default)]
+    pub deadline_missed: bool,
 }
 
 impl StepRecord {
@@ -45,6 +49,7 @@ impl StepRecord {
             iterations: d.iterations,
             status: d.status.label(),
             fallback: d.status.is_fallback(),
+            deadline_missed: d.deadline_missed,
         }
     }
 }
@@ -213,6 +218,7 @@ mod tests {
             iterations: 3,
             status: "solved".into(),
             fallback: false,
+            deadline_missed: false,
         };
         let steps = [
             rec(0.0, 28.0, 0.5, 1.0, 0.0),

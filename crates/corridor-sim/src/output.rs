@@ -198,6 +198,7 @@ mod tests {
             iterations: 4,
             status: "solved".into(),
             fallback: false,
+            deadline_missed: false,
         };
         let mut metrics = Metrics::default();
         metrics.status_counts.insert("solved".into(), 1);

@@ -164,14 +164,22 @@ pub enum ConstraintSpec {
         /// Arc length of the line along the road, m.
         s_m: f64,
     },
-    /// A vehicle ahead in the lane at constant speed; keep a minimum gap behind it.
+    /// A vehicle ahead in the lane; keep a minimum gap behind it. It drives at `speed_mps`
+    /// unless `speed_changes` say otherwise (see [`lead_motion`]). The constraint generator
+    /// predicts it at constant speed from its position and speed at the start of each control
+    /// period (what a tracker measuring position and speed would hand over), so a speed change
+    /// is seen when it happens, not before; for a lead without speed changes the prediction
+    /// is exact.
     LeadVehicle {
         /// Its arc length along the road at `t = 0`, m.
         start_s_m: f64,
-        /// Its speed, m/s.
+        /// Its speed at `t = 0`, m/s.
         speed_mps: f64,
         /// Minimum distance between the two vehicles' reference points, m.
         min_gap_m: f64,
+        /// Speed changes in the order they start (default: none, constant speed).
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        speed_changes: Vec<LeadSpeedChange>,
     },
     /// A circular keep-out region (an obstacle), nonconvex.
     KeepOutCircle {
@@ -182,6 +190,64 @@ pub enum ConstraintSpec {
         /// Keep-out radius around the vehicle's reference point, m.
         radius_m: f64,
     },
+}
+
+/// One speed change of a lead vehicle: from `start_t_s` on, its speed moves linearly towards
+/// `speed_mps` at `accel_mps2` (braking or accelerating, whichever is needed) and then stays
+/// there. A change that starts before the previous one has reached its speed takes over from
+/// the speed reached by then.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LeadSpeedChange {
+    /// When the change starts, s from the start of the run (not before the previous change).
+    pub start_t_s: f64,
+    /// The speed it ends at, m/s (≥ 0; 0 stops the lead).
+    pub speed_mps: f64,
+    /// Magnitude of the acceleration (or deceleration) during the change, m/s² (> 0).
+    pub accel_mps2: f64,
+}
+
+/// Arc length (m) and speed (m/s) at time `t` (s, ≥ 0) of a lead vehicle that starts at
+/// `start_s_m` with `speed_mps` and then follows `changes` (see [`LeadSpeedChange`]).
+/// Piecewise exact (constant speed, then constant acceleration until the target speed).
+pub fn lead_motion(
+    start_s_m: f64,
+    speed_mps: f64,
+    changes: &[LeadSpeedChange],
+    t: f64,
+) -> (f64, f64) {
+    // Advance (s, v) from `from` to `to` while ramping towards `target` at `a` (a = 0 or
+    // target = v: constant speed).
+    fn advance(s: f64, v: f64, target: f64, a: f64, dt: f64) -> (f64, f64) {
+        if dt <= 0.0 {
+            return (s, v);
+        }
+        let dv = target - v;
+        if a <= 0.0 || dv == 0.0 {
+            return (s + v * dt, v);
+        }
+        let ramp = dv.abs() / a;
+        let acc = a * dv.signum();
+        if dt <= ramp {
+            (s + v * dt + 0.5 * acc * dt * dt, v + acc * dt)
+        } else {
+            let s_ramp = s + v * ramp + 0.5 * acc * ramp * ramp;
+            (s_ramp + target * (dt - ramp), target)
+        }
+    }
+    let (mut s, mut v) = (start_s_m, speed_mps);
+    let (mut now, mut target, mut a) = (0.0, speed_mps, 0.0);
+    for c in changes {
+        if c.start_t_s >= t {
+            break;
+        }
+        let start = c.start_t_s.max(now);
+        (s, v) = advance(s, v, target, a, start - now);
+        now = start;
+        target = c.speed_mps;
+        a = c.accel_mps2;
+    }
+    advance(s, v, target, a, t - now)
 }
 
 /// Where and how fast the vehicle starts, relative to the road.
@@ -399,10 +465,28 @@ impl Scenario {
                     start_s_m,
                     speed_mps,
                     min_gap_m,
+                    ref speed_changes,
                 } => {
                     finite(&key("start_s_m"), start_s_m)?;
                     non_negative(&key("speed_mps"), speed_mps)?;
                     positive(&key("min_gap_m"), min_gap_m)?;
+                    let mut previous = 0.0;
+                    for (j, change) in speed_changes.iter().enumerate() {
+                        let key = |field: &str| key(&format!("speed_changes[{j}].{field}"));
+                        non_negative(&key("start_t_s"), change.start_t_s)?;
+                        if change.start_t_s < previous {
+                            return Err(invalid(
+                                &key("start_t_s"),
+                                format!(
+                                    "must not be before the previous change ({previous} s), got {}",
+                                    change.start_t_s
+                                ),
+                            ));
+                        }
+                        previous = change.start_t_s;
+                        non_negative(&key("speed_mps"), change.speed_mps)?;
+                        positive(&key("accel_mps2"), change.accel_mps2)?;
+                    }
                 }
                 ConstraintSpec::KeepOutCircle {
                     s_m,
@@ -508,12 +592,27 @@ impl World {
 
     /// Arc length of the lead vehicle at time `t` (s), if there is one, with its minimum gap.
     pub fn lead_s(&self, t: f64) -> Option<(f64, f64)> {
+        self.lead_at(t).map(|(s, _, gap)| (s, gap))
+    }
+
+    /// Arc length (m) and speed (m/s) of the lead vehicle at time `t` (s), if there is one,
+    /// with its minimum gap (m) ([`lead_motion`]).
+    pub fn lead_at(&self, t: f64) -> Option<(f64, f64, f64)> {
         self.scenario.constraints.iter().find_map(|c| match c {
             ConstraintSpec::LeadVehicle {
                 start_s_m,
                 speed_mps,
                 min_gap_m,
-            } => Some((start_s_m + speed_mps * t, *min_gap_m)),
+                speed_changes,
+            } => {
+                if speed_changes.is_empty() {
+                    // The constant-speed formula as before (bit for bit).
+                    Some((start_s_m + speed_mps * t, *speed_mps, *min_gap_m))
+                } else {
+                    let (s, v) = lead_motion(*start_s_m, *speed_mps, speed_changes, t);
+                    Some((s, v, *min_gap_m))
+                }
+            }
             _ => None,
         })
     }
@@ -605,6 +704,7 @@ impl ConstraintGenerator for ScenarioConstraints<'_> {
                     start_s_m,
                     speed_mps,
                     min_gap_m,
+                    ref speed_changes,
                 } => {
                     // "At least `min_gap` behind the lead, along the road", linearised at the
                     // planner's estimate `z` of the car at this step: the half-plane's normal is
@@ -612,7 +712,14 @@ impl ConstraintGenerator for ScenarioConstraints<'_> {
                     // nothing. (A half-plane normal to the lead's own heading lets a car on the
                     // outside of a bend come closer — 7.6 m for 8 m at R = 40 m — and the
                     // planner then steered for the outside.)
-                    let s_lead = start_s_m + speed_mps * t_k;
+                    let s_lead = if speed_changes.is_empty() {
+                        start_s_m + speed_mps * t_k
+                    } else {
+                        // Constant-speed prediction from the lead's state at the period's
+                        // start (see `ConstraintSpec::LeadVehicle`).
+                        let (s, v) = lead_motion(start_s_m, speed_mps, speed_changes, self.t);
+                        s + v * (t_k - self.t)
+                    };
                     let s_car = road.project(z.x, z.y).s;
                     let e = road.at(s_car);
                     let (sn, cs) = e.heading.sin_cos();
@@ -711,5 +818,118 @@ mod tests {
         // Exactly `gap` behind the lead at t = 2 + 10 * 0.1 = 3 s is on the boundary.
         assert!(c.evaluate(&State::new(s3 - gap, 0.0, 0.0, 0.0)).abs() < 1e-9);
         assert!(s3 > s0);
+    }
+
+    #[test]
+    fn lead_speed_changes_integrate_exactly_and_are_predicted_at_constant_speed() {
+        let brake = LeadSpeedChange {
+            start_t_s: 1.0,
+            speed_mps: 4.0,
+            accel_mps2: 2.0,
+        };
+        let go = LeadSpeedChange {
+            start_t_s: 5.0,
+            speed_mps: 6.0,
+            accel_mps2: 1.0,
+        };
+        let changes = [brake.clone(), go.clone()];
+        // 10 m/s until 1 s; braking at 2 m/s² to 4 m/s until 4 s; 4 m/s until 5 s;
+        // accelerating at 1 m/s² to 6 m/s until 7 s; then 6 m/s.
+        let cases = [
+            (0.5, 20.0 + 5.0, 10.0),
+            (2.0, 20.0 + 10.0 + 10.0 - 1.0, 8.0),
+            (4.0, 20.0 + 10.0 + 30.0 - 9.0, 4.0),
+            (5.0, 51.0 + 4.0, 4.0),
+            (7.0, 55.0 + 8.0 + 2.0, 6.0),
+            (9.0, 65.0 + 12.0, 6.0),
+        ];
+        for (t, s, v) in cases {
+            let (s_t, v_t) = lead_motion(20.0, 10.0, &changes, t);
+            assert!(
+                (s_t - s).abs() < 1e-12 && (v_t - v).abs() < 1e-12,
+                "t {t}: {s_t} {v_t}"
+            );
+        }
+        // Braking to a stop: the lead stays where it stopped.
+        let stop = [LeadSpeedChange {
+            start_t_s: 0.0,
+            speed_mps: 0.0,
+            accel_mps2: 5.0,
+        }];
+        assert_eq!(lead_motion(0.0, 10.0, &stop, 100.0), (10.0, 0.0));
+        // A change starting before the previous one reached its speed takes over from the
+        // speed reached: braking from 10 at 2 m/s² for 1 s (to 8), then back up at 1 m/s².
+        let overlap = [
+            LeadSpeedChange {
+                start_t_s: 0.0,
+                speed_mps: 0.0,
+                accel_mps2: 2.0,
+            },
+            LeadSpeedChange {
+                start_t_s: 1.0,
+                speed_mps: 10.0,
+                accel_mps2: 1.0,
+            },
+        ];
+        let (s, v) = lead_motion(0.0, 10.0, &overlap, 2.0);
+        assert!(
+            (v - 9.0).abs() < 1e-12 && (s - (9.0 + 8.5)).abs() < 1e-12,
+            "{s} {v}"
+        );
+
+        // The scenario's lead: exact in `lead_at`, predicted at constant speed by the
+        // constraint generator from the period's start.
+        let mut scenario = Scenario::paper_named("following").unwrap();
+        let ConstraintSpec::LeadVehicle {
+            start_s_m,
+            speed_mps,
+            ref mut speed_changes,
+            ..
+        } = scenario.constraints[0]
+        else {
+            panic!("the following scenario's first constraint is its lead");
+        };
+        speed_changes.push(LeadSpeedChange {
+            start_t_s: 1.0,
+            speed_mps: 0.0,
+            accel_mps2: 1.5,
+        });
+        let world = scenario.world().unwrap();
+        let (s2, v2, gap) = world.lead_at(2.0).unwrap();
+        let (s_ref, v_ref) = lead_motion(start_s_m, speed_mps, speed_changes_of(&world), 2.0);
+        assert_eq!((s2, v2), (s_ref, v_ref));
+        assert!(v2 < speed_mps);
+        let c = &world
+            .constraint_generator(2.0, 0.1)
+            .constraint_generator(&State::default(), 10)[0];
+        let predicted = s2 + v2 * 1.0;
+        assert!(
+            c.evaluate(&State::new(predicted - gap, 0.0, 0.0, 0.0))
+                .abs()
+                < 1e-9
+        );
+        // Round trip through TOML, and out-of-order changes are refused naming the key.
+        let text = toml::to_string(&scenario).unwrap();
+        assert_eq!(Scenario::from_toml_str(&text).unwrap(), scenario);
+        let mut bad = scenario.clone();
+        if let ConstraintSpec::LeadVehicle { speed_changes, .. } = &mut bad.constraints[0] {
+            speed_changes.push(LeadSpeedChange {
+                start_t_s: 0.5,
+                speed_mps: 3.0,
+                accel_mps2: 1.0,
+            });
+        }
+        let err = bad.validate().unwrap_err().to_string();
+        assert!(
+            err.contains("constraints[0].speed_changes[1].start_t_s"),
+            "{err}"
+        );
+    }
+
+    fn speed_changes_of(world: &World) -> &[LeadSpeedChange] {
+        match &world.scenario.constraints[0] {
+            ConstraintSpec::LeadVehicle { speed_changes, .. } => speed_changes,
+            _ => &[],
+        }
     }
 }
