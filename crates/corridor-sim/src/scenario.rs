@@ -476,7 +476,7 @@ impl Scenario {
                         non_negative(&key("start_t_s"), change.start_t_s)?;
                         if change.start_t_s < previous {
                             return Err(invalid(
-                                &key("start_t_s"),
+                                key("start_t_s"),
                                 format!(
                                     "must not be before the previous change ({previous} s), got {}",
                                     change.start_t_s
