@@ -64,3 +64,45 @@ s_m = 40.0
         m.max_lateral_error_m
     );
 }
+
+#[test]
+fn follows_a_slower_car_through_the_curve_on_the_centre_line() {
+    // The paper's following speeds (4 m/s behind 3.75 m/s) on the 90° bend of radius 40 m.
+    // A speed term that measured progress along the corridor heading instead of the centre
+    // line let the car keep more speed on the outside edge at the same centre-line progress:
+    // it drifted 1.4 m outwards. Measuring it along the centre line leaves about 8 cm (3 cm
+    // with `directional_margin_mps` = 0.5). The gap is kept along the road.
+    let text = CURVE
+        .replace("duration_s = 20.0", "duration_s = 30.0")
+        .replace("speed_mps = 8.0", "speed_mps = 4.0");
+    let world = Scenario::from_toml_str(&format!(
+        "{text}{}",
+        r#"
+[desired_speed]
+kind = "constant"
+speed_mps = 4.0
+[[constraints]]
+kind = "lead_vehicle"
+start_s_m = 12.0
+speed_mps = 3.75
+min_gap_m = 8.0
+"#
+    ))
+    .unwrap()
+    .world()
+    .unwrap();
+    let run = common::run(&world, Formulation::Default, 1.0);
+    let m = &run.metrics;
+    assert!(m.min_gap_m.unwrap() >= 8.0 - 0.01, "gap {:?}", m.min_gap_m);
+    assert!(
+        m.max_lateral_error_m <= 0.1,
+        "left the centre line: lateral error {}",
+        m.max_lateral_error_m
+    );
+    assert!(
+        (m.final_speed_mps - 3.75).abs() < 0.02,
+        "final speed {}",
+        m.final_speed_mps
+    );
+    assert_eq!(m.fallbacks, 0, "{:?}", m.status_counts);
+}

@@ -14,10 +14,15 @@ fn sweep(formulation: Formulation) -> Vec<corridor::sim::Metrics> {
         .collect()
 }
 
-/// Every weight: inside the corridor, no fallback, speed held. Across weights: lateral error
-/// grows, steering rate and jerk fall. `slack_up_to_1` (m) is allowed on the lateral-error
-/// ordering between weights up to a = 1.
-fn check_sweep(name: &str, m: &[corridor::sim::Metrics], slack_up_to_1: f64) {
+/// Bound on the longitudinal jerk of a lateral manoeuvre at constant speed, m/s³ (the stop
+/// sign's is 4.6 m/s³; the comfort a lateral manoeuvre buys is in the steering rate).
+const LATERAL_MANOEUVRE_JERK_MPS3: f64 = 0.25;
+
+/// Every weight: inside the corridor, no fallback, speed held, longitudinal jerk below
+/// [`LATERAL_MANOEUVRE_JERK_MPS3`]. Across weights: lateral error grows, steering rate falls,
+/// and with `jerk_ordered` the (tiny) jerk falls too. `slack_up_to_1` (m) is allowed on the
+/// lateral-error ordering between weights up to a = 1.
+fn check_sweep(name: &str, m: &[corridor::sim::Metrics], slack_up_to_1: f64, jerk_ordered: bool) {
     for (a, m) in WEIGHTS.iter().zip(m) {
         assert!(
             m.max_corridor_violation_m <= 0.01,
@@ -33,6 +38,11 @@ fn check_sweep(name: &str, m: &[corridor::sim::Metrics], slack_up_to_1: f64) {
             (m.final_speed_mps - 10.0).abs() < 0.1,
             "{name} a={a}: final speed {}",
             m.final_speed_mps
+        );
+        assert!(
+            m.max_abs_jerk_mps3 < LATERAL_MANOEUVRE_JERK_MPS3,
+            "{name} a={a}: jerk {}",
+            m.max_abs_jerk_mps3
         );
     }
     for (w, pair) in WEIGHTS.windows(2).zip(m.windows(2)) {
@@ -54,7 +64,7 @@ fn check_sweep(name: &str, m: &[corridor::sim::Metrics], slack_up_to_1: f64) {
             pair[1].max_steering_rate_deg_s
         );
         assert!(
-            pair[1].max_abs_jerk_mps3 < pair[0].max_abs_jerk_mps3,
+            !jerk_ordered || pair[1].max_abs_jerk_mps3 < pair[0].max_abs_jerk_mps3,
             "{name}: jerk must fall from a={} to a={}: {} -> {}",
             w[0],
             w[1],
@@ -66,7 +76,7 @@ fn check_sweep(name: &str, m: &[corridor::sim::Metrics], slack_up_to_1: f64) {
 
 #[test]
 fn paper_formulation_trades_accuracy_for_comfort() {
-    check_sweep("paper", &sweep(Formulation::Paper), 0.0);
+    check_sweep("paper", &sweep(Formulation::Paper), 0.0, true);
 }
 
 #[test]
@@ -75,7 +85,11 @@ fn default_formulation_trades_accuracy_for_comfort() {
     // Below a = 1 the default tracks the centre line to within a centimetre and the lateral
     // error no longer orders by a (sub-millimetre differences); from there on it grows
     // strictly.
-    check_sweep("default", &m, 0.005);
+    // Its speed term measures progress along the centre line, so in the bends of the lane
+    // change the speed follows the lateral offset by about `kappa n v` (centimetres per
+    // second); the longitudinal jerk that leaves (0.02-0.11 m/s³ over the weights) does not
+    // order by a. It is bounded instead.
+    check_sweep("default", &m, 0.005, false);
     assert!(
         m[0].max_lateral_error_m < 0.05,
         "default a=0.01 tracks within 5 cm: {}",

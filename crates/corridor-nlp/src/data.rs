@@ -82,15 +82,23 @@ pub enum SpeedTerm {
     /// between the actual velocity vector and the desired one along the corridor heading. Driving off the road's direction never lowers it, but it also
     /// penalises every heading deviation with the (large) speed weight.
     VelocityVector,
-    /// `sum_{k=1..N} e_k² + D_k² + 2 sqrt(e_k² + eps²) D_k` with `e_k = v_k - v_des,k`,
-    /// `D_k = v_k - (vel_k . desired direction_k)` (the progress lost to the direction error;
-    /// `vel_k` as for [`SpeedTerm::VelocityVector`]) and
-    /// `eps` = [`DIRECTIONAL_EPSILON_MPS`](crate::DIRECTIONAL_EPSILON_MPS). It is at least
-    /// `max(e², (progress - v_des)²)`: keeping the speed while making less progress (weaving
-    /// behind a slower car) never beats driving straight at that progress, and turning never
-    /// beats braking (a stop line); with `D > 0` it is strictly worse. Along the road
-    /// (`D = 0`) it equals [`SpeedTerm::Paper`], and near `v = v_des` a heading error costs only
-    /// `~ eps v theta²`, so lateral manoeuvres stay cheap. Smooth.
+    /// `sum_{k=1..N} e_k² + D_k² + 2 (sqrt(e_k² + eps²) + m) D_k` with `e_k = g_k v_k - v_des,k`,
+    /// `D_k = g_k (v_k - vel_k . desired direction_k)` (the progress lost to the direction
+    /// error; `vel_k` as for [`SpeedTerm::VelocityVector`]),
+    /// `eps` = [`DIRECTIONAL_EPSILON_MPS`](crate::DIRECTIONAL_EPSILON_MPS) and the margin
+    /// `m` = [`ProblemData::directional_margin_mps`] (default 0). Speeds are measured as
+    /// rates of progress along the centre line: `g_k = exp(kappa_k n_k)`, with `n_k` the
+    /// lateral offset from the corridor sample (m, left positive) and `kappa_k` its
+    /// [`StepData::curvature`], is to first order the factor `1 / (1 - kappa n)` by which a
+    /// speed along the road at that offset moves the centre-line point, and
+    /// `(1 - kappa n) g <= 1` makes an offset at a given centre-line progress cost a little
+    /// more, never less (on a bend the outside edge does not let the car keep more speed).
+    /// The term is at least `max(e², (progress - v_des)²) + 2 m D`: keeping the speed while
+    /// making less progress (weaving behind a slower car) and turning instead of braking (a
+    /// stop line) are strictly worse than driving straight at that progress. Along the road
+    /// of a straight corridor (`D = 0`, `g = 1`) it equals [`SpeedTerm::Paper`], and near
+    /// `v = v_des` a heading error costs only `~ (eps + m) v theta²`, so lateral manoeuvres
+    /// stay cheap. Smooth.
     Directional,
 }
 
@@ -159,6 +167,12 @@ pub struct StepData {
     /// line.) Must be finite.
     #[serde(default)]
     pub desired_heading: Option<f64>,
+    /// `kappa_k`: curvature of the centre line at the corridor sample, 1/m (positive when it
+    /// turns left, 0 on a straight road). [`SpeedTerm::Directional`] uses it to measure
+    /// progress along the centre line rather than along the corridor heading at the car's
+    /// lateral offset (see there); the other speed terms ignore it. Must be finite.
+    #[serde(default)]
+    pub curvature: f64,
 }
 
 /// One MPC problem, written down completely: it can be stored as JSON and solved without the
@@ -196,6 +210,10 @@ pub struct ProblemData {
     /// Hard or soft corridor rows (hard when absent).
     #[serde(default)]
     pub corridor: CorridorConstraint,
+    /// The margin `m` of [`SpeedTerm::Directional`], m/s (`>= 0`, 0 when absent; the other
+    /// speed terms ignore it).
+    #[serde(default)]
+    pub directional_margin_mps: f64,
 }
 
 /// Default horizon (the paper): 30 steps.
@@ -231,6 +249,7 @@ impl ProblemData {
                 desired_speed,
                 constraints: Vec::new(),
                 desired_heading: None,
+                curvature: 0.0,
             })
             .collect();
         Self {
@@ -243,6 +262,7 @@ impl ProblemData {
             speed_term: SpeedTerm::Paper,
             initial_guess: None,
             corridor: CorridorConstraint::Hard,
+            directional_margin_mps: 0.0,
         }
     }
 
@@ -288,8 +308,18 @@ impl ProblemData {
             if let Some(h) = step.desired_heading.filter(|h| !h.is_finite()) {
                 return Err(DataError::NonFiniteDesiredHeading { k, value: h });
             }
+            if !step.curvature.is_finite() {
+                return Err(DataError::NonFiniteCurvature {
+                    k,
+                    value: step.curvature,
+                });
+            }
         }
         self.weights.validate()?;
+        let m = self.directional_margin_mps;
+        if !(m.is_finite() && m >= 0.0) {
+            return Err(DataError::InvalidDirectionalMargin { value: m });
+        }
         if let CorridorConstraint::Soft { penalty } = self.corridor {
             if !(penalty.is_finite() && penalty > 0.0) {
                 return Err(DataError::InvalidCorridorPenalty { penalty });
@@ -355,6 +385,20 @@ pub enum DataError {
         /// Horizon step.
         k: usize,
         /// The offending value, rad.
+        value: f64,
+    },
+    /// The directional speed term's margin is negative, NaN or infinite.
+    #[error("directional margin must be finite and >= 0 m/s, got {value}")]
+    InvalidDirectionalMargin {
+        /// The offending value, m/s.
+        value: f64,
+    },
+    /// A centre-line curvature is NaN or infinite.
+    #[error("centre-line curvature at step {k} is not finite ({value})")]
+    NonFiniteCurvature {
+        /// Horizon step.
+        k: usize,
+        /// The offending value, 1/m.
         value: f64,
     },
     /// The initial model state has the wrong length.

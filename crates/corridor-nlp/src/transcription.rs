@@ -80,6 +80,12 @@ pub enum Rebuilt {
 struct StepNumbers {
     center: [f64; 2],
     heading_cs: [f64; 2],
+    /// Left normal of the corridor heading `psi_c` (not of the desired direction).
+    normal: [f64; 2],
+    /// Centre-line curvature at the sample, 1/m.
+    curvature: f64,
+    /// The directional speed term's margin, m/s.
+    margin: f64,
     planes: [HalfPlane; 2],
     v_des: f64,
 }
@@ -284,14 +290,25 @@ fn state_cost<S: Scalar>(
             // heading error. J = e² + D² + 2 sqrt(e² + eps²) D >= max(e², (e - D)²): neither
             // keeping |v| while progressing less nor turning instead of braking can beat
             // driving straight; smooth everywhere.
-            let e = p[3] - st.v_des;
+            //
+            // Speeds are measured as rates of progress along the centre line: at a lateral
+            // offset `n` from a centre line of curvature `kappa` a speed `v` along the road
+            // moves the centre-line point at `v / (1 - kappa n)`; `g = exp(kappa n)` is that
+            // factor to first order, smooth and never singular, and `(1 - kappa n) g <= 1`
+            // makes any offset (inside or outside of a bend) at a given centre-line progress
+            // cost a little more speed term than the centre, never less. Without it a car
+            // behind a slower one on a bend keeps more speed on the outside edge (same
+            // centre-line progress, smaller deficit) and runs there.
+            let n = dx * st.normal[0] + dy * st.normal[1];
+            let g = (n * st.curvature).exp();
+            let e = p[3] * g - st.v_des;
             let [vx, vy] = vel.unwrap_or_else(|| {
                 let (s, c) = p[2].sin_cos();
                 [p[3] * c, p[3] * s]
             });
-            let loss = p[3] - (vx * st.heading_cs[0] + vy * st.heading_cs[1]);
+            let loss = (p[3] - (vx * st.heading_cs[0] + vy * st.heading_cs[1])) * g;
             let eps2 = DIRECTIONAL_EPSILON_MPS * DIRECTIONAL_EPSILON_MPS;
-            e * e + loss * loss + (e * e + eps2).sqrt() * loss * 2.0
+            e * e + loss * loss + ((e * e + eps2).sqrt() + st.margin) * loss * 2.0
         }
     };
     (accuracy, speed)
@@ -455,9 +472,13 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         self.steps.clear();
         self.steps.extend(data.steps.iter().map(|s| {
             let (sin, cos) = s.desired_heading.unwrap_or(s.corridor.heading).sin_cos();
+            let (nx, ny) = s.corridor.left_normal();
             StepNumbers {
                 center: [s.corridor.center_x, s.corridor.center_y],
                 heading_cs: [cos, sin],
+                normal: [nx, ny],
+                curvature: s.curvature,
+                margin: data.directional_margin_mps,
                 planes: s.corridor.boundaries(),
                 v_des: s.desired_speed,
             }
@@ -909,6 +930,9 @@ fn build_structure<M: VehicleModel, const NS: usize>(
     let st = StepNumbers {
         center: [0.0; 2],
         heading_cs: [1.0, 0.0],
+        normal: [0.0, 1.0],
+        curvature: 1.0,
+        margin: 1.0,
         planes: [HalfPlane {
             ax: 1.0,
             ay: 1.0,

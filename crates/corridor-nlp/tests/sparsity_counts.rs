@@ -18,6 +18,15 @@ const DYNAMICS_JACOBIAN_PER_STAGE: usize = 5 + 5 + 4 + 2 + 4;
 /// linearly, every pair of (psi, v, a, delta) meets nonlinearly in RK4: 4·5/2 = 10.
 const DYNAMICS_HESSIAN_PER_STAGE: usize = 10;
 
+/// Lower Hessian entries the directional speed term adds through its centre-line factor
+/// `exp(kappa n)`, `n` linear in `(x, y)`: at every stage with a control, `(y, x)` and `x`, `y`
+/// each with `psi`, `v` and `delta` (the velocity `vel(z_k, u_k)`; `a` does not enter it): 7;
+/// the pattern holds it at stage 0 too, where `(x, x)` and `(y, y)` are then new as well:
+/// 2; at `z_N` (velocity along the yaw): `(y, x)` and `x`, `y` with `psi`, `v`: 5.
+fn centre_line_factor_entries(n_steps: usize) -> usize {
+    7 * n_steps + 2 + 5
+}
+
 #[test]
 fn counts_at_n30_without_user_constraints() {
     let n_steps = 30;
@@ -39,7 +48,8 @@ fn counts_at_n30_without_user_constraints() {
         let hess = DYNAMICS_HESSIAN_PER_STAGE
             + (DYNAMICS_HESSIAN_PER_STAGE + 2) * (n_steps - 1)
             + 5
-            + 2 * (n_steps - 1);
+            + 2 * (n_steps - 1)
+            + centre_line_factor_entries(n_steps);
         assert_eq!(nlp.hessian_pattern().nnz(), hess, "{speed:?}");
         assert!(nlp.hessian_pattern().iter().all(|(r, c)| r >= c));
         // The couplings sit where the layout says.
@@ -73,11 +83,12 @@ fn counts_at_n30_with_user_constraints() {
     // coefficient is structurally there: 2.
     let jac = 4 + DYNAMICS_JACOBIAN_PER_STAGE * n_steps + 4 * n_steps + (2 + 4) * n_steps + 2;
     assert_eq!(nlp.jacobian_pattern().nnz(), jac);
-    // The circle's (x,x), (y,y) exist already; the expression's atan2(y, x)·v adds
-    // (y,x), (v,x), (v,y) at every step; its sin(psi) adds nothing new.
+    // The circle's (x,x), (y,y) exist already; the expression's atan2(y, x)·v adds nothing
+    // either: (y,x), (v,x), (v,y) are the speed term's at every step (and its sin(psi)).
     let base = DYNAMICS_HESSIAN_PER_STAGE
         + (DYNAMICS_HESSIAN_PER_STAGE + 2) * (n_steps - 1)
         + 5
-        + 2 * (n_steps - 1);
-    assert_eq!(nlp.hessian_pattern().nnz(), base + 3 * n_steps);
+        + 2 * (n_steps - 1)
+        + centre_line_factor_entries(n_steps);
+    assert_eq!(nlp.hessian_pattern().nnz(), base);
 }

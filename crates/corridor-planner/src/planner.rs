@@ -20,6 +20,10 @@ use std::time::{Duration, Instant};
 /// Shortest look-ahead distance of that vector field, m.
 const RETURN_LOOKAHEAD_MIN_M: f64 = 5.0;
 
+/// Below this spacing of two corridor samples (m) the planner does not divide their heading
+/// change by it to estimate the centre line's curvature, but keeps the previous estimate.
+const CURVATURE_MIN_SPACING_M: f64 = 0.05;
+
 /// Real-time iteration: the largest nonlinear residual of the initial-state and dynamics rows
 /// (m, rad, m/s) after the one QP step for the step to be used at all.
 ///
@@ -99,6 +103,11 @@ struct Rollout<Z> {
 ///   from `z_0` to `z_k` — where the car is expected to be, so the accuracy term measures the
 ///   offset from the road rather than a longitudinal lag; `desired_speed(x_k, y_k, k)` and
 ///   `constraint_generator(z_k, k)` get the guessed state at step `k`.
+/// - The default formulation takes the heading change between the samples of steps `k` and
+///   `k + 1` over their arc-length spacing as the centre line's curvature at step `k` (step
+///   `N` repeats step `N - 1`'s; samples closer than 5 cm keep the previous estimate):
+///   [`StepData::curvature`](corridor_nlp::StepData::curvature), with which its speed term
+///   measures progress along the centre line.
 /// - Multipliers of the previous solve are shifted with the primal guess (same number of user
 ///   constraints per step required; otherwise the warm start is primal only).
 pub struct TrajectoryPlanner<M: VehicleModel = KinematicBicycle, const NS: usize = 6> {
@@ -214,6 +223,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             speed_term: settings.formulation.speed_term(),
             initial_guess: None,
             corridor: settings.effective_corridor(),
+            directional_margin_mps: 0.0,
         };
         Ok(Self {
             model,
@@ -347,11 +357,16 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         };
         self.data.weights = self.settings.weights;
         self.data.speed_term = self.settings.formulation.speed_term();
+        self.data.directional_margin_mps = match self.settings.formulation {
+            Formulation::Default => self.settings.directional_margin_mps,
+            Formulation::Paper => 0.0,
+        };
         self.data.corridor = corridor_rows;
         let limits = *self.model.limits();
         let mut clamp: Option<SpeedClamp> = None;
         let mut s = 0.0;
         let mut last = (state.x, state.y);
+        let (mut prev_s, mut prev_curvature) = (0.0, 0.0);
         for k in 1..=n_steps {
             let zk = self.guess_state(k);
             s += ((zk.x - last.0).powi(2) + (zk.y - last.1).powi(2)).sqrt();
@@ -381,11 +396,26 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                     }
                     _ => None,
                 };
+            // Default formulation: the centre line's curvature between the previous sample
+            // and this one (set on the previous step; the last step repeats it).
+            if self.settings.formulation == Formulation::Default {
+                if let Some(prev) = self.data.steps.last_mut() {
+                    let ds = s - prev_s;
+                    if ds > CURVATURE_MIN_SPACING_M {
+                        prev.curvature = wrap_angle(sample.heading - prev.corridor.heading) / ds;
+                    } else {
+                        prev.curvature = prev_curvature;
+                    }
+                    prev_curvature = prev.curvature;
+                }
+            }
+            prev_s = s;
             self.data.steps.push(StepData {
                 corridor: sample,
                 desired_speed: v_des,
                 constraints: cons,
                 desired_heading,
+                curvature: prev_curvature,
             });
         }
         self.data.initial_guess = Some(self.guess.clone());

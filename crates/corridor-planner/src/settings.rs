@@ -137,6 +137,17 @@ pub struct PlannerSettings {
     /// check their limit between iterations (Ipopt) or QPs (SQP), so a step can overrun the
     /// budget by about one iteration plus the fallback's rollout; see the crate docs.
     pub deadline: Option<Duration>,
+    /// Default formulation only: the margin `m` of its speed term, m/s (`>= 0`, default 0;
+    /// [`corridor_nlp::SpeedTerm::Directional`]): progress lost to a direction error `D`
+    /// then costs `2 m D` more than the same progress lost by braking. Measured with 0.5
+    /// (`docs/architecture.md`, "Formulations"): behind a much slower car (8 behind 5 m/s)
+    /// Ipopt's 185 fallbacks of 267 steps become 0 and a bend is followed within 3 cm
+    /// instead of 8, but a heading error costs `(0.1 + m) v theta²` instead of `0.1 v
+    /// theta²`, which narrows the comfort weight's effect on the double lane change (rms
+    /// lateral error 0.005-0.089 m over a = 0.01-100 instead of 0.007-0.29 m) and makes the
+    /// obstacle pass steer harder (71 instead of 44 deg/s); the SQP backend then finds
+    /// another local optimum than Ipopt on some obstacle steps.
+    pub directional_margin_mps: f64,
 }
 
 impl Default for PlannerSettings {
@@ -152,6 +163,7 @@ impl Default for PlannerSettings {
             lane_return_time_s: Some(3.0),
             corridor: CorridorConstraint::Hard,
             deadline: None,
+            directional_margin_mps: 0.0,
         }
     }
 }
@@ -209,6 +221,12 @@ impl PlannerSettings {
         self
     }
 
+    /// Sets [`PlannerSettings::directional_margin_mps`] (m/s).
+    pub fn with_directional_margin(mut self, margin_mps: f64) -> Self {
+        self.directional_margin_mps = margin_mps;
+        self
+    }
+
     /// Checks the settings.
     ///
     /// # Errors
@@ -227,6 +245,7 @@ impl PlannerSettings {
             ("multi_start_margin_m", self.multi_start_margin_m),
             ("feasibility_tolerance", self.feasibility_tolerance),
             ("cold_start_min_speed_mps", self.cold_start_min_speed_mps),
+            ("directional_margin_mps", self.directional_margin_mps),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("{name} must be finite and non-negative, got {v}"));

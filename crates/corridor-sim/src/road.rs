@@ -230,6 +230,13 @@ impl Road {
         }
     }
 
+    /// Curvature of the centre line at arc length `s`, 1/m (positive turning left): the
+    /// heading change over 1 m centred on `s`, 0 on the straight extensions.
+    pub fn curvature(&self, s: f64) -> f64 {
+        const H: f64 = 0.5;
+        corridor_api::wrap_angle(self.at(s + H).heading - self.at(s - H).heading) / (2.0 * H)
+    }
+
     /// Projects `(x, y)` onto the centre line (closest point over all segments and the two
     /// straight extensions).
     pub fn project(&self, x: f64, y: f64) -> Projection {

@@ -612,16 +612,25 @@ impl ConstraintGenerator for ScenarioConstraints<'_> {
                     // nothing. (A half-plane normal to the lead's own heading lets a car on the
                     // outside of a bend come closer — 7.6 m for 8 m at R = 40 m — and the
                     // planner then steered for the outside.)
+                    //
+                    // At a lateral offset `n` from a centre line of curvature `kappa`, a metre
+                    // along the road's direction is `1 / (1 - kappa n)` metres of centre-line
+                    // arc: the half-plane is the first-order expansion of the arc-length gap
+                    // at the estimate, scaled by that factor `q` (without it a car on the
+                    // inside of a bend may come closer in arc length, and the planner drifts
+                    // to the inside).
                     let s_lead = start_s_m + speed_mps * t_k;
-                    let s_car = road.project(z.x, z.y).s;
+                    let proj = road.project(z.x, z.y);
+                    let s_car = proj.s;
                     let e = road.at(s_car);
+                    let q = (1.0 - road.curvature(s_car) * proj.lateral).clamp(0.5, 1.5);
                     let (sn, cs) = e.heading.sin_cos();
-                    let ahead = s_lead - s_car;
+                    let ahead = (s_lead - s_car) * q;
                     Constraint::min_gap_behind(
                         e.x + cs * ahead,
                         e.y + sn * ahead,
                         e.heading,
-                        min_gap_m,
+                        min_gap_m * q,
                     )
                 }
                 ConstraintSpec::KeepOutCircle {
