@@ -1893,12 +1893,13 @@ mod tests {
     #[test]
     fn curvature_inputs_of_the_parts_are_the_nonlinear_ones() {
         // Kinematic bicycle (x, y, psi, v | a, delta): x and y enter the RK4 step linearly;
-        // the speed term sees psi, v and, through the velocity, delta.
+        // the speed term sees x and y (its centre-line factor exp(kappa n)), psi, v and,
+        // through the velocity, delta.
         let d = data(SpeedTerm::Directional, true, 4);
         let kin = KinematicBicycle::new(2.67, 2.10, limits()).unwrap();
         let s = MpcTranscription::<_, 6>::new(kin, &d).unwrap().structure;
         assert_eq!(s.dyn_active, [2, 3, 4, 5]);
-        assert_eq!(s.cost_active, [vec![0, 1], vec![2, 3, 5]]);
+        assert_eq!(s.cost_active, [vec![0, 1], vec![0, 1, 2, 3, 5]]);
         assert_eq!(s.dyn_pos, [usize::MAX, usize::MAX, 0, 1, 2, 3]);
         // Dynamic bicycle (x, y, psi, v_x, v_y, r | a, delta): its velocity does not depend
         // on the yaw rate or the control.
@@ -1906,7 +1907,7 @@ mod tests {
             .unwrap()
             .structure;
         assert_eq!(s.dyn_active, [2, 3, 4, 5, 6, 7]);
-        assert_eq!(s.cost_active, [vec![0, 1], vec![2, 3, 4]]);
+        assert_eq!(s.cost_active, [vec![0, 1], vec![0, 1, 2, 3, 4]]);
     }
 
     fn dynamic() -> DynamicBicycle {
