@@ -1841,7 +1841,9 @@ mod tests {
             data.corridor = CorridorConstraint::Soft { penalty: 40.0 };
         }
         data.previous_control = Some(corridor_api::Control::new(0.3, -0.02));
+        data.directional_margin_mps = 0.5;
         for (i, step) in data.steps.iter_mut().enumerate() {
+            step.curvature = [0.03, -0.05, 0.0, 0.08, -0.02][i % 5];
             if i % 2 == 0 {
                 step.constraints
                     .push(Constraint::keep_out_circle(15.0, 1.0, 1.5));

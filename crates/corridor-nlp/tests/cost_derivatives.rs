@@ -77,6 +77,30 @@ fn directional_speed_term() {
 }
 
 #[test]
+fn directional_speed_term_on_a_bend_with_a_margin() {
+    // The centre-line factor exp(kappa n) makes the term depend on x and y; the margin adds
+    // 2 m D. Bends of both signs and one straight step.
+    for seed in 1..=3 {
+        let mut data = dlc_problem(State::new(20.0, 0.1, 0.05, 9.0), 8, 1.0);
+        data.weights = only("speed");
+        data.speed_term = SpeedTerm::Directional;
+        data.directional_margin_mps = 0.5;
+        for (i, step) in data.steps.iter_mut().enumerate() {
+            step.curvature = [0.04, -0.06, 0.0, 0.1][i % 4];
+        }
+        let mut nlp = transcribe(&data);
+        let mut rng = Rng::new(seed);
+        let w = random_point(nlp.layout(), &data, &mut rng);
+        let g = gradient_error(&mut nlp, &w);
+        assert!(g <= TOL, "seed {seed}: gradient error {g:e}");
+        let lambda = vec![0.0; nlp.num_constraints()];
+        let (h, asym) = hessian_error(&mut nlp, &w, 1.0, &lambda);
+        assert!(h <= TOL, "seed {seed}: Hessian error {h:e}");
+        assert!(asym <= TOL, "seed {seed}: FD Hessian asymmetry {asym:e}");
+    }
+}
+
+#[test]
 fn jerk_term_with_and_without_previous_control() {
     for seed in 1..=3 {
         check("jerk", SpeedTerm::Paper, None, seed);

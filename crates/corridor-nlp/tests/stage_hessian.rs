@@ -48,7 +48,11 @@ fn problem(speed_term: SpeedTerm, soft: bool) -> ProblemData {
     if soft {
         data.corridor = CorridorConstraint::Soft { penalty: 80.0 };
     }
+    // The directional term's margin and centre-line factor: a bend (alternating, one straight
+    // step) so that its x, y curvature is exercised.
+    data.directional_margin_mps = 0.5;
     for (i, step) in data.steps.iter_mut().enumerate() {
+        step.curvature = [0.03, -0.05, 0.0, 0.08, -0.02][i % 5];
         let c = &step.corridor;
         if i % 2 == 1 {
             step.constraints.push(Constraint::keep_out_circle(
