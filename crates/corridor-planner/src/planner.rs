@@ -984,8 +984,11 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
     }
 
     /// A fallback rollout from the model state `z0` over the horizon: `planned` controls, or
-    /// braking towards the centre line when `None`; clamped to the actuator limits and to the
-    /// steering-rate limit (from the last applied steering angle on).
+    /// braking towards the centre line when `None`; clamped to the actuator limits, to the
+    /// steering-rate limit (from the last applied steering angle on) and, by moving the
+    /// steering towards straight within what the rate allows, to the lateral-acceleration
+    /// limit at the start of each interval (where the rate limit leaves no such angle, the
+    /// one closest to straight).
     fn rollout(
         &self,
         z0: &M::Vector<f64>,
@@ -1026,6 +1029,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             };
             let steer = limits.rate_limited_steer(previous_steer, u.steer, dt);
             let u = limits.clamp_control(&Control::new(u.accel, steer));
+            let u = self.lateral_limited(&z, u, previous_steer);
             previous_steer = Some(u.steer);
             out.lateral_accel
                 .push(self.model.lateral_accel(&z, &[u.accel, u.steer]));
@@ -1035,6 +1039,40 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             out.controls.push(u);
         }
         out
+    }
+
+    /// `u` with its steering moved towards straight, within the steering-rate window around
+    /// `previous_steer`, until the model's lateral acceleration at `(z, u)` is within the
+    /// vehicle's limit (bisection; unchanged without a limit or when already within it).
+    fn lateral_limited(
+        &self,
+        z: &M::Vector<f64>,
+        u: Control,
+        previous_steer: Option<f64>,
+    ) -> Control {
+        let limits = self.model.limits();
+        let Some(limit) = limits.lateral_accel_limit() else {
+            return u;
+        };
+        let a_lat = |steer: f64| self.model.lateral_accel(z, &[u.accel, steer]).abs();
+        if a_lat(u.steer) <= limit {
+            return u;
+        }
+        // The steering angle nearest straight that the rate limit allows.
+        let straightest = limits.rate_limited_steer(previous_steer, 0.0, self.settings.dt);
+        if !(a_lat(straightest) <= limit) {
+            return Control::new(u.accel, straightest);
+        }
+        let (mut ok, mut bad) = (straightest, u.steer);
+        for _ in 0..40 {
+            let mid = 0.5 * (ok + bad);
+            if a_lat(mid) <= limit {
+                ok = mid;
+            } else {
+                bad = mid;
+            }
+        }
+        Control::new(u.accel, ok)
     }
 
     /// How badly a fallback rollout violates this step's problem: the largest violation of a
@@ -1363,6 +1401,39 @@ mod tests {
         // It does steer towards the centre, as fast as allowed at first.
         assert!((plan.controls[0].steer - (-0.1 + step)).abs() < 1e-12);
         assert_eq!(plan.lateral_accel.len(), PLANNER_TEST_N);
+    }
+
+    #[test]
+    fn the_braking_fallback_respects_the_lateral_acceleration_limit() {
+        let limit = 2.0;
+        let limits = corridor_models::Limits {
+            lateral_accel_max_mps2: Some(limit),
+            ..corridor_models::Limits::PAPER
+        };
+        let car = KinematicBicycle::new(2.67, 2.10, limits).unwrap();
+        let settings = PlannerSettings::default().with_horizon(PLANNER_TEST_N, 0.075);
+        let mut planner =
+            TrajectoryPlanner::<KinematicBicycle>::new(car, settings, Box::new(Failing)).unwrap();
+        // The centre is 4 m to the left at 15 m/s: braking would steer far past 2 m/s².
+        let road = |x: f64, _y: f64, s: f64| CorridorSample::new(x + s, 4.0, 0.0, 6.0, 6.0);
+        let speed = |_x: f64, _y: f64, _k: usize| 15.0;
+        let state = State::new(0.0, 0.0, 0.0, 15.0);
+        let plan = planner.step(&state, &speed, &road, &NoConstraints).unwrap();
+        assert!(matches!(
+            plan.diagnostics.status,
+            PlanStatus::Fallback {
+                kind: FallbackKind::Braking,
+                ..
+            }
+        ));
+        let peak = plan
+            .lateral_accel
+            .iter()
+            .fold(0.0f64, |m, a| m.max(a.abs()));
+        assert!(peak <= limit + 1e-9, "peak lateral acceleration {peak}");
+        // The limit binds (the car still steers towards the centre as hard as allowed).
+        assert!(peak > limit - 1e-3, "peak lateral acceleration {peak}");
+        assert!(plan.controls[0].steer > 0.0);
     }
 
     #[test]
