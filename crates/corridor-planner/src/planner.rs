@@ -1060,7 +1060,9 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         }
         // The steering angle nearest straight that the rate limit allows.
         let straightest = limits.rate_limited_steer(previous_steer, 0.0, self.settings.dt);
-        if !(a_lat(straightest) <= limit) {
+        // (A NaN lateral acceleration counts as over the limit.)
+        let straightest_within = a_lat(straightest) <= limit;
+        if !straightest_within {
             return Control::new(u.accel, straightest);
         }
         let (mut ok, mut bad) = (straightest, u.steer);
