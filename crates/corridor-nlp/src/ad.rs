@@ -598,86 +598,96 @@ impl<const N: usize> Scalar for Dual<N> {
     }
 }
 
+/// The `Scalar` functions of a second-order type with inherent `constant`, `chain(f0, f1,
+/// f2)` (value, first and second derivative of a function of one argument) and `chain2`
+/// (the same for two arguments): the elementary derivatives written once for `Dual2` and
+/// `Dual2Packed`.
+macro_rules! second_order_scalar_functions {
+    () => {
+        #[inline(always)]
+        fn constant(c: f64) -> Self {
+            Self::constant(c)
+        }
+        #[inline(always)]
+        fn value(&self) -> f64 {
+            self.re
+        }
+        #[inline(always)]
+        fn sin(self) -> Self {
+            let (s, c) = self.re.sin_cos();
+            self.chain(s, c, -s)
+        }
+        #[inline(always)]
+        fn cos(self) -> Self {
+            let (s, c) = self.re.sin_cos();
+            self.chain(c, -s, -c)
+        }
+        #[inline(always)]
+        fn sin_cos(self) -> (Self, Self) {
+            let (s, c) = self.re.sin_cos();
+            (self.chain(s, c, -s), self.chain(c, -s, -c))
+        }
+        #[inline(always)]
+        fn tan(self) -> Self {
+            let t = self.re.tan();
+            let d = 1.0 + t * t;
+            self.chain(t, d, 2.0 * t * d)
+        }
+        #[inline(always)]
+        fn atan(self) -> Self {
+            let a = self.re;
+            let d = 1.0 / (1.0 + a * a);
+            self.chain(a.atan(), d, -2.0 * a * d * d)
+        }
+        #[inline(always)]
+        fn atan2(self, x: Self) -> Self {
+            // f(a, b) = atan2(a, b): f_a = b/r², f_b = -a/r², f_aa = -2ab/r⁴, f_bb = 2ab/r⁴,
+            // f_ab = (a² - b²)/r⁴.
+            let (a, b) = (self.re, x.re);
+            let r2 = a * a + b * b;
+            let r4 = r2 * r2;
+            Self::chain2(
+                self,
+                x,
+                a.atan2(b),
+                b / r2,
+                -a / r2,
+                -2.0 * a * b / r4,
+                (a * a - b * b) / r4,
+                2.0 * a * b / r4,
+            )
+        }
+        #[inline(always)]
+        fn sqrt(self) -> Self {
+            let s = self.re.sqrt();
+            self.chain(s, 0.5 / s, -0.25 / (s * self.re))
+        }
+        #[inline(always)]
+        fn exp(self) -> Self {
+            let e = self.re.exp();
+            self.chain(e, e, e)
+        }
+        #[inline(always)]
+        fn ln(self) -> Self {
+            let r = 1.0 / self.re;
+            self.chain(self.re.ln(), r, -r * r)
+        }
+        #[inline(always)]
+        fn tanh(self) -> Self {
+            let t = self.re.tanh();
+            let d = 1.0 - t * t;
+            self.chain(t, d, -2.0 * t * d)
+        }
+        #[inline(always)]
+        fn powi(self, n: i32) -> Self {
+            let (d1, d2) = powi_derivatives(self.re, n);
+            self.chain(self.re.powi(n), d1, d2)
+        }
+    };
+}
+
 impl<const N: usize> Scalar for Dual2<N> {
-    #[inline(always)]
-    fn constant(c: f64) -> Self {
-        Dual2::constant(c)
-    }
-    #[inline(always)]
-    fn value(&self) -> f64 {
-        self.re
-    }
-    #[inline(always)]
-    fn sin(self) -> Self {
-        let (s, c) = self.re.sin_cos();
-        self.chain(s, c, -s)
-    }
-    #[inline(always)]
-    fn cos(self) -> Self {
-        let (s, c) = self.re.sin_cos();
-        self.chain(c, -s, -c)
-    }
-    #[inline(always)]
-    fn sin_cos(self) -> (Self, Self) {
-        let (s, c) = self.re.sin_cos();
-        (self.chain(s, c, -s), self.chain(c, -s, -c))
-    }
-    #[inline(always)]
-    fn tan(self) -> Self {
-        let t = self.re.tan();
-        let d = 1.0 + t * t;
-        self.chain(t, d, 2.0 * t * d)
-    }
-    #[inline(always)]
-    fn atan(self) -> Self {
-        let a = self.re;
-        let d = 1.0 / (1.0 + a * a);
-        self.chain(a.atan(), d, -2.0 * a * d * d)
-    }
-    #[inline(always)]
-    fn atan2(self, x: Self) -> Self {
-        // f(a, b) = atan2(a, b): f_a = b/r², f_b = -a/r², f_aa = -2ab/r⁴, f_bb = 2ab/r⁴,
-        // f_ab = (a² - b²)/r⁴.
-        let (a, b) = (self.re, x.re);
-        let r2 = a * a + b * b;
-        let r4 = r2 * r2;
-        Dual2::chain2(
-            self,
-            x,
-            a.atan2(b),
-            b / r2,
-            -a / r2,
-            -2.0 * a * b / r4,
-            (a * a - b * b) / r4,
-            2.0 * a * b / r4,
-        )
-    }
-    #[inline(always)]
-    fn sqrt(self) -> Self {
-        let s = self.re.sqrt();
-        self.chain(s, 0.5 / s, -0.25 / (s * self.re))
-    }
-    #[inline(always)]
-    fn exp(self) -> Self {
-        let e = self.re.exp();
-        self.chain(e, e, e)
-    }
-    #[inline(always)]
-    fn ln(self) -> Self {
-        let r = 1.0 / self.re;
-        self.chain(self.re.ln(), r, -r * r)
-    }
-    #[inline(always)]
-    fn tanh(self) -> Self {
-        let t = self.re.tanh();
-        let d = 1.0 - t * t;
-        self.chain(t, d, -2.0 * t * d)
-    }
-    #[inline(always)]
-    fn powi(self, n: i32) -> Self {
-        let (d1, d2) = powi_derivatives(self.re, n);
-        self.chain(self.re.powi(n), d1, d2)
-    }
+    second_order_scalar_functions!();
 }
 
 impl<const N: usize> Scalar for Trace<N> {
@@ -948,81 +958,5 @@ impl<const N: usize, const T: usize> Div<f64> for Dual2Packed<N, T> {
 }
 
 impl<const N: usize, const T: usize> Scalar for Dual2Packed<N, T> {
-    #[inline(always)]
-    fn constant(c: f64) -> Self {
-        Dual2Packed::constant(c)
-    }
-    #[inline(always)]
-    fn value(&self) -> f64 {
-        self.re
-    }
-    #[inline(always)]
-    fn sin(self) -> Self {
-        let (s, c) = self.re.sin_cos();
-        self.chain(s, c, -s)
-    }
-    #[inline(always)]
-    fn cos(self) -> Self {
-        let (s, c) = self.re.sin_cos();
-        self.chain(c, -s, -c)
-    }
-    #[inline(always)]
-    fn sin_cos(self) -> (Self, Self) {
-        let (s, c) = self.re.sin_cos();
-        (self.chain(s, c, -s), self.chain(c, -s, -c))
-    }
-    #[inline(always)]
-    fn tan(self) -> Self {
-        let t = self.re.tan();
-        let d = 1.0 + t * t;
-        self.chain(t, d, 2.0 * t * d)
-    }
-    #[inline(always)]
-    fn atan(self) -> Self {
-        let a = self.re;
-        let d = 1.0 / (1.0 + a * a);
-        self.chain(a.atan(), d, -2.0 * a * d * d)
-    }
-    #[inline(always)]
-    fn atan2(self, x: Self) -> Self {
-        let (a, b) = (self.re, x.re);
-        let r2 = a * a + b * b;
-        let r4 = r2 * r2;
-        Dual2Packed::chain2(
-            self,
-            x,
-            a.atan2(b),
-            b / r2,
-            -a / r2,
-            -2.0 * a * b / r4,
-            (a * a - b * b) / r4,
-            2.0 * a * b / r4,
-        )
-    }
-    #[inline(always)]
-    fn sqrt(self) -> Self {
-        let s = self.re.sqrt();
-        self.chain(s, 0.5 / s, -0.25 / (s * self.re))
-    }
-    #[inline(always)]
-    fn exp(self) -> Self {
-        let e = self.re.exp();
-        self.chain(e, e, e)
-    }
-    #[inline(always)]
-    fn ln(self) -> Self {
-        let r = 1.0 / self.re;
-        self.chain(self.re.ln(), r, -r * r)
-    }
-    #[inline(always)]
-    fn tanh(self) -> Self {
-        let t = self.re.tanh();
-        let d = 1.0 - t * t;
-        self.chain(t, d, -2.0 * t * d)
-    }
-    #[inline(always)]
-    fn powi(self, n: i32) -> Self {
-        let (d1, d2) = powi_derivatives(self.re, n);
-        self.chain(self.re.powi(n), d1, d2)
-    }
+    second_order_scalar_functions!();
 }
