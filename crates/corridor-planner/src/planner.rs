@@ -1366,23 +1366,24 @@ mod tests {
         }
     }
 
-    #[test]
-    fn the_braking_fallback_respects_the_steering_rate_limit() {
-        let rate = 0.3;
-        let limits = corridor_models::Limits {
-            steer_rate_max_radps: Some(rate),
-            ..corridor_models::Limits::PAPER
-        };
+    /// The braking fallback of the paper car with `limits`, whose solver always fails, at
+    /// `speed` (m/s) on a straight road whose centre is 4 m to the left (braking steers hard
+    /// towards it), after `applied` steering (rad) if given. Asserts that it is the braking
+    /// fallback.
+    fn braking_fallback(limits: corridor_models::Limits, speed: f64, applied: Option<f64>) -> Plan {
         let car = KinematicBicycle::new(2.67, 2.10, limits).unwrap();
         let settings = PlannerSettings::default().with_horizon(PLANNER_TEST_N, 0.075);
         let mut planner =
             TrajectoryPlanner::<KinematicBicycle>::new(car, settings, Box::new(Failing)).unwrap();
-        // The corridor's centre is 4 m to the left: braking steers hard towards it.
         let road = |x: f64, _y: f64, s: f64| CorridorSample::new(x + s, 4.0, 0.0, 6.0, 6.0);
-        let speed = |_x: f64, _y: f64, _k: usize| 10.0;
-        planner.set_applied_control(Control::new(0.0, -0.1));
-        let state = State::new(0.0, 0.0, 0.0, 10.0);
-        let plan = planner.step(&state, &speed, &road, &NoConstraints).unwrap();
+        let desired = move |_x: f64, _y: f64, _k: usize| speed;
+        if let Some(steer) = applied {
+            planner.set_applied_control(Control::new(0.0, steer));
+        }
+        let state = State::new(0.0, 0.0, 0.0, speed);
+        let plan = planner
+            .step(&state, &desired, &road, &NoConstraints)
+            .unwrap();
         assert!(matches!(
             plan.diagnostics.status,
             PlanStatus::Fallback {
@@ -1390,6 +1391,17 @@ mod tests {
                 ..
             }
         ));
+        plan
+    }
+
+    #[test]
+    fn the_braking_fallback_respects_the_steering_rate_limit() {
+        let rate = 0.3;
+        let limits = corridor_models::Limits {
+            steer_rate_max_radps: Some(rate),
+            ..corridor_models::Limits::PAPER
+        };
+        let plan = braking_fallback(limits, 10.0, Some(-0.1));
         let step = rate * 0.075;
         let mut before = -0.1;
         for u in &plan.controls {
@@ -1412,22 +1424,8 @@ mod tests {
             lateral_accel_max_mps2: Some(limit),
             ..corridor_models::Limits::PAPER
         };
-        let car = KinematicBicycle::new(2.67, 2.10, limits).unwrap();
-        let settings = PlannerSettings::default().with_horizon(PLANNER_TEST_N, 0.075);
-        let mut planner =
-            TrajectoryPlanner::<KinematicBicycle>::new(car, settings, Box::new(Failing)).unwrap();
-        // The centre is 4 m to the left at 15 m/s: braking would steer far past 2 m/s².
-        let road = |x: f64, _y: f64, s: f64| CorridorSample::new(x + s, 4.0, 0.0, 6.0, 6.0);
-        let speed = |_x: f64, _y: f64, _k: usize| 15.0;
-        let state = State::new(0.0, 0.0, 0.0, 15.0);
-        let plan = planner.step(&state, &speed, &road, &NoConstraints).unwrap();
-        assert!(matches!(
-            plan.diagnostics.status,
-            PlanStatus::Fallback {
-                kind: FallbackKind::Braking,
-                ..
-            }
-        ));
+        // At 15 m/s, braking towards the centre would steer far past 2 m/s².
+        let plan = braking_fallback(limits, 15.0, None);
         let peak = plan
             .lateral_accel
             .iter()
