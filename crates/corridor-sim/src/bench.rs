@@ -190,6 +190,21 @@ impl TimedSolver {
             timer,
         )
     }
+
+    /// Runs `solve` on the inner backend with `nlp`'s evaluations timed, and records the
+    /// solve's wall time and evaluation times.
+    fn timed<R>(
+        &mut self,
+        nlp: &mut dyn Nlp,
+        solve: impl FnOnce(&mut (dyn NlpSolver + Send), &mut TimedNlp<'_>) -> R,
+    ) -> R {
+        let mut timed: TimedNlp<'_> = Hooked::new(nlp, EvalTimes::default());
+        let started = Instant::now();
+        let result = solve(&mut *self.inner, &mut timed);
+        let elapsed = started.elapsed();
+        self.timer.record(elapsed, &timed.hook);
+        result
+    }
 }
 
 impl NlpSolver for TimedSolver {
@@ -206,12 +221,7 @@ impl NlpSolver for TimedSolver {
         nlp: &mut dyn Nlp,
         warm: Option<&Multipliers>,
     ) -> Result<Solution, SolverError> {
-        let mut timed: TimedNlp<'_> = Hooked::new(nlp, EvalTimes::default());
-        let started = Instant::now();
-        let result = self.inner.solve(&mut timed, warm);
-        let elapsed = started.elapsed();
-        self.timer.record(elapsed, &timed.hook);
-        result
+        self.timed(nlp, |inner, timed| inner.solve(timed, warm))
     }
 
     fn solve_into(
@@ -220,12 +230,7 @@ impl NlpSolver for TimedSolver {
         warm: Option<&Multipliers>,
         out: &mut Solution,
     ) -> Result<(), SolverError> {
-        let mut timed: TimedNlp<'_> = Hooked::new(nlp, EvalTimes::default());
-        let started = Instant::now();
-        let result = self.inner.solve_into(&mut timed, warm, out);
-        let elapsed = started.elapsed();
-        self.timer.record(elapsed, &timed.hook);
-        result
+        self.timed(nlp, |inner, timed| inner.solve_into(timed, warm, out))
     }
 }
 
