@@ -158,6 +158,32 @@ pub struct Diagnostics {
     pub desired_speed_clamped: Option<SpeedClamp>,
 }
 
+impl Default for Diagnostics {
+    /// Nothing planned yet: status `Fallback { reason: SolverError(""), kind: Braking }`
+    /// (no message, so no allocation), zero counts and times, NaN objective and violations.
+    fn default() -> Self {
+        Self {
+            status: PlanStatus::Fallback {
+                reason: FallbackReason::SolverError(String::new()),
+                kind: FallbackKind::Braking,
+            },
+            iterations: 0,
+            step_time: Duration::ZERO,
+            solve_time: Duration::ZERO,
+            starts: 0,
+            chosen_start: StartKind::None,
+            cost: CostTerms::default(),
+            objective: f64::NAN,
+            max_violation: f64::NAN,
+            corridor_excess_m: f64::NAN,
+            corridor_multiplier_max: f64::NAN,
+            deadline_missed: false,
+            skipped_starts: 0,
+            desired_speed_clamped: None,
+        }
+    }
+}
+
 /// A desired speed from higher-level software that the vehicle cannot drive, clamped into
 /// its [`Limits`](corridor_models::Limits) (`speed_min_mps..=speed_max_mps`). Only finite
 /// desired speeds are clamped, and negative ones only for a vehicle that reverses
@@ -176,7 +202,12 @@ pub struct SpeedClamp {
 }
 
 /// A trajectory: the states `z_1..z_N`, the controls `u_0..u_{N-1}`, and the control to apply now.
-#[derive(Clone, Debug, PartialEq)]
+///
+/// [`Plan::default`] is an empty plan (no states or controls, a zero control, default
+/// [`Diagnostics`]), not one to apply: the buffer to hand to
+/// [`TrajectoryPlanner::step_into`](crate::TrajectoryPlanner::step_into), which overwrites
+/// every field and reuses the vectors' capacity from step to step.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Plan {
     /// Planned states at `k = 1..=N` (`states[k - 1]` is `z_k`, `k dt` s from now).
     pub states: Vec<State>,

@@ -127,6 +127,26 @@ pub struct TrajectoryPlanner<M: VehicleModel = KinematicBicycle, const NS: usize
     /// Solutions of earlier steps whose vectors the next solves write into
     /// ([`NlpSolver::solve_into`]), so a backend that supports it does not allocate them anew.
     spare_solutions: Vec<Solution>,
+    /// Buffers reused from step to step so that a warm step does not allocate (see
+    /// [`TrajectoryPlanner::step_into`]).
+    scratch: Scratch,
+}
+
+/// Per-step buffers of the planner, sized by the first steps and then only refilled.
+#[derive(Debug, Default)]
+struct Scratch {
+    /// User constraints per step of this step's problem.
+    user_counts: Vec<usize>,
+    /// The previous multipliers shifted by one step (the warm start's duals).
+    warm_multipliers: Multipliers,
+    /// The solves of this step: start, result, wall time.
+    attempts: Vec<(StartKind, Result<Solution, String>, Duration)>,
+    /// A pushed multi-start guess.
+    pushed: Vec<f64>,
+    /// Real-time iteration acceptance: constraint bounds and values.
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    g: Vec<f64>,
 }
 
 impl<M: VehicleModel, const NS: usize> std::fmt::Debug for TrajectoryPlanner<M, NS> {
@@ -240,6 +260,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             guess: Vec::new(),
             steps_taken: 0,
             spare_solutions: Vec::new(),
+            scratch: Scratch::default(),
         })
     }
 
@@ -279,6 +300,8 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
 
     /// One control period: builds the MPC problem from the three callables at the measured
     /// `state`, solves it, and returns the plan (or a flagged fallback plan that is safe to apply).
+    /// The returned plan's three vectors are allocated anew each call;
+    /// [`step_into`](Self::step_into) reuses a plan's and allocates nothing in a warm step.
     /// With a [`deadline`](PlannerSettings::deadline), every solve gets what is left of the
     /// step's budget (see the crate docs, "Deadline").
     ///
@@ -297,9 +320,39 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         corridor: &dyn DriveableCorridor,
         constraints: &dyn ConstraintGenerator,
     ) -> Result<Plan, PlanError> {
+        let mut plan = Plan::default();
+        self.step_into(state, desired_speed, corridor, constraints, &mut plan)?;
+        Ok(plan)
+    }
+
+    /// [`step`](Self::step) writing the plan into `plan`, whose vectors are reused (start
+    /// with [`Plan::default`] and pass the same plan every period).
+    ///
+    /// **No heap allocation in a warm step**: once the planner has solved a few steps of the
+    /// same shape (horizon, corridor kind, user constraints per step), a step whose solve is
+    /// applied allocates nothing in the planner, and nothing at all with the SQP backends
+    /// (`sqp`, `sqp-rti`) and callables that do not allocate (a `constraint_generator`
+    /// returning empty `Vec`s; checked by the root test `tests/planner_step_alloc.rs` on the
+    /// double lane change). What may still allocate: the callables themselves (a non-empty
+    /// `Vec<Constraint>` each step, and compiling those constraints in the transcription),
+    /// the backend (Ipopt allocates inside every solve), a dynamic model's full initial
+    /// state when it differs from the API state's, the multi-start around keep-out circles
+    /// (its circle lists), a solution refused or a time-limited solve (its message or
+    /// kept iterate), and every fallback plan (its rollouts and the plan's vectors).
+    ///
+    /// # Errors
+    /// As [`step`](Self::step); `plan` is then left as it was.
+    pub fn step_into(
+        &mut self,
+        state: &State,
+        desired_speed: &dyn DesiredSpeed,
+        corridor: &dyn DriveableCorridor,
+        constraints: &dyn ConstraintGenerator,
+        plan: &mut Plan,
+    ) -> Result<(), PlanError> {
         state.validate()?;
         let z0 = self.model.model_state(state);
-        self.step_model(&z0, desired_speed, corridor, constraints)
+        self.step_model_into(&z0, desired_speed, corridor, constraints, plan)
     }
 
     /// One control period from the full model state `z0` (e.g. `[x, y, psi, v_x, v_y, r]` of
@@ -316,6 +369,26 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         corridor: &dyn DriveableCorridor,
         constraints: &dyn ConstraintGenerator,
     ) -> Result<Plan, PlanError> {
+        let mut plan = Plan::default();
+        self.step_model_into(z0, desired_speed, corridor, constraints, &mut plan)?;
+        Ok(plan)
+    }
+
+    /// [`step_model`](Self::step_model) writing the plan into `plan`, whose vectors are
+    /// reused; allocation-free when warm, as [`step_into`](Self::step_into) (a dynamic
+    /// model's `z0` whose extra states differ from their straight-driving values is copied
+    /// into the problem data, which allocates).
+    ///
+    /// # Errors
+    /// As [`step_model`](Self::step_model); `plan` is then left as it was.
+    pub fn step_model_into(
+        &mut self,
+        z0: &M::Vector<f64>,
+        desired_speed: &dyn DesiredSpeed,
+        corridor: &dyn DriveableCorridor,
+        constraints: &dyn ConstraintGenerator,
+        plan: &mut Plan,
+    ) -> Result<(), PlanError> {
         let started = Instant::now();
         if let Some((index, &value)) = z0.as_ref().iter().enumerate().find(|(_, v)| !v.is_finite())
         {
@@ -334,9 +407,18 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
 
         // 1. The initial guess (shooting variables, then the corridor slacks if soft).
         let corridor_rows = self.settings.effective_corridor();
-        let n = Layout::new(n_steps, layout_nx, NU, &[])
-            .with_corridor_slacks(corridor_rows.is_soft())
-            .num_variables();
+        // (The transcription's layout when it has this shape: `Layout::new` allocates.)
+        let n = match &self.transcription {
+            Some(t)
+                if t.layout().horizon() == n_steps
+                    && t.layout().has_corridor_slacks() == corridor_rows.is_soft() =>
+            {
+                t.layout().num_variables()
+            }
+            _ => Layout::new(n_steps, layout_nx, NU, &[])
+                .with_corridor_slacks(corridor_rows.is_soft())
+                .num_variables(),
+        };
         self.guess.resize(n, 0.0);
         let from = self.previous.as_ref().map(|p| &p.w).or(self.seed.as_ref());
         let warm = match (from, &self.transcription) {
@@ -353,8 +435,13 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         self.data.initial_state = *state;
         // The full model state only when it says more than the API state does.
         let z_api = self.model.model_state(state);
-        self.data.initial_model_state =
-            (z_api.as_ref() != z0.as_ref()).then(|| z0.as_ref().to_vec());
+        if z_api.as_ref() == z0.as_ref() {
+            self.data.initial_model_state = None;
+        } else {
+            let m = self.data.initial_model_state.get_or_insert_with(Vec::new);
+            m.clear();
+            m.extend_from_slice(z0.as_ref());
+        }
         self.data.previous_control = match self.settings.formulation {
             Formulation::Default => self.last_applied,
             Formulation::Paper => None,
@@ -439,34 +526,34 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                 )
             }
         }
-        let user_counts: Vec<usize> = self
-            .data
-            .steps
-            .iter()
-            .map(|s| s.constraints.len())
-            .collect();
+        let mut user_counts = std::mem::take(&mut self.scratch.user_counts);
+        user_counts.clear();
+        user_counts.extend(self.data.steps.iter().map(|s| s.constraints.len()));
 
         // 4. Solve from the warm start, and around obstacles from pushed guesses.
-        let warm_multipliers = match &self.previous {
-            Some(prev) if warm => {
-                let layout = self.transcription.as_ref().map(|t| t.layout());
-                layout.and_then(|l| shift_multipliers(l, prev, &user_counts))
+        let mut warm_multipliers = std::mem::take(&mut self.scratch.warm_multipliers);
+        let have_warm_multipliers = match (&self.previous, &self.transcription) {
+            (Some(prev), Some(t)) if warm => {
+                shift_multipliers(t.layout(), prev, &user_counts, &mut warm_multipliers)
             }
-            _ => None,
+            _ => false,
         };
         // Every solve gets what is left of the step's budget; a start is skipped once it is spent.
-        let mut attempts: Vec<(StartKind, Result<Solution, String>, Duration)> = Vec::new();
+        let mut attempts = std::mem::take(&mut self.scratch.attempts);
+        attempts.clear();
         let mut skipped_starts = 0;
-        let primary = self.guess.clone();
+        // (Moved out for the solves and put back below: the guess is not needed meanwhile.)
+        let primary = std::mem::take(&mut self.guess);
         match time_left() {
             Some(left) if left.is_zero() => skipped_starts += 1,
             left => attempts.push(self.solve_from(
                 &primary,
-                warm_multipliers.as_ref(),
+                have_warm_multipliers.then_some(&warm_multipliers),
                 StartKind::WarmStart,
                 left,
             )),
         }
+        self.scratch.warm_multipliers = warm_multipliers;
         if self.settings.formulation == Formulation::Default {
             let circles = self.relevant_circles(state);
             if !circles.is_empty() {
@@ -479,16 +566,19 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                     if open.len() < circles.len() {
                         continue; // some obstacle cannot be passed on this side
                     }
-                    let mut pushed = primary.clone();
+                    let mut pushed = std::mem::take(&mut self.scratch.pushed);
+                    pushed.clone_from(&primary);
                     if self.push_guess(&mut pushed, &open, side) {
                         match time_left() {
                             Some(left) if left.is_zero() => skipped_starts += 1,
                             left => attempts.push(self.solve_from(&pushed, None, kind, left)),
                         }
                     }
+                    self.scratch.pushed = pushed;
                 }
             }
         }
+        self.guess = primary;
 
         // 5. Pick the best usable solution.
         let iterations: usize = attempts
@@ -512,7 +602,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         let rti = is_real_time_iteration(self.solver.name());
         let mut best: Option<(StartKind, Solution, f64)> = None;
         let mut failure: Option<FallbackReason> = None;
-        for (kind, result, _) in attempts {
+        for (kind, result, _) in attempts.drain(..) {
             match result {
                 Ok(sol) if rti && sol.status == SolveStatus::Acceptable => {
                     let accepted = self.accept_rti_step(&z0, sol).and_then(|(sol, v)| {
@@ -563,34 +653,40 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                 Ok(sol) => {
                     failure.get_or_insert(FallbackReason::Solver(sol.status));
                     if sol.status == SolveStatus::TimeLimit && kind == StartKind::WarmStart {
-                        self.seed = Some(sol.x);
+                        let seed = self.seed.get_or_insert_with(Vec::new);
+                        seed.clone_from(&sol.x);
                     }
+                    self.spare_solutions.push(sol);
                 }
                 Err(message) => {
                     failure.get_or_insert(FallbackReason::SolverError(message));
                 }
             }
         }
+        self.scratch.attempts = attempts;
         self.steps_taken += 1;
-        let plan = match best {
+        match best {
             Some((kind, sol, violation)) => {
                 let t = self.transcription.as_ref().expect("transcribed above");
                 let cost = t.cost_terms(&sol.x).unwrap_or_default();
-                let states: Vec<State> = (1..=n_steps)
-                    .filter_map(|k| t.state_at(&sol.x, k))
-                    .collect();
-                let controls: Vec<Control> = (0..n_steps)
-                    .filter_map(|k| t.control_at(&sol.x, k))
-                    .collect();
-                let control = controls[0];
-                let lateral_accel = (0..n_steps)
-                    .map(|k| {
-                        let s = t.layout().state_index(k);
-                        let z = M::vector(|i| sol.x[s + i]);
-                        let u = [sol.x[s + M::NX], sol.x[s + M::NX + 1]];
-                        self.model.lateral_accel(&z, &u)
-                    })
-                    .collect();
+                // (Reserved first: `filter_map` gives no size hint, so a fresh plan would grow
+                // its vectors several times.)
+                plan.states.clear();
+                plan.states.reserve(n_steps);
+                plan.states
+                    .extend((1..=n_steps).filter_map(|k| t.state_at(&sol.x, k)));
+                plan.controls.clear();
+                plan.controls.reserve(n_steps);
+                plan.controls
+                    .extend((0..n_steps).filter_map(|k| t.control_at(&sol.x, k)));
+                plan.control = plan.controls[0];
+                plan.lateral_accel.clear();
+                plan.lateral_accel.extend((0..n_steps).map(|k| {
+                    let s = t.layout().state_index(k);
+                    let z = M::vector(|i| sol.x[s + i]);
+                    let u = [sol.x[s + M::NX], sol.x[s + M::NX + 1]];
+                    self.model.lateral_accel(&z, &u)
+                }));
                 let (excess, excess_k) = t.corridor_excess(&sol.x).unwrap_or((f64::NAN, None));
                 let corridor_multiplier_max = sol
                     .multipliers
@@ -607,64 +703,63 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                 };
                 self.seed = None;
                 // Copied into the old previous solution's vectors (their capacity reused).
-                let (mut w, mut multipliers) = match self.previous.take() {
-                    Some(p) => (p.w, p.multipliers),
-                    None => (Vec::new(), Multipliers::default()),
+                let (mut w, mut multipliers, mut remaining) = match self.previous.take() {
+                    Some(p) => {
+                        // Its user counts become the next step's buffer.
+                        self.scratch.user_counts = p.user_counts;
+                        (p.w, p.multipliers, p.remaining)
+                    }
+                    None => (Vec::new(), Multipliers::default(), Vec::new()),
                 };
                 w.clone_from(&sol.x);
                 multipliers.g.clone_from(&sol.multipliers.g);
                 multipliers.x_lower.clone_from(&sol.multipliers.x_lower);
                 multipliers.x_upper.clone_from(&sol.multipliers.x_upper);
+                remaining.clear();
+                remaining.extend_from_slice(&plan.controls[1..]);
                 self.previous = Some(Previous {
                     w,
                     multipliers,
                     user_counts,
-                    remaining: controls[1..].to_vec(),
+                    remaining,
                 });
-                let plan = Plan {
-                    states,
-                    controls,
-                    control,
-                    lateral_accel,
-                    diagnostics: Diagnostics {
-                        status,
-                        iterations,
-                        step_time: started.elapsed(),
-                        solve_time,
-                        starts,
-                        chosen_start: kind,
-                        cost,
-                        objective: sol.objective,
-                        max_violation: violation,
-                        corridor_excess_m: excess,
-                        corridor_multiplier_max,
-                        deadline_missed: false,
-                        skipped_starts: 0,
-                        desired_speed_clamped: None,
-                    },
+                plan.diagnostics = Diagnostics {
+                    status,
+                    iterations,
+                    step_time: started.elapsed(),
+                    solve_time,
+                    starts,
+                    chosen_start: kind,
+                    cost,
+                    objective: sol.objective,
+                    max_violation: violation,
+                    corridor_excess_m: excess,
+                    corridor_multiplier_max,
+                    deadline_missed: false,
+                    skipped_starts: 0,
+                    desired_speed_clamped: None,
                 };
                 self.spare_solutions.push(sol);
-                plan
             }
             None => {
+                self.scratch.user_counts = user_counts;
                 let reason = match failure {
                     Some(reason) => reason,
                     None if skipped_starts > 0 => FallbackReason::Solver(SolveStatus::TimeLimit),
                     None => FallbackReason::SolverError("no solve attempted".into()),
                 };
-                self.fallback(
+                *plan = self.fallback(
                     &z0, corridor, reason, iterations, solve_time, starts, started,
-                )
+                );
             }
-        };
-        let mut plan = plan;
+        }
         let d = &mut plan.diagnostics;
         d.skipped_starts = skipped_starts;
         d.desired_speed_clamped = clamp;
         d.deadline_missed =
             deadline.is_some_and(|budget| timed_out || skipped_starts > 0 || d.step_time > budget);
         self.last_applied = Some(plan.control);
-        Ok(plan)
+        Ok(())
     }
 
     /// The soft corridor is there so that a car outside the corridor can plan its way back,
@@ -699,18 +794,23 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         mut sol: Solution,
     ) -> Result<(Solution, f64), FallbackReason> {
         let t = self.transcription.as_mut().expect("transcribed above");
-        let layout = t.layout().clone();
-        let m = layout.num_constraints();
-        if sol.x.len() != layout.num_variables() {
+        let m = t.layout().num_constraints();
+        if sol.x.len() != t.layout().num_variables() {
             return Err(FallbackReason::SolverError(
                 "RTI step of the wrong length".into(),
             ));
         }
-        let (mut lower, mut upper) = (vec![0.0; m], vec![0.0; m]);
-        t.constraint_bounds(&mut lower, &mut upper);
-        let mut g = vec![0.0; m];
-        t.constraints(&sol.x, &mut g)
+        // (The planner's buffers: no allocation once they have the problem's size.)
+        let sc = &mut self.scratch;
+        for v in [&mut sc.lower, &mut sc.upper, &mut sc.g] {
+            v.clear();
+            v.resize(m, 0.0);
+        }
+        let (lower, upper, g) = (&mut sc.lower, &mut sc.upper, &mut sc.g);
+        t.constraint_bounds(lower, upper);
+        t.constraints(&sol.x, g)
             .map_err(|e| FallbackReason::SolverError(e.to_string()))?;
+        let layout = t.layout();
         let residual = layout
             .initial_rows()
             .chain(layout.all_dynamics_rows())
@@ -743,9 +843,9 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         sol.objective = t
             .objective(&sol.x)
             .map_err(|e| FallbackReason::SolverError(e.to_string()))?;
-        t.constraints(&sol.x, &mut g)
+        sol.g.resize(m, 0.0);
+        t.constraints(&sol.x, &mut sol.g)
             .map_err(|e| FallbackReason::SolverError(e.to_string()))?;
-        sol.g = g;
         Ok((sol, violation))
     }
 
@@ -1187,27 +1287,38 @@ fn circle_of(c: &Constraint) -> Option<(f64, f64, f64)> {
     (r2 > 0.0 && r2.is_finite()).then(|| (xo, yo, r2.sqrt()))
 }
 
-/// The previous multipliers shifted by one step, like the primal guess; `None` when the
-/// number of user constraints per step does not line up.
+/// Writes into `out` the previous multipliers shifted by one step, like the primal guess
+/// (resizing `out`'s vectors, which allocates only when they grow); `false` (and `out`
+/// unspecified) when the number of user constraints per step does not line up.
 fn shift_multipliers(
     layout: &Layout,
     prev: &Previous,
     user_counts: &[usize],
-) -> Option<Multipliers> {
+    out: &mut Multipliers,
+) -> bool {
     let n = layout.num_variables();
     let m = layout.num_constraints();
     let pm = &prev.multipliers;
     if pm.g.len() != m || pm.x_lower.len() != n || pm.x_upper.len() != n {
-        return None;
+        return false;
     }
     let horizon = layout.horizon();
     // User counts must match shifted: step k now has what step k + 1 had.
-    let shifted_ok = (1..horizon).all(|k| user_counts[k - 1] == prev.user_counts[k])
+    let shifted_ok = user_counts.len() == horizon
+        && prev.user_counts.len() == horizon
+        && (1..horizon).all(|k| user_counts[k - 1] == prev.user_counts[k])
         && user_counts[horizon - 1] == prev.user_counts[horizon - 1];
     if !shifted_ok {
-        return None;
+        return false;
     }
-    let mut out = Multipliers::zeros(n, m);
+    for (v, len) in [
+        (&mut out.g, m),
+        (&mut out.x_lower, n),
+        (&mut out.x_upper, n),
+    ] {
+        v.clear();
+        v.resize(len, 0.0);
+    }
     layout.shift_guess(&pm.x_lower, &mut out.x_lower);
     layout.shift_guess(&pm.x_upper, &mut out.x_upper);
     out.g[layout.initial_rows()].copy_from_slice(&pm.g[layout.initial_rows()]);
@@ -1232,7 +1343,7 @@ fn shift_multipliers(
             out.g[to] = pm.g[src];
         }
     }
-    Some(out)
+    true
 }
 
 #[cfg(test)]

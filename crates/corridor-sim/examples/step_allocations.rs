@@ -1,8 +1,10 @@
 //! Heap allocations of one warm planner step, and where they are made: inside the backend's
 //! solve, inside the three callables of higher-level software, and in the planner itself
-//! (problem building, transcription update, the plan returned). The double lane change
+//! (problem building, transcription update, the plan written by `step_into` into one `Plan`
+//! reused from step to step). The double lane change
 //! (a = 1, default formulation, N = 30) in closed loop; counted by this binary's own global
-//! allocator on the planner's thread. A measurement for the documentation, not a test.
+//! allocator on the planner's thread. A measurement for the documentation; the test of the
+//! zero is the root `tests/planner_step_alloc.rs`.
 //!
 //! ```text
 //! cargo run --release -p corridor-sim --features corridor-planner/sqp --example step_allocations [-- BACKEND [PERIODS]]
@@ -12,7 +14,7 @@ use corridor_api::{
 };
 use corridor_models::{KinematicBicycle, Plant, VehicleModel};
 use corridor_nlp::{Multipliers, Nlp, NlpSolver, Solution, SolverError, PAPER_DT};
-use corridor_planner::{backend_from_name, PlannerSettings, TrajectoryPlanner};
+use corridor_planner::{backend_from_name, Plan, PlannerSettings, TrajectoryPlanner};
 use corridor_sim::Scenario;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -154,6 +156,7 @@ fn main() {
     let mut z = model.model_state(&world.initial_state());
     let (mut total, mut solver_sum, mut callables_sum, mut counted) = (0, 0, 0, 0);
     let mut fallbacks = 0;
+    let mut plan = Plan::default();
     for i in 0..periods {
         let t = i as f64 * PAPER_DT;
         let state = model.api_state(&z);
@@ -162,8 +165,8 @@ fn main() {
         IN_SOLVER.with(|c| c.set(0));
         IN_CALLABLES.with(|c| c.set(0));
         let before = allocations();
-        let plan = planner
-            .step(&state, &speed, &road, &constraints)
+        planner
+            .step_into(&state, &speed, &road, &constraints, &mut plan)
             .expect("planner step");
         let all = allocations() - before;
         // The first steps set everything up; count the warm ones.

@@ -1,0 +1,158 @@
+//! A warm planner step allocates nothing: the double lane change (a = 1, default formulation,
+//! N = 30) in closed loop through `TrajectoryPlanner::step_into` with the SQP backends (`sqp`,
+//! `sqp-rti`), whose callables do not allocate (the scenario's constraint generator returns
+//! empty `Vec`s). Counted per thread by this test binary's own global allocator around each
+//! `step_into` call (problem building, transcription update, solve, acceptance, plan): every
+//! step after the first two (which size the buffers) must make **zero** allocations.
+//! `step` (by value) is checked to return the same plans.
+
+use corridor::api::{Control, State};
+use corridor::models::{KinematicBicycle, Plant, VehicleModel};
+use corridor::nlp::PAPER_DT;
+use corridor::planner::{backend_from_name, Plan, PlannerSettings, TrajectoryPlanner};
+use corridor::sim::{Scenario, World};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+thread_local! {
+    /// Allocations made by this thread (the harness allocates on other threads). A `const`
+    /// thread-local `Cell<usize>` needs no allocation and no destructor, so the allocator
+    /// may use it.
+    static THREAD_ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count_one() {
+    THREAD_ALLOCATIONS.with(|c| c.set(c.get() + 1));
+}
+
+/// This thread's allocations so far.
+fn allocations() -> usize {
+    THREAD_ALLOCATIONS.with(Cell::get)
+}
+
+struct Counting;
+
+// SAFETY: every call is forwarded unchanged to the system allocator; only a counter is added.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count_one();
+        // SAFETY: the caller's contract for `alloc` is passed on as is.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: `ptr` was allocated by `System` with `layout` (see `alloc`).
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count_one();
+        // SAFETY: the caller's contract for `realloc` is passed on as is.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Closed-loop periods (4.5 s of the double lane change: through both lane changes).
+const PERIODS: usize = 60;
+/// The first steps size every buffer (transcription, backend workspace, plan); not counted.
+const WARM_UP: usize = 2;
+
+fn dlc() -> World {
+    Scenario::paper_named("double-lane-change")
+        .expect("shipped scenario")
+        .world()
+        .expect("valid scenario")
+}
+
+fn planner(backend: &str) -> TrajectoryPlanner<KinematicBicycle> {
+    let settings = PlannerSettings::default().with_comfort_weight(1.0);
+    let solver = backend_from_name(backend).expect("the root crate enables the SQP backends");
+    TrajectoryPlanner::new(KinematicBicycle::paper(), settings, solver).expect("valid settings")
+}
+
+/// Runs the closed loop with `step_into` (one `Plan` reused) and returns the allocations of
+/// every step and the applied controls.
+fn closed_loop_allocations(backend: &str) -> (Vec<usize>, Vec<Control>) {
+    let world = dlc();
+    let mut planner = planner(backend);
+    let plant = Plant::new(KinematicBicycle::paper(), 10).expect("plant");
+    let model = *plant.model();
+    let speed = world.desired_speed();
+    let mut z = model.model_state(&world.initial_state());
+    let mut plan = Plan::default();
+    let (mut counts, mut controls) = (Vec::with_capacity(PERIODS), Vec::with_capacity(PERIODS));
+    for i in 0..PERIODS {
+        let state: State = model.api_state(&z);
+        let generator = world.constraint_generator(i as f64 * PAPER_DT, PAPER_DT);
+        let before = allocations();
+        planner
+            .step_into(&state, &speed, &world.road, &generator, &mut plan)
+            .expect("planner step");
+        counts.push(allocations() - before);
+        assert!(
+            !plan.diagnostics.status.is_fallback(),
+            "{backend}: step {i} fell back: {:?}",
+            plan.diagnostics.status
+        );
+        controls.push(plan.control);
+        z = plant.step(&z, &plan.control, PAPER_DT);
+    }
+    (counts, controls)
+}
+
+fn assert_warm_steps_allocate_nothing(backend: &str) {
+    let (counts, _) = closed_loop_allocations(backend);
+    let warm = &counts[WARM_UP..];
+    let allocating: Vec<(usize, usize)> = warm
+        .iter()
+        .enumerate()
+        .filter(|(_, &c)| c > 0)
+        .map(|(i, &c)| (i + WARM_UP, c))
+        .collect();
+    assert!(
+        allocating.is_empty(),
+        "{backend}: warm planner steps that allocated (step, allocations): {allocating:?}"
+    );
+    // The warm-up did allocate (the counter works).
+    assert!(counts[0] > 0, "{backend}: {counts:?}");
+}
+
+#[test]
+fn a_warm_full_sqp_planner_step_allocates_nothing() {
+    assert_warm_steps_allocate_nothing("sqp");
+}
+
+#[test]
+fn a_warm_rti_planner_step_allocates_nothing() {
+    assert_warm_steps_allocate_nothing("sqp-rti");
+}
+
+/// `step` is `step_into` a fresh plan: the same plans, and exactly the returned plan's three
+/// vectors (states, controls, lateral accelerations) allocated per warm step.
+#[test]
+fn step_by_value_returns_the_same_plans_and_allocates_only_the_plan() {
+    let backend = "sqp";
+    let world = dlc();
+    let (_, reference) = closed_loop_allocations(backend);
+    let mut planner = planner(backend);
+    let plant = Plant::new(KinematicBicycle::paper(), 10).expect("plant");
+    let model = *plant.model();
+    let speed = world.desired_speed();
+    let mut z = model.model_state(&world.initial_state());
+    for (i, expected) in reference.iter().enumerate() {
+        let state: State = model.api_state(&z);
+        let generator = world.constraint_generator(i as f64 * PAPER_DT, PAPER_DT);
+        let before = allocations();
+        let plan = planner
+            .step(&state, &speed, &world.road, &generator)
+            .expect("planner step");
+        let made = allocations() - before;
+        assert_eq!(plan.control, *expected, "step {i}");
+        assert_eq!(plan.states.len(), planner.settings().horizon);
+        if i >= WARM_UP {
+            assert_eq!(made, 3, "step {i}");
+        }
+        z = plant.step(&z, &plan.control, PAPER_DT);
+    }
+}
