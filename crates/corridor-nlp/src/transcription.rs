@@ -546,6 +546,41 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         Ok(())
     }
 
+    /// The MPC warm start from the previous solution `prev`: [`Layout::shift_guess`] (every
+    /// stage moved one step earlier, the last control repeated), with the new last state
+    /// rolled out through the model, `z_N = F(z_{N-1}, u_{N-1})` (the RK4 step of the
+    /// dynamics rows), instead of repeating `z_N` — which would violate the last dynamics row
+    /// by a whole step's motion (`v dt`, 0.75 m at 10 m/s) and make the first Newton step
+    /// that large. The shifted guess then satisfies every dynamics row `prev` satisfied.
+    /// `prev` and `out` must have [`Layout::num_variables`] entries (otherwise nothing is
+    /// written and `false` is returned). A rollout outside the state bounds (braking to a
+    /// stop: the repeated deceleration would take the speed below zero) or not finite keeps
+    /// the repeated `z_N` (measured: rolling out through the bounds left a blocked-obstacle
+    /// stop of `tests/infeasible_situations.rs` creeping at 0.19 m/s with 45 fallbacks).
+    pub fn shift_guess(&self, prev: &[f64], out: &mut [f64]) -> bool {
+        if !self.layout.shift_guess(prev, out) {
+            return false;
+        }
+        let horizon = self.layout.horizon();
+        if horizon == 0 {
+            return true;
+        }
+        let z = M::vector(|i| out[self.layout.state_index(horizon - 1) + i]);
+        let c = self.layout.control_index(horizon - 1);
+        let next = rk4_step(&self.model, &z, &[out[c], out[c + 1]], self.dt);
+        let r = self.layout.state_range(horizon);
+        let within = next
+            .as_ref()
+            .iter()
+            .zip(&self.x_lower[r.clone()])
+            .zip(&self.x_upper[r.clone()])
+            .all(|((v, lo), up)| v.is_finite() && lo <= v && v <= up);
+        if within {
+            out[r].copy_from_slice(next.as_ref());
+        }
+        true
+    }
+
     /// The corridor excess of step `k = 1..=N` at `w`: how far `(x_k, y_k)` lies outside the
     /// step's corridor, `max(0, a_x x_k + a_y y_k - b)` over both boundaries, m.
     fn step_excess(&self, w: &[f64], k: usize) -> f64 {

@@ -127,6 +127,56 @@ fn warm_start_guess_is_set_checked_and_shifted() {
     assert_eq!(nlp.initial_guess(), &x0[..]);
 }
 
+/// The transcription's shift rolls the new last state out through the model: from a point
+/// whose dynamics hold, the shifted guess satisfies every dynamics row (the layout's shift,
+/// repeating `z_N`, violates the last one by the last step's motion).
+#[test]
+fn transcription_shift_rolls_out_the_last_state() {
+    let data = dlc_problem(State::new(0.0, 0.0, 0.0, 10.0), 8, 1.0);
+    let mut nlp = transcribe(&data);
+    let (n, m) = (nlp.num_variables(), nlp.num_constraints());
+    let layout = nlp.layout().clone();
+    // A dynamically feasible point with nonzero controls: the zero-control rollout, then
+    // the controls changed and the states rolled out again through the dynamics rows.
+    let mut prev = vec![0.0; n];
+    nlp.initial_point(&mut prev);
+    for k in 0..layout.horizon() {
+        let c = layout.control_index(k);
+        prev[c] = 0.3 * (k as f64).sin();
+        prev[c + 1] = 0.02 * (k as f64).cos();
+    }
+    let mut g = vec![0.0; m];
+    for k in 0..layout.horizon() {
+        // z_{k+1} = F(z_k, u_k): the dynamics rows are `z_{k+1} - F(z_k, u_k) = 0`
+        // (bounds 0), so subtracting the residual fixes one stage at a time.
+        nlp.constraints(&prev, &mut g).unwrap();
+        for (i, r) in layout.dynamics_rows(k).enumerate() {
+            prev[layout.state_index(k + 1) + i] -= g[r];
+        }
+    }
+    nlp.constraints(&prev, &mut g).unwrap();
+    let dyn_residual = |g: &[f64]| {
+        layout
+            .all_dynamics_rows()
+            .map(|r| g[r].abs())
+            .fold(0.0f64, f64::max)
+    };
+    assert!(dyn_residual(&g) < 1e-12, "{}", dyn_residual(&g));
+    let mut plain = vec![0.0; n];
+    assert!(layout.shift_guess(&prev, &mut plain));
+    nlp.constraints(&plain, &mut g).unwrap();
+    assert!(dyn_residual(&g) > 0.5, "{}", dyn_residual(&g)); // ~ v dt
+    let mut rolled = vec![0.0; n];
+    assert!(nlp.shift_guess(&prev, &mut rolled));
+    nlp.constraints(&rolled, &mut g).unwrap();
+    assert!(dyn_residual(&g) < 1e-12, "{}", dyn_residual(&g));
+    // Everything but z_N is the layout's shift.
+    let last = layout.state_range(layout.horizon());
+    assert_eq!(&rolled[..last.start], &plain[..last.start]);
+    assert_eq!(&rolled[last.end..], &plain[last.end..]);
+    assert!(!nlp.shift_guess(&prev[1..], &mut rolled));
+}
+
 #[test]
 fn max_violation_finds_the_worst_row_or_bound() {
     let road = |x: f64, _y: f64, s: f64| CorridorSample::new(x + s, 0.0, 0.0, 2.0, 2.0);

@@ -95,7 +95,9 @@ struct Rollout<Z> {
 ///
 /// # Problem building
 ///
-/// - The initial guess is the previous optimal solution shifted by one step, with `z_0` set to
+/// - The initial guess is the previous optimal solution shifted by one step (the last control
+///   and state repeated; with [`PlannerSettings::rolled_out_warm_start`] the last state
+///   rolled out through the model, [`MpcTranscription::shift_guess`]), with `z_0` set to
 ///   the measured state. Without one (first step, or after a fallback that used it up) it is
 ///   the last iterate of a solve the deadline stopped, shifted likewise, if there is one, else
 ///   the corridor's centre line at the current speed (at least the desired speed at step 1).
@@ -422,7 +424,13 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         self.guess.resize(n, 0.0);
         let from = self.previous.as_ref().map(|p| &p.w).or(self.seed.as_ref());
         let warm = match (from, &self.transcription) {
-            (Some(w), Some(t)) if w.len() == n => t.layout().shift_guess(w, &mut self.guess),
+            (Some(w), Some(t)) if w.len() == n => {
+                if self.settings.rolled_out_warm_start {
+                    t.shift_guess(w, &mut self.guess)
+                } else {
+                    t.layout().shift_guess(w, &mut self.guess)
+                }
+            }
             _ => false,
         };
         if !warm {

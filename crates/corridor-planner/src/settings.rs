@@ -148,6 +148,17 @@ pub struct PlannerSettings {
     /// obstacle pass steer harder (71 instead of 44 deg/s); the SQP backend then finds
     /// another local optimum than Ipopt on some obstacle steps.
     pub directional_margin_mps: f64,
+    /// Warm start: roll the shifted guess's new last state out through the model
+    /// ([`corridor_nlp::MpcTranscription::shift_guess`]) instead of repeating the last state
+    /// ([`corridor_nlp::Layout::shift_guess`], which violates the last dynamics row by `v dt`).
+    /// Off by default. Measured on the DLC closed loop (`docs/architecture.md`, "Per-step
+    /// speed (`stepalloc`)"): with it, and the SQP's `qp_tolerance_max` at 1e-9, full SQP
+    /// needs 2.21 instead of 2.60 SQP iterations per step and is about 15 % faster, Ipopt
+    /// 2.23 instead of 2.43 iterations; but with Ipopt the blocked-obstacle stop of
+    /// `tests/infeasible_situations.rs` (soft corridor) ends creeping at 0.19 m/s instead of
+    /// stopped (another local optimum near the keep-out circle), and the paper formulation's
+    /// solver-level longitudinal jerk no longer orders by the comfort weight.
+    pub rolled_out_warm_start: bool,
 }
 
 impl Default for PlannerSettings {
@@ -164,6 +175,7 @@ impl Default for PlannerSettings {
             corridor: CorridorConstraint::Hard,
             deadline: None,
             directional_margin_mps: 0.0,
+            rolled_out_warm_start: false,
         }
     }
 }
@@ -224,6 +236,12 @@ impl PlannerSettings {
     /// Sets [`PlannerSettings::directional_margin_mps`] (m/s).
     pub fn with_directional_margin(mut self, margin_mps: f64) -> Self {
         self.directional_margin_mps = margin_mps;
+        self
+    }
+
+    /// Sets [`PlannerSettings::rolled_out_warm_start`].
+    pub fn with_rolled_out_warm_start(mut self, on: bool) -> Self {
+        self.rolled_out_warm_start = on;
         self
     }
 
