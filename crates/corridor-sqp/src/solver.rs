@@ -16,6 +16,17 @@ const DEGENERATE_MULTIPLIER: f64 = 1e8;
 const MAX_GRADIENT: f64 = 100.0;
 /// Ipopt's `s_max` in the scaling of the dual infeasibility and complementarity.
 const S_MAX: f64 = 100.0;
+/// A full SQP step is taken whole, without a line search, when it is tiny: the point satisfies
+/// the constraints to `constraint_tolerance`, `|d|_inf <= TINY_STEP (1 + |x|_inf)`, and the
+/// predicted change of the merit function is below the rounding error of evaluating it,
+/// `10 eps (|f| + mu m (1 + |x|_inf + |g|_inf))` (each of the `m` rows of the violation term
+/// carries rounding of the size of the numbers it is computed from). The primal point then moves by almost nothing and the
+/// merit function cannot tell better from worse (its violation term is rounding noise), so the
+/// Armijo test would cut `alpha` to ~1e-7 and with it the multiplier update: measured on a
+/// closed-loop DLC step, the dual error then stalled at 2.9e-8 (tolerance 1e-8) for the
+/// remaining 190 iterations. What such a step brings is the QP's multipliers (compare Ipopt's
+/// `tiny_step_tol`, which takes the full dual step after a tiny primal one).
+const TINY_STEP: f64 = 1e-8;
 
 /// Where the time of the last solve went.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -672,6 +683,13 @@ impl SqpSolver {
             }
             let phi0 = f + mu * theta;
             let mut dphi = dot(&w.grad, &w.step) - mu * (theta - theta_lin);
+            let x_norm = inf_norm(&w.x);
+            let tiny = theta <= settings.constraint_tolerance
+                && inf_norm(&w.step) <= TINY_STEP * (1.0 + x_norm)
+                && dphi.abs()
+                    <= 10.0
+                        * f64::EPSILON
+                        * (f.abs() + mu * (w.g.len() as f64) * (1.0 + x_norm + inf_norm(&w.g)));
             if dphi >= 0.0 {
                 // Only rounding can make the QP step ascend; demand a decrease anyway.
                 dphi = -1e-12 * (1.0 + phi0.abs());
@@ -686,7 +704,7 @@ impl SqpSolver {
                 let ft = nlp.objective(&w.x_trial)?;
                 nlp.constraints(&w.x_trial, &mut w.g_trial)?;
                 let phi = ft + mu * w.violation(&w.g_trial);
-                if phi.is_finite() && phi <= phi0 + settings.armijo * alpha * dphi {
+                if phi.is_finite() && (tiny || phi <= phi0 + settings.armijo * alpha * dphi) {
                     break Some(ft);
                 }
                 if alpha == 1.0 && settings.second_order_correction && !tried_soc && phi.is_finite()
