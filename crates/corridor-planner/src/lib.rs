@@ -19,6 +19,10 @@
 //! # Ok::<(), corridor_planner::PlanError>(())
 //! ```
 //!
+//! In a control loop, [`TrajectoryPlanner::step_into`] writes each period's plan into the same
+//! [`Plan`] (start with [`Plan::default`]) and, once warm, allocates nothing with the SQP
+//! backends and callables that do not allocate (see its docs for what still may).
+//!
 //! A model with more states than the API's four (the dynamic bicycle's lateral velocity and
 //! yaw rate) is best driven with [`TrajectoryPlanner::step_model`], which takes the full
 //! measured model state as the plan's `z_0`; [`TrajectoryPlanner::step`] starts from the API
