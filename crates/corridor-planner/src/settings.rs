@@ -152,7 +152,7 @@ pub struct PlannerSettings {
     /// ([`corridor_nlp::MpcTranscription::shift_guess`]) instead of repeating the last state
     /// ([`corridor_nlp::Layout::shift_guess`], which violates the last dynamics row by `v dt`).
     /// Off by default. Measured on the DLC closed loop (`docs/architecture.md`, "Per-step
-    /// speed (`stepalloc`)"): with it, and the SQP's `qp_tolerance_max` at 1e-9, full SQP
+    /// speed: where full SQP's time goes, and what was tried"): with it, and the SQP's `qp_tolerance_max` at 1e-9, full SQP
     /// needs 2.21 instead of 2.60 SQP iterations per step and is about 15 % faster, Ipopt
     /// 2.23 instead of 2.43 iterations; but with Ipopt the blocked-obstacle stop of
     /// `tests/infeasible_situations.rs` (soft corridor) ends creeping at 0.19 m/s instead of
