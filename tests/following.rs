@@ -46,3 +46,51 @@ fn paper_formulation_keeps_the_gap() {
     );
     assert!(run.metrics.max_corridor_violation_m <= 0.01);
 }
+
+/// A lead much slower than the desired speed (5 behind a desired 8 m/s): the speed term's
+/// deficit is large and persistent. Before the progress-deficit weight the directional term
+/// was flat along "same progress, more speed spent sideways", and Ipopt stalled on 171 of 267
+/// steps (the fallbacks braked the car straight); with a tenth of the default weight it
+/// weaves across the whole lane (2.5 m).
+#[test]
+fn a_much_slower_lead_is_followed_straight() {
+    let world = corridor::sim::Scenario::from_toml_str(
+        r#"
+name = "slow-lead"
+duration_s = 20.0
+[initial_state]
+s_m = 0.0
+speed_mps = 8.0
+[road]
+kind = "straight"
+length_m = 200.0
+left_m = 2.5
+right_m = 2.5
+[desired_speed]
+kind = "constant"
+speed_mps = 8.0
+[[constraints]]
+kind = "lead_vehicle"
+start_s_m = 15.0
+speed_mps = 5.0
+min_gap_m = 8.0
+"#,
+    )
+    .unwrap()
+    .world()
+    .unwrap();
+    let run = common::run(&world, Formulation::Default, 1.0);
+    let m = &run.metrics;
+    assert_eq!(m.fallbacks, 0, "{:?}", m.status_counts);
+    assert!(m.min_gap_m.unwrap() >= 8.0 - 0.01, "gap {:?}", m.min_gap_m);
+    assert!(
+        m.max_lateral_error_m <= 0.05,
+        "weaving: lateral error {}",
+        m.max_lateral_error_m
+    );
+    assert!(
+        (m.final_speed_mps - 5.0).abs() < 0.02,
+        "final speed {}",
+        m.final_speed_mps
+    );
+}

@@ -82,11 +82,19 @@ pub enum SpeedTerm {
     /// between the actual velocity vector and the desired one along the corridor heading. Driving off the road's direction never lowers it, but it also
     /// penalises every heading deviation with the (large) speed weight.
     VelocityVector,
-    /// `sum_{k=1..N} e_k² + D_k² + 2 (sqrt(e_k² + eps²) + m) D_k` with `e_k = g_k v_k - v_des,k`,
-    /// `D_k = g_k (v_k - vel_k . desired direction_k)` (the progress lost to the direction
-    /// error; `vel_k` as for [`SpeedTerm::VelocityVector`]),
-    /// `eps` = [`DIRECTIONAL_EPSILON_MPS`](crate::DIRECTIONAL_EPSILON_MPS) and the margin
-    /// `m` = [`ProblemData::directional_margin_mps`] (default 0). Speeds are measured as
+    /// `sum_{k=1..N} e_k² + D_k² + 2 (sqrt(e_k² + eps²) + m + w q_k) D_k` with
+    /// `e_k = g_k v_k - v_des,k`, `D_k = g_k (v_k - vel_k . desired direction_k)` (the progress
+    /// lost to the direction error; `vel_k` as for [`SpeedTerm::VelocityVector`]),
+    /// `eps` = [`DIRECTIONAL_EPSILON_MPS`](crate::DIRECTIONAL_EPSILON_MPS), the margin
+    /// `m` = [`ProblemData::directional_margin_mps`] (default 0), the progress deficit
+    /// `q_k = (P_k + sqrt(P_k² + eps²)) / 2 ~ max(0, P_k)` with `P_k = D_k - e_k` (= `v_des` minus
+    /// the progress rate `g v - D`) and its weight `w` =
+    /// [`ProblemData::directional_deficit_weight`] (default 0; the planner's default
+    /// formulation uses 0.5). Without `w` the term is flat along "same progress, more speed
+    /// spent sideways" (`e² + D² + 2|e| D = P²` when `e < 0`), so behind a slower car weaving at
+    /// the desired speed costs no more than braking to the lead's; with it that costs
+    /// `2 w P D` more, while at the desired speed on a free road (`P ~ D`) a heading error
+    /// pays only `~ w (eps + D) D` more. Speeds are measured as
     /// rates of progress along the centre line: `g_k = exp(kappa_k n_k)`, with `n_k` the
     /// lateral offset from the corridor sample (m, left positive) and `kappa_k` its
     /// [`StepData::curvature`], is to first order the factor `1 / (1 - kappa n)` by which a
@@ -214,6 +222,10 @@ pub struct ProblemData {
     /// speed terms ignore it).
     #[serde(default)]
     pub directional_margin_mps: f64,
+    /// The progress-deficit weight `w` of [`SpeedTerm::Directional`], dimensionless (`>= 0`,
+    /// 0 when absent; the other speed terms ignore it).
+    #[serde(default)]
+    pub directional_deficit_weight: f64,
 }
 
 /// Default horizon (the paper): 30 steps.
@@ -263,6 +275,7 @@ impl ProblemData {
             initial_guess: None,
             corridor: CorridorConstraint::Hard,
             directional_margin_mps: 0.0,
+            directional_deficit_weight: 0.0,
         }
     }
 
@@ -319,6 +332,10 @@ impl ProblemData {
         let m = self.directional_margin_mps;
         if !(m.is_finite() && m >= 0.0) {
             return Err(DataError::InvalidDirectionalMargin { value: m });
+        }
+        let w = self.directional_deficit_weight;
+        if !(w.is_finite() && w >= 0.0) {
+            return Err(DataError::InvalidDeficitWeight { value: w });
         }
         if let CorridorConstraint::Soft { penalty } = self.corridor {
             if !(penalty.is_finite() && penalty > 0.0) {
@@ -391,6 +408,12 @@ pub enum DataError {
     #[error("directional margin must be finite and >= 0 m/s, got {value}")]
     InvalidDirectionalMargin {
         /// The offending value, m/s.
+        value: f64,
+    },
+    /// The directional speed term's progress-deficit weight is negative, NaN or infinite.
+    #[error("directional deficit weight must be finite and >= 0, got {value}")]
+    InvalidDeficitWeight {
+        /// The offending value (dimensionless).
         value: f64,
     },
     /// A centre-line curvature is NaN or infinite.

@@ -86,6 +86,8 @@ struct StepNumbers {
     curvature: f64,
     /// The directional speed term's margin, m/s.
     margin: f64,
+    /// The directional speed term's progress-deficit weight (dimensionless).
+    deficit_weight: f64,
     planes: [HalfPlane; 2],
     v_des: f64,
 }
@@ -324,7 +326,17 @@ fn state_cost<S: Scalar>(
             });
             let loss = (p[3] - (vx * st.heading_cs[0] + vy * st.heading_cs[1])) * g;
             let eps2 = DIRECTIONAL_EPSILON_MPS * DIRECTIONAL_EPSILON_MPS;
-            e * e + loss * loss + ((e * e + eps2).sqrt() + st.margin) * loss * 2.0
+            // The progress deficit `q = max(0, v_des - progress)` (smoothed; progress =
+            // `e + v_des - D`): behind a slower car the first three terms are flat along
+            // "same progress, more speed spent sideways" (`e² + D² + 2|e|D = P²` for
+            // `e = D - P`), so weaving at the desired speed costs no more than braking to the
+            // lead's; `2 w q D` makes it cost `2 w P D` more. Near `v = v_des` on a free road
+            // `q ~ D`, so a lane change's heading error pays only `~ 2 w D²`.
+            let deficit = loss - e;
+            let q = (deficit + (deficit * deficit + eps2).sqrt()) * 0.5;
+            e * e
+                + loss * loss
+                + ((e * e + eps2).sqrt() + st.margin + q * st.deficit_weight) * loss * 2.0
         }
     };
     (accuracy, speed)
@@ -495,6 +507,7 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
                 normal: [nx, ny],
                 curvature: s.curvature,
                 margin: data.directional_margin_mps,
+                deficit_weight: data.directional_deficit_weight,
                 planes: s.corridor.boundaries(),
                 v_des: s.desired_speed,
             }
@@ -1111,6 +1124,7 @@ fn build_structure<M: VehicleModel, const NS: usize>(
         normal: [0.0, 1.0],
         curvature: 1.0,
         margin: 1.0,
+        deficit_weight: 1.0,
         planes: [HalfPlane {
             ax: 1.0,
             ay: 1.0,
@@ -1842,6 +1856,7 @@ mod tests {
         }
         data.previous_control = Some(corridor_api::Control::new(0.3, -0.02));
         data.directional_margin_mps = 0.5;
+        data.directional_deficit_weight = 1.5;
         for (i, step) in data.steps.iter_mut().enumerate() {
             step.curvature = [0.03, -0.05, 0.0, 0.08, -0.02][i % 5];
             if i % 2 == 0 {
@@ -1890,6 +1905,81 @@ mod tests {
             }
         }
         (worst, largest)
+    }
+
+    /// The directional speed term at the last step (velocity along the yaw) of a straight
+    /// corridor along +x with desired speed 8 m/s, for a car at the centre with heading error
+    /// `theta` (rad) and speed `v` (m/s).
+    fn directional(v: f64, theta: f64, deficit_weight: f64) -> f64 {
+        let st = StepNumbers {
+            center: [0.0; 2],
+            heading_cs: [1.0, 0.0],
+            normal: [0.0, 1.0],
+            curvature: 0.0,
+            margin: 0.0,
+            deficit_weight,
+            planes: [HalfPlane {
+                ax: 0.0,
+                ay: 1.0,
+                b: 2.5,
+            }; 2],
+            v_des: 8.0,
+        };
+        state_cost(&[0.0, 0.0, theta, v], None, &st, SpeedTerm::Directional).1
+    }
+
+    #[test]
+    fn spending_speed_sideways_at_a_progress_deficit_costs_in_proportion_to_it() {
+        // Behind a slower car progress is pinned at 5 m/s (deficit P = 3 m/s): keeping more
+        // speed by pointing off the road (v cos theta = 5) must cost more than driving straight
+        // at 5 m/s, by at least 2 w P D (D = v - 5 the speed that makes no progress).
+        let w = 0.5;
+        let straight = directional(5.0, 0.0, w);
+        for v in [5.25_f64, 5.5, 6.0, 7.0, 8.0, 9.0] {
+            let theta = (5.0_f64 / v).acos();
+            let extra = directional(v, theta, w) - straight;
+            let d = v - 5.0;
+            assert!(extra >= 2.0 * w * 3.0 * d * 0.99, "v = {v}: extra {extra}");
+            // Without the weight the term is flat along this valley up to the desired speed
+            // (to 2 eps D): weaving at the desired speed would cost no more than braking to
+            // the lead's.
+            if v <= 8.0 {
+                let flat = directional(v, theta, 0.0) - directional(5.0, 0.0, 0.0);
+                assert!(
+                    flat.abs() <= 2.0 * DIRECTIONAL_EPSILON_MPS * d + 1e-9,
+                    "v = {v}: {flat}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn no_heading_error_lowers_the_directional_term() {
+        // At a deficit, at the desired speed and above it: turning away from the road's
+        // direction at a given speed never lowers the term.
+        for w in [0.0, 0.5, 2.0] {
+            for v in [3.0, 7.9, 8.0, 8.1, 12.0] {
+                let straight = directional(v, 0.0, w);
+                for theta in [0.01, 0.1, 0.3, 0.7, 1.2, -0.4] {
+                    let turned = directional(v, theta, w);
+                    assert!(turned >= straight, "w {w} v {v} theta {theta}: {turned} < {straight}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_deficit_weight_leaves_a_lane_change_cheap() {
+        // At the desired speed there is no progress deficit but the smoothed one (`q ~ eps/2
+        // + D/2`): a 0.1 rad heading error (D = 0.04 m/s) costs about 30 % more with w = 0.5,
+        // where the margin m = 0.5 m/s (which narrowed the double lane change's trade-off)
+        // costs 5 times as much.
+        let base = directional(8.0, 0.1, 0.0);
+        let with = directional(8.0, 0.1, 0.5);
+        assert!(with > base && with <= base * 1.4, "{base} -> {with}");
+        let d = 8.0 * (1.0 - 0.1_f64.cos());
+        let with_margin = base + 2.0 * 0.5 * d;
+        assert!(with_margin >= 4.0 * base, "{base} -> margin {with_margin}");
     }
 
     #[test]

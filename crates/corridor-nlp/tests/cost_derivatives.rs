@@ -79,12 +79,13 @@ fn directional_speed_term() {
 #[test]
 fn directional_speed_term_on_a_bend_with_a_margin() {
     // The centre-line factor exp(kappa n) makes the term depend on x and y; the margin adds
-    // 2 m D. Bends of both signs and one straight step.
+    // 2 m D and the progress-deficit weight 2 w q D. Bends of both signs and one straight step.
     for seed in 1..=3 {
         let mut data = dlc_problem(State::new(20.0, 0.1, 0.05, 9.0), 8, 1.0);
         data.weights = only("speed");
         data.speed_term = SpeedTerm::Directional;
         data.directional_margin_mps = 0.5;
+        data.directional_deficit_weight = 0.7;
         for (i, step) in data.steps.iter_mut().enumerate() {
             step.curvature = [0.04, -0.06, 0.0, 0.1][i % 4];
         }

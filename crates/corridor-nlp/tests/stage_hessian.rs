@@ -51,6 +51,7 @@ fn problem(speed_term: SpeedTerm, soft: bool) -> ProblemData {
     // The directional term's margin and centre-line factor: a bend (alternating, one straight
     // step) so that its x, y curvature is exercised.
     data.directional_margin_mps = 0.5;
+    data.directional_deficit_weight = 0.7;
     for (i, step) in data.steps.iter_mut().enumerate() {
         step.curvature = [0.03, -0.05, 0.0, 0.08, -0.02][i % 5];
         let c = &step.corridor;

@@ -98,4 +98,6 @@ pub use plan::{
     CORRIDOR_SOFTENED_FLAG_M,
 };
 pub use planner::TrajectoryPlanner;
-pub use settings::{DrivingMode, Formulation, PlannerSettings, DEFAULT_CORRIDOR_PENALTY};
+pub use settings::{
+    DrivingMode, Formulation, PlannerSettings, DEFAULT_CORRIDOR_PENALTY, DEFAULT_DEFICIT_WEIGHT,
+};

@@ -227,6 +227,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             initial_guess: None,
             corridor: settings.effective_corridor(),
             directional_margin_mps: 0.0,
+            directional_deficit_weight: 0.0,
         };
         Ok(Self {
             model,
@@ -363,6 +364,10 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         self.data.speed_term = self.settings.formulation.speed_term();
         self.data.directional_margin_mps = match self.settings.formulation {
             Formulation::Default => self.settings.directional_margin_mps,
+            Formulation::Paper => 0.0,
+        };
+        self.data.directional_deficit_weight = match self.settings.formulation {
+            Formulation::Default => self.settings.directional_deficit_weight,
             Formulation::Paper => 0.0,
         };
         self.data.corridor = corridor_rows;

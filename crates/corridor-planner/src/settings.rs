@@ -148,7 +148,23 @@ pub struct PlannerSettings {
     /// obstacle pass steer harder (71 instead of 44 deg/s); the SQP backend then finds
     /// another local optimum than Ipopt on some obstacle steps.
     pub directional_margin_mps: f64,
+    /// Default formulation only: the progress-deficit weight `w` of its speed term
+    /// (dimensionless, `>= 0`, default [`DEFAULT_DEFICIT_WEIGHT`];
+    /// [`corridor_nlp::SpeedTerm::Directional`]). Behind a slower car the rest of the term is
+    /// flat along "same progress along the road, more speed spent sideways", so weaving at
+    /// the desired speed would cost no more than braking to the lead's speed (and saves the
+    /// braking's comfort cost); with `w > 0` a progress deficit `P` makes sideways speed `D`
+    /// cost `2 w P D` more. On a free road (`P ~ 0`) a heading error pays only
+    /// `~ w (eps + D) D` more (`eps` = 0.1 m/s, about +30 % of its cost with 0.5), so lane
+    /// changes are barely stiffened. Measured (`docs/architecture.md`, "Formulations"): 8
+    /// behind 5 m/s on a straight road, 0 gives 171 Ipopt fallbacks in 267 steps, 0.1 a weave
+    /// across the lane, 0.3 and more a straight car; the double lane change's lateral error at
+    /// a = 100 goes from 0.50 to 0.45 m with 0.5. 0 removes the term.
+    pub directional_deficit_weight: f64,
 }
+
+/// The default [`PlannerSettings::directional_deficit_weight`].
+pub const DEFAULT_DEFICIT_WEIGHT: f64 = 0.5;
 
 impl Default for PlannerSettings {
     fn default() -> Self {
@@ -164,6 +180,7 @@ impl Default for PlannerSettings {
             corridor: CorridorConstraint::Hard,
             deadline: None,
             directional_margin_mps: 0.0,
+            directional_deficit_weight: DEFAULT_DEFICIT_WEIGHT,
         }
     }
 }
@@ -227,6 +244,12 @@ impl PlannerSettings {
         self
     }
 
+    /// Sets [`PlannerSettings::directional_deficit_weight`] (dimensionless).
+    pub fn with_directional_deficit_weight(mut self, weight: f64) -> Self {
+        self.directional_deficit_weight = weight;
+        self
+    }
+
     /// Checks the settings.
     ///
     /// # Errors
@@ -246,6 +269,7 @@ impl PlannerSettings {
             ("feasibility_tolerance", self.feasibility_tolerance),
             ("cold_start_min_speed_mps", self.cold_start_min_speed_mps),
             ("directional_margin_mps", self.directional_margin_mps),
+            ("directional_deficit_weight", self.directional_deficit_weight),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("{name} must be finite and non-negative, got {v}"));
