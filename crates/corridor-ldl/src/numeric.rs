@@ -1,0 +1,330 @@
+//! The numeric block LDLᵀ (up-looking, static 1×1 / 2×2 pivots) and the solve.
+
+use crate::symbolic::{Symbolic, NONE};
+use crate::{Inertia, LdlError, Settings};
+
+/// Scratch of the numeric factorisation, sized once per pattern.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Work {
+    y: Vec<f64>,
+    mark: Vec<u32>,
+    yidx: Vec<u32>,
+    elim: Vec<u32>,
+    lnext: Vec<u32>,
+}
+
+impl Work {
+    pub fn resize(&mut self, n: usize) {
+        self.y.clear();
+        self.y.resize(2 * n, 0.0);
+        self.mark.clear();
+        self.mark.resize(n, NONE);
+        self.yidx.resize(n, 0);
+        self.elim.resize(n, 0);
+        self.lnext.resize(n, 0);
+    }
+}
+
+/// Adds the triplet values into the permuted upper triangle `ax`; returns `max |ax|`.
+pub(crate) fn scatter(sym: &Symbolic, values: &[f64], ax: &mut [f64]) -> f64 {
+    ax.fill(0.0);
+    for (&v, &m) in values.iter().zip(&sym.map) {
+        ax[m as usize] += v;
+    }
+    ax.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+}
+
+/// Factorises; fills `li`, `lx` (length `nnz(L)`) and `dinv` (length `2n`: per position the
+/// diagonal of D⁻¹ there and the off-diagonal to the next position, 0 for a 1×1 pivot).
+// Small fixed-size block loops read best with indices.
+#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
+pub(crate) fn factor(
+    sym: &Symbolic,
+    ax: &[f64],
+    scale: f64,
+    settings: &Settings,
+    work: &mut Work,
+    li: &mut [u32],
+    lx: &mut [f64],
+    dinv: &mut [f64],
+) -> Result<Inertia, LdlError> {
+    let n = sym.n;
+    let (ap, ai, bsize, parent, lp) = (&sym.ap, &sym.ai, &sym.bsize, &sym.parent, &sym.lp);
+    let Work {
+        y,
+        mark,
+        yidx,
+        elim,
+        lnext,
+    } = work;
+    mark.fill(NONE);
+    y.fill(0.0);
+    lnext[..n].copy_from_slice(&lp[..n]);
+    let zero = settings.zero_pivot * scale.max(f64::MIN_POSITIVE);
+    let growth = 1.0 / settings.pivot_tolerance.clamp(f64::MIN_POSITIVE, 1.0);
+    let mut inertia = Inertia::default();
+    let lead = |i: usize| if bsize[i] == 0 { i - 1 } else { i };
+
+    let mut k0 = 0usize;
+    while k0 < n {
+        let s = bsize[k0] as usize;
+        let mut d = [[0.0f64; 2]; 2];
+        let mut nreach = 0usize;
+        // Scatter the block's columns of the upper triangle; collect the reach in the tree.
+        for c in 0..s {
+            let col = k0 + c;
+            for p in ap[col]..ap[col + 1] {
+                let i = ai[p as usize] as usize;
+                let v = ax[p as usize];
+                if i >= k0 {
+                    let r = i - k0;
+                    d[r][c] += v;
+                    if r != c {
+                        d[c][r] += v;
+                    }
+                    continue;
+                }
+                y[2 * i + c] += v;
+                let mut jn = lead(i);
+                let mut ne = 0usize;
+                while jn != NONE as usize && jn < k0 && mark[jn] != k0 as u32 {
+                    mark[jn] = k0 as u32;
+                    elim[ne] = jn as u32;
+                    ne += 1;
+                    jn = parent[jn] as usize;
+                }
+                while ne > 0 {
+                    ne -= 1;
+                    yidx[nreach] = elim[ne];
+                    nreach += 1;
+                }
+            }
+        }
+        // Eliminate with every block of the reach, descendants first.
+        for q in (0..nreach).rev() {
+            let j0 = yidx[q] as usize;
+            let sj = bsize[j0] as usize;
+            let mut x = [[0.0f64; 2]; 2]; // x[t][c] = y[j0 + t][c]
+            for t in 0..sj {
+                for c in 0..s {
+                    x[t][c] = y[2 * (j0 + t) + c];
+                    y[2 * (j0 + t) + c] = 0.0;
+                }
+            }
+            for t in 0..sj {
+                let col = j0 + t;
+                for p in lp[col]..lnext[col] {
+                    let i = li[p as usize] as usize;
+                    let l = lx[p as usize];
+                    for c in 0..s {
+                        y[2 * i + c] -= l * x[t][c];
+                    }
+                }
+            }
+            // L(K, J) = x_Jᵀ D_J⁻¹ (s × sj).
+            let dj = [
+                [dinv[2 * j0], dinv[2 * j0 + 1]],
+                [
+                    dinv[2 * j0 + 1],
+                    if sj == 2 { dinv[2 * j0 + 2] } else { 0.0 },
+                ],
+            ];
+            let mut l = [[0.0f64; 2]; 2];
+            for c in 0..s {
+                for r in 0..sj {
+                    let mut acc = 0.0;
+                    for t in 0..sj {
+                        acc += x[t][c] * dj[t][r];
+                    }
+                    if acc.abs() > growth {
+                        return Err(LdlError::Singular {
+                            position: k0,
+                            rank: k0,
+                        });
+                    }
+                    l[c][r] = acc;
+                }
+            }
+            for c in 0..s {
+                for c2 in 0..s {
+                    let mut acc = 0.0;
+                    for r in 0..sj {
+                        acc += l[c][r] * x[r][c2];
+                    }
+                    d[c][c2] -= acc;
+                }
+            }
+            for r in 0..sj {
+                let col = j0 + r;
+                for (c, lrow) in l.iter().enumerate().take(s) {
+                    let p = lnext[col] as usize;
+                    li[p] = (k0 + c) as u32;
+                    lx[p] = lrow[r];
+                    lnext[col] += 1;
+                }
+            }
+            mark[j0] = NONE;
+        }
+        // The pivot block itself.
+        if s == 1 {
+            let dk = d[0][0];
+            if dk.is_nan() || dk.abs() <= zero {
+                return Err(LdlError::Singular {
+                    position: k0,
+                    rank: k0,
+                });
+            }
+            dinv[2 * k0] = 1.0 / dk;
+            dinv[2 * k0 + 1] = 0.0;
+            if dk > 0.0 {
+                inertia.positive += 1;
+            } else {
+                inertia.negative += 1;
+            }
+        } else {
+            let (a, b, c) = (d[0][0], 0.5 * (d[0][1] + d[1][0]), d[1][1]);
+            let det = a * c - b * b;
+            if !det.is_finite() || det.abs() <= zero * zero {
+                return Err(LdlError::Singular {
+                    position: k0,
+                    rank: k0,
+                });
+            }
+            dinv[2 * k0] = c / det;
+            dinv[2 * k0 + 1] = -b / det;
+            dinv[2 * k0 + 2] = a / det;
+            dinv[2 * k0 + 3] = 0.0;
+            if det < 0.0 {
+                inertia.positive += 1;
+                inertia.negative += 1;
+            } else if a + c > 0.0 {
+                inertia.positive += 2;
+            } else {
+                inertia.negative += 2;
+            }
+        }
+        k0 += s;
+    }
+    Ok(inertia)
+}
+
+/// Borrowed factors: what a solve needs (the adapter keeps these in MA27's caller-owned arrays).
+#[derive(Clone, Copy, Debug)]
+pub struct FactorView<'a> {
+    pub(crate) n: usize,
+    pub(crate) refine: usize,
+    pub(crate) perm: &'a [u32],
+    pub(crate) bsize: &'a [u32],
+    pub(crate) ap: &'a [u32],
+    pub(crate) ai: &'a [u32],
+    pub(crate) lp: &'a [u32],
+    pub(crate) li: &'a [u32],
+    pub(crate) ax: &'a [f64],
+    pub(crate) lx: &'a [f64],
+    pub(crate) dinv: &'a [f64],
+}
+
+impl FactorView<'_> {
+    /// Dimension of the matrix.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Length of the scratch [`FactorView::solve`] needs: `3 n`.
+    pub fn work_len(&self) -> usize {
+        3 * self.n
+    }
+
+    /// Solves `A x = b` in place (`b` in the original row order), with up to the configured
+    /// number of iterative-refinement steps against the stored matrix when the residual is
+    /// above `n · ε · (‖A‖ ‖x‖ + ‖b‖)` (∞-norms).
+    pub fn solve(&self, b: &mut [f64], work: &mut [f64]) -> Result<(), LdlError> {
+        let n = self.n;
+        if b.len() != n {
+            return Err(LdlError::LengthMismatch {
+                what: "right-hand side",
+                expected: n,
+                got: b.len(),
+            });
+        }
+        if work.len() < 3 * n {
+            return Err(LdlError::LengthMismatch {
+                what: "solve workspace",
+                expected: 3 * n,
+                got: work.len(),
+            });
+        }
+        let (bp, rest) = work.split_at_mut(n);
+        let (xp, rest) = rest.split_at_mut(n);
+        let r = &mut rest[..n];
+        for k in 0..n {
+            bp[k] = b[self.perm[k] as usize];
+        }
+        xp.copy_from_slice(bp);
+        self.solve_permuted(xp);
+        if self.refine > 0 {
+            let anorm = self.ax.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let bnorm = bp.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for _ in 0..self.refine {
+                // r = bp - A xp
+                r.copy_from_slice(bp);
+                for col in 0..n {
+                    for p in self.ap[col]..self.ap[col + 1] {
+                        let i = self.ai[p as usize] as usize;
+                        let v = self.ax[p as usize];
+                        r[i] -= v * xp[col];
+                        if i != col {
+                            r[col] -= v * xp[i];
+                        }
+                    }
+                }
+                let xnorm = xp.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let rnorm = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                if rnorm.is_nan() || rnorm <= n as f64 * f64::EPSILON * (anorm * xnorm + bnorm) {
+                    break;
+                }
+                self.solve_permuted(r);
+                for (x, d) in xp.iter_mut().zip(r.iter()) {
+                    *x += d;
+                }
+            }
+        }
+        for k in 0..n {
+            b[self.perm[k] as usize] = xp[k];
+        }
+        Ok(())
+    }
+
+    /// `L D Lᵀ x = b` in the permuted order, in place.
+    fn solve_permuted(&self, x: &mut [f64]) {
+        let n = self.n;
+        for j in 0..n {
+            let xj = x[j];
+            if xj != 0.0 {
+                for p in self.lp[j]..self.lp[j + 1] {
+                    x[self.li[p as usize] as usize] -= self.lx[p as usize] * xj;
+                }
+            }
+        }
+        let mut k = 0;
+        while k < n {
+            if self.bsize[k] == 2 {
+                let (a, b, c) = (self.dinv[2 * k], self.dinv[2 * k + 1], self.dinv[2 * k + 2]);
+                let (u, v) = (x[k], x[k + 1]);
+                x[k] = a * u + b * v;
+                x[k + 1] = b * u + c * v;
+                k += 2;
+            } else {
+                x[k] *= self.dinv[2 * k];
+                k += 1;
+            }
+        }
+        for j in (0..n).rev() {
+            let mut acc = x[j];
+            for p in self.lp[j]..self.lp[j + 1] {
+                acc -= self.lx[p as usize] * x[self.li[p as usize] as usize];
+            }
+            x[j] = acc;
+        }
+    }
+}
