@@ -12,6 +12,7 @@ fn main() {
     println!("cargo:rerun-if-env-changed=IPOPT_DIR");
     println!("cargo:rerun-if-env-changed=PKG_CONFIG_PATH");
     println!("cargo:rerun-if-env-changed=LIBCLANG_PATH");
+    println!("cargo:rustc-check-cfg=cfg(ipopt_hsl_loader)");
     #[cfg(feature = "link")]
     imp::run();
 }
@@ -215,6 +216,19 @@ mod imp {
             .parse_callbacks(Box::new(bindgen::CargoCallbacks::new()));
         if header_dir.ends_with("coin-or") {
             builder = builder.clang_arg("-DIPOPT_SYS_COIN_OR");
+        }
+        // The HSL loader (`HSLLoader.h`, next to `IpStdCInterface.h` in 3.11–3.13): bind
+        // `LSL_setMA27` and the MA27 function-pointer types, and tell dependents
+        // (`DEP_IPOPT_HSL_LOADER=1`) and this crate (`cfg(ipopt_hsl_loader)`).
+        if header_dir.join("HSLLoader.h").is_file() {
+            builder = builder
+                .clang_arg("-DIPOPT_SYS_HSL_LOADER")
+                .allowlist_function("LSL_setMA27|LSL_isMA27available")
+                .allowlist_type("ma27ad_t|ma27bd_t|ma27cd_t|ma27id_t|ipfint");
+            println!("cargo:rustc-cfg=ipopt_hsl_loader");
+            println!("cargo:hsl_loader=1");
+        } else {
+            println!("cargo:hsl_loader=0");
         }
 
         // bindgen panics when it cannot load libclang; turn that into the one clear message.

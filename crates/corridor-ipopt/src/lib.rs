@@ -111,6 +111,8 @@
 //! needed.
 #![deny(missing_docs)]
 
+#[cfg(all(feature = "ffi", ipopt_hsl_loader))]
+mod ma27;
 mod options;
 mod settings;
 #[cfg(feature = "ffi")]

@@ -142,6 +142,11 @@ fn refused_value(name: &str, value: &str) -> Option<&'static str> {
         ("warm_start_same_structure", "yes") => {
             Some("IpoptSolver creates a new problem per solve; there is no previous structure")
         }
+        ("ma27_ignore_singularity", "yes") => Some(
+            "a singular factorisation has no factors to solve with (LinearSolver::Ldl reports \
+             singular as MA27's INFO(1) = -5, which Ipopt never ignores, so the option would only \
+             mislead)",
+        ),
         ("skip_finalize_solution_call", "yes") => {
             Some("IpoptSolver reads the solution that the finalize call writes")
         }
@@ -169,7 +174,8 @@ pub(crate) fn check_raw(
         let extra = match (name, value) {
             ("linear_solver", OptionValue::Str(s)) if !s.eq_ignore_ascii_case("mumps") => {
                 format!(
-                    "; \"{s}\" is not available in this build of Ipopt (MUMPS only{})",
+                    "; \"{s}\" is not available in this build of Ipopt (MUMPS only, and \
+                     corridor-ldl as MA27 through LinearSolver::Ldl{})",
                     if s.eq_ignore_ascii_case("ma97") {
                         ", and ma97 would make Ipopt's HSL loader exit the process"
                     } else {

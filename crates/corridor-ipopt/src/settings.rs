@@ -10,14 +10,22 @@ use std::time::Duration;
 /// Only the solvers the linked Ipopt really has are offered. Debian's Ipopt 3.11.9 has
 /// MUMPS (sequential) alone: `ma27`, `ma57`, `ma77`, `ma86`, `pardiso`, `wsmp` fail there
 /// with `Invalid_Option`, and `ma97` makes the HSL loader call `exit(1)`, killing the
-/// process. With the cargo feature `hsl` (for an Ipopt built with the HSL solvers, see
-/// `build.md`) the HSL variants appear.
+/// process — except `ma27` once [`LinearSolver::Ldl`] has handed Ipopt our own MA27-compatible
+/// functions through the HSL loader. With the cargo feature `hsl` (for an Ipopt built with the
+/// HSL solvers, see `build.md`) the HSL variants appear.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 #[non_exhaustive]
 pub enum LinearSolver {
     /// MUMPS, sequential (the only solver in Debian's build).
     #[default]
     Mumps,
+    /// corridor-ldl's sparse LDLᵀ through Ipopt's MA27 hooks: the solver registers
+    /// corridor-ldl's MA27-compatible functions with Ipopt's HSL loader (`LSL_setMA27`, once
+    /// per process) and sets `linear_solver ma27`; the `ma27_*` raw options apply
+    /// (`ma27_pivtol` is its pivot threshold). Needs a linked Ipopt with the HSL loader
+    /// (Debian's 3.11.9 has it); refused with the feature `hsl`, where `ma27` is HSL's own.
+    /// Static 1×1/2×2 pivots, see the `corridor-ldl` crate docs.
+    Ldl,
     /// HSL MA27 (needs an Ipopt built with HSL; feature `hsl`).
     #[cfg(feature = "hsl")]
     Ma27,
@@ -37,6 +45,7 @@ impl LinearSolver {
     pub fn ipopt_name(self) -> &'static str {
         match self {
             LinearSolver::Mumps => "mumps",
+            LinearSolver::Ldl => "ma27",
             #[cfg(feature = "hsl")]
             LinearSolver::Ma27 => "ma27",
             #[cfg(feature = "hsl")]
@@ -311,6 +320,12 @@ impl IpoptSettings {
                 Err(invalid(format!("{name} must be 0..=12, got {v}")))
             }
         };
+        if self.linear_solver == LinearSolver::Ldl && cfg!(feature = "hsl") {
+            return Err(invalid(
+                "LinearSolver::Ldl hands Ipopt corridor-ldl as MA27 through the HSL loader; with \
+                 the feature `hsl` the linked Ipopt has HSL's own MA27 (use LinearSolver::Ma27)",
+            ));
+        }
         let mut common = vec![
             // Never read an `ipopt.opt` from the working directory.
             opt("option_file_name", Str(String::new())),

@@ -111,6 +111,13 @@ impl IpoptSolver {
     /// option, or a value Ipopt would reject.
     pub fn new(settings: IpoptSettings) -> Result<Self, SolverError> {
         let r = settings.resolve()?;
+        if settings.linear_solver == crate::LinearSolver::Ldl && !cfg!(ipopt_hsl_loader) {
+            return Err(SolverError::InvalidSettings(
+                "LinearSolver::Ldl needs Ipopt's HSL loader (LSL_setMA27, HSLLoader.h), which \
+                 the linked Ipopt does not have"
+                    .into(),
+            ));
+        }
         Ok(Self {
             common: to_c(&r.common)?,
             cold: to_c(&r.cold)?,
@@ -762,6 +769,15 @@ impl NlpSolver for IpoptSolver {
 
         // --- Create, configure, solve and free under the lock. ---
         let lock = lock_ipopt();
+        #[cfg(ipopt_hsl_loader)]
+        if self.settings.linear_solver == crate::LinearSolver::Ldl {
+            crate::ma27::register();
+            if !crate::ma27::available() {
+                return Err(SolverError::Backend(
+                    "Ipopt's HSL loader does not report MA27 after LSL_setMA27".into(),
+                ));
+            }
+        }
         // SAFETY: the bound arrays have n and m entries (Ipopt copies them); the sizes and
         // callbacks match the problem; index_style 0 = C.
         let raw = unsafe {

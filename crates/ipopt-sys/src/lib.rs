@@ -10,6 +10,13 @@
 //! (`ApplicationReturnStatus::Solve_Succeeded`, …), so that a value C returns that no variant
 //! names is still a valid Rust value.
 //!
+//! When the install ships the HSL loader's header `HSLLoader.h` (Debian's Ipopt 3.11.9 does),
+//! also `LSL_setMA27`, `LSL_isMA27available`, the MA27 function-pointer types `ma27ad_t`,
+//! `ma27bd_t`, `ma27cd_t`, `ma27id_t` and `ipfint`; the build script then sets
+//! `cfg(ipopt_hsl_loader)` and the link metadata `DEP_IPOPT_HSL_LOADER=1` (else `0`). Note
+//! that the header's `ma27cd_t` names its last argument `double* CNTL` while Ipopt 3.11 passes
+//! its `CNTL` array there and real MA27 takes `INFO`: an implementation must not write it.
+//!
 //! `Bool` is whatever the linked header says (`int` in Ipopt 3.11, `bool` in 3.14):
 //! write `Bool::from(true)` to stay portable.
 //!

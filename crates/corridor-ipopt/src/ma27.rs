@@ -1,0 +1,587 @@
+//! corridor-ldl's sparse LDLᵀ behind MA27's Fortran interface, handed to Ipopt through its HSL
+//! loader (`LSL_setMA27`), so that `linear_solver ma27` factorises with it
+//! ([`crate::LinearSolver::Ldl`]).
+//!
+//! # Contract with Ipopt 3.11's `Ma27TSolverInterface`
+//!
+//! * `MA27AD` (once per `IpoptSolve`, pattern only): checks the 1-based pattern, orders it
+//!   (structural pairing + AMD) and keeps the order and the pairing in the caller-owned `IKEEP`
+//!   (`3 n` integers). It reports the real (`INFO(5)`) and integer (`INFO(6)`) storage
+//!   `MA27BD` needs; Ipopt allocates `ma27_la_init_factor` (5) times that. The `IW` of this call
+//!   is freed by Ipopt afterwards, so nothing is kept there.
+//! * `MA27BD` (each factorisation): the values are `A[0..NZ]` (Ipopt copies them there, and
+//!   copies them over when it grows `A`). If the stored pairing no longer suits the values it
+//!   pairs and orders again and rewrites `IKEEP`. It then factorises and stores the factors and
+//!   a copy of the permuted matrix (for iterative refinement) in `IW` and `A[NZ..]`; `A[0..NZ]`
+//!   is left as Ipopt wrote it. Too little storage → `INFO(1) = -3` (`IW`) or `-4` (`A`) with the
+//!   needed length in `INFO(2)`, and Ipopt grows the array and calls again. Singular (a failed
+//!   static pivot) → `INFO(1) = -5`, `INFO(2)` = pivots accepted. Ipopt regularises on 3 or −5,
+//!   but with `ma27_ignore_singularity yes` it would take 3 as success and solve with factors
+//!   that do not exist; −5 it never ignores. `INFO(15)` = number of negative eigenvalues (Ipopt's inertia check).
+//!   The pivot threshold is `CNTL(1)` (Ipopt's `ma27_pivtol`, raised by `IncreaseQuality`).
+//!   `MAXFRT` is set to `3 n`, so that `MA27CD`'s `W` holds the solve's workspace.
+//! * `MA27CD` (each solve): reads the factors from `IW`/`A`, solves in place. It cannot report
+//!   a failure (no `INFO`), so a corrupt store yields NaNs, which Ipopt's residual checks see.
+//!   Its last argument (`INFO` in MA27, `CNTL` in Ipopt's call) is never touched.
+//!
+//! Stateless and re-entrant: no global storage, every piece of state lives in the arrays Ipopt
+//! owns. Every entry point catches panics and reports them as an error in `INFO(1)`.
+
+use corridor_ldl::{FactorView, Ldl, LdlError, Settings};
+use ipopt_sys as sys;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::Once;
+
+type Int = sys::ipfint;
+
+/// Opens the integer storage written by `MA27BD` ("C27B").
+const IW_MAGIC: u32 = 0x4332_3742;
+/// Adapter header in `IW`: magic, `NZ` (where the reals start in `A`).
+const IW_HEADER: usize = 2;
+/// Marks an `IKEEP` written by `MA27AD` ("C27A").
+const IKEEP_MAGIC: u32 = 0x4332_3741;
+
+/// `INFO(1)` for an error MA27 has no code for (NaN in the matrix, corrupt storage, a panic):
+/// any value other than 0, 3, −3, −4, −5 is a fatal error to Ipopt.
+const FAIL: Int = -100;
+
+/// Registers the adapter with Ipopt's HSL loader (once per process).
+pub(crate) fn register() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // SAFETY: `LSL_setMA27` stores the four function pointers in the loader's globals; the
+        // functions have exactly the signatures of the header's `ma27*_t` types (bindgen made
+        // both from `HSLLoader.h`) and live for the whole program. Called once, under `Once`.
+        unsafe {
+            sys::LSL_setMA27(Some(ma27ad), Some(ma27bd), Some(ma27cd), Some(ma27id));
+        }
+    });
+}
+
+/// Whether Ipopt now reports MA27 as available (true after [`register`]).
+pub(crate) fn available() -> bool {
+    // SAFETY: reads a flag of the loader; no arguments.
+    unsafe { sys::LSL_isMA27available() != 0 }
+}
+
+/// Reads a positive dimension.
+///
+/// # Safety
+/// `p` must be null or point to a readable `Int`.
+unsafe fn read_len(p: *const Int) -> Option<usize> {
+    if p.is_null() {
+        return None;
+    }
+    // SAFETY: non-null and readable by the caller's contract.
+    let v = unsafe { *p };
+    usize::try_from(v).ok()
+}
+
+/// The 1-based pattern as 0-based `u32` (out-of-range entries become an error).
+fn pattern(n: usize, irn: &[Int], icn: &[Int]) -> Result<(Vec<u32>, Vec<u32>), LdlError> {
+    let conv = |v: Int, entry: usize, other: Int| -> Result<u32, LdlError> {
+        if v >= 1 && (v as usize) <= n {
+            Ok((v - 1) as u32)
+        } else {
+            Err(LdlError::IndexOutOfRange {
+                entry,
+                row: (v as i64 - 1).max(0) as usize,
+                col: (other as i64 - 1).max(0) as usize,
+                n,
+            })
+        }
+    };
+    let mut rows = Vec::with_capacity(irn.len());
+    let mut cols = Vec::with_capacity(icn.len());
+    for (t, (&r, &c)) in irn.iter().zip(icn).enumerate() {
+        rows.push(conv(r, t, c)?);
+        cols.push(conv(c, t, r)?);
+    }
+    Ok((rows, cols))
+}
+
+/// `INFO(1)` for an error of corridor-ldl.
+fn code(e: &LdlError) -> Int {
+    match e {
+        // MA27's "index out of range" (a warning there; Ipopt stops on it, with a message).
+        LdlError::IndexOutOfRange { .. } => 1,
+        _ => FAIL,
+    }
+}
+
+/// Storage sizes for `MA27BD`: `(LA, LIW)` for an analysis with `nz` triplets.
+fn storage(nz: usize, ldl: &Ldl) -> (usize, usize) {
+    let (ints, reals) = ldl.flat_len();
+    (nz + reals, IW_HEADER + ints)
+}
+
+/// `MA27AD`: analysis of the pattern (see the module docs).
+///
+/// # Safety
+/// Ipopt's contract: `IRN`/`ICN` hold `NZ` entries, `IKEEP` `3 N`, `INFO` 20; `N`, `NZ`,
+/// `NSTEPS`, `INFO` are valid pointers. Null pointers are refused.
+#[allow(clippy::too_many_arguments)]
+unsafe extern "C" fn ma27ad(
+    n: *mut Int,
+    nz: *mut Int,
+    irn: *const Int,
+    icn: *const Int,
+    _iw: *mut Int,
+    _liw: *mut Int,
+    ikeep: *mut Int,
+    _iw1: *mut Int,
+    nsteps: *mut Int,
+    _iflag: *mut Int,
+    _icntl: *mut Int,
+    _cntl: *mut f64,
+    info: *mut Int,
+    ops: *mut f64,
+) {
+    if info.is_null() {
+        return;
+    }
+    // SAFETY: `INFO` has 20 entries (MA27's interface; Ipopt passes `ipfint INFO[20]`).
+    let info = unsafe { std::slice::from_raw_parts_mut(info, 20) };
+    info.fill(0);
+    let body = AssertUnwindSafe(|| -> Result<(usize, usize), Int> {
+        // SAFETY: `N`, `NZ` are null or readable.
+        let (Some(nn), Some(nzz)) = (unsafe { read_len(n) }, unsafe { read_len(nz) }) else {
+            return Err(-1);
+        };
+        if irn.is_null() || icn.is_null() || ikeep.is_null() || nsteps.is_null() {
+            return Err(FAIL);
+        }
+        // SAFETY: Ipopt passes `NZ` row and column indices and an `IKEEP` of `3 N`.
+        let (irn, icn, ikeep) = unsafe {
+            (
+                std::slice::from_raw_parts(irn, nzz),
+                std::slice::from_raw_parts(icn, nzz),
+                std::slice::from_raw_parts_mut(ikeep, 3 * nn),
+            )
+        };
+        let (rows, cols) = pattern(nn, irn, icn).map_err(|e| code(&e))?;
+        let ldl =
+            Ldl::new_structural(nn, &rows, &cols, Settings::default()).map_err(|e| code(&e))?;
+        write_ikeep(ikeep, nn, ldl.perm(), ldl.partner());
+        // SAFETY: checked non-null above; Ipopt's `nsteps_`.
+        unsafe { *nsteps = nn.max(1) as Int };
+        if !ops.is_null() {
+            // SAFETY: Ipopt's `double OPS`.
+            unsafe { *ops = 0.0 };
+        }
+        Ok(storage(nzz, &ldl))
+    });
+    match catch_unwind(body) {
+        Ok(Ok((la, liw))) => match (Int::try_from(la), Int::try_from(liw)) {
+            (Ok(la), Ok(liw)) => {
+                info[4] = la;
+                info[5] = liw;
+            }
+            _ => info[0] = FAIL,
+        },
+        Ok(Err(c)) => info[0] = c,
+        Err(_) => info[0] = FAIL,
+    }
+}
+
+/// `IKEEP` = `perm (n) | partner (n) | magic, 0…` (0-based).
+fn write_ikeep(ikeep: &mut [Int], n: usize, perm: &[u32], partner: &[u32]) {
+    for (d, &p) in ikeep[..n].iter_mut().zip(perm) {
+        *d = p as Int;
+    }
+    for (d, &p) in ikeep[n..2 * n].iter_mut().zip(partner) {
+        *d = p as Int;
+    }
+    ikeep[2 * n..].fill(0);
+    if n > 0 {
+        ikeep[2 * n] = IKEEP_MAGIC as Int;
+    }
+}
+
+/// `MA27BD`: numeric factorisation (see the module docs).
+///
+/// # Safety
+/// Ipopt's contract: `IRN`/`ICN` hold `NZ` entries, `A` `LA` (values in the first `NZ`), `IW`
+/// `LIW`, `IKEEP` `3 N` (as `MA27AD` left it), `CNTL` 5, `INFO` 20. Null pointers are refused.
+#[allow(clippy::too_many_arguments)]
+unsafe extern "C" fn ma27bd(
+    n: *mut Int,
+    nz: *mut Int,
+    irn: *const Int,
+    icn: *const Int,
+    a: *mut f64,
+    la: *mut Int,
+    iw: *mut Int,
+    liw: *mut Int,
+    ikeep: *mut Int,
+    _nsteps: *mut Int,
+    maxfrt: *mut Int,
+    _iw1: *mut Int,
+    _icntl: *mut Int,
+    cntl: *mut f64,
+    info: *mut Int,
+) {
+    if info.is_null() {
+        return;
+    }
+    // SAFETY: `INFO` has 20 entries.
+    let info = unsafe { std::slice::from_raw_parts_mut(info, 20) };
+    info.fill(0);
+    let body = AssertUnwindSafe(|| -> Result<(), (Int, Int)> {
+        let fail = (FAIL, 0);
+        // SAFETY: null or readable (Ipopt's `N`, `NZ`, `LA`, `LIW`).
+        let dims = unsafe { (read_len(n), read_len(nz), read_len(la), read_len(liw)) };
+        let (Some(nn), Some(nzz), Some(la), Some(liw)) = dims else {
+            return Err(fail);
+        };
+        if irn.is_null() || icn.is_null() || a.is_null() || iw.is_null() || ikeep.is_null() {
+            return Err(fail);
+        }
+        if maxfrt.is_null() || la < nzz {
+            return Err(fail);
+        }
+        // SAFETY: lengths as Ipopt allocated them (`NZ` indices, `A` of `LA`, `IW` of `LIW`,
+        // `IKEEP` of `3 N`); `IW` is reinterpreted as `u32` (same size and alignment, every
+        // bit pattern valid). The slices do not overlap (separate allocations).
+        let (irn, icn, a, iw, ikeep) = unsafe {
+            (
+                std::slice::from_raw_parts(irn, nzz),
+                std::slice::from_raw_parts(icn, nzz),
+                std::slice::from_raw_parts_mut(a, la),
+                std::slice::from_raw_parts_mut(iw.cast::<u32>(), liw),
+                std::slice::from_raw_parts_mut(ikeep, 3 * nn),
+            )
+        };
+        // Whatever happens next, no stale factors may be solved with.
+        if let Some(first) = iw.first_mut() {
+            *first = 0;
+        }
+        let mut settings = Settings::default();
+        if !cntl.is_null() {
+            // SAFETY: `CNTL` has 5 entries; CNTL(1) is the pivot tolerance Ipopt sets.
+            let u = unsafe { *cntl };
+            if u.is_finite() && u > 0.0 {
+                settings = settings.with_pivot_tolerance(u.min(1.0));
+            }
+        }
+        let (rows, cols) = pattern(nn, irn, icn).map_err(|e| (code(&e), 0))?;
+        let (values, reals) = a.split_at_mut(nzz);
+        let values: &[f64] = values;
+        if nn > 0 && ikeep[2 * nn] != IKEEP_MAGIC as Int {
+            return Err(fail);
+        }
+        let perm: Vec<u32> = ikeep[..nn].iter().map(|&v| v as u32).collect();
+        let partner: Vec<u32> = ikeep[nn..2 * nn].iter().map(|&v| v as u32).collect();
+        let mut ldl = Ldl::with_order(nn, &rows, &cols, &perm, &partner, settings)
+            .map_err(|e| (code(&e), 0))?;
+        // Re-pairs and re-orders when the values ask for it (a zero diagonal appeared...).
+        let inertia = ldl.factor(values);
+        if ldl.analyses() > 1 {
+            write_ikeep(ikeep, nn, ldl.perm(), ldl.partner());
+        }
+        let inertia = match inertia {
+            Ok(i) => i,
+            Err(LdlError::Singular { rank, .. }) => {
+                return Err((-5, Int::try_from(rank).unwrap_or(Int::MAX)));
+            }
+            Err(e) => return Err((code(&e), 0)),
+        };
+        let (need_la, need_liw) = storage(nzz, &ldl);
+        let too_big = |v: usize| Int::try_from(v).unwrap_or(Int::MAX);
+        if need_liw > iw.len() {
+            return Err((-3, too_big(need_liw)));
+        }
+        if need_la > nzz + reals.len() {
+            return Err((-4, too_big(need_la)));
+        }
+        iw[0] = IW_MAGIC;
+        iw[1] = nzz as u32;
+        ldl.export(&mut iw[IW_HEADER..], reals)
+            .map_err(|e| (code(&e), 0))?;
+        // SAFETY: checked non-null; Ipopt's `maxfrt_`, the length of `MA27CD`'s `W`.
+        unsafe { *maxfrt = too_big(3 * nn.max(1)) };
+        info[14] = too_big(inertia.negative);
+        Ok(())
+    });
+    match catch_unwind(body) {
+        Ok(Ok(())) => {}
+        Ok(Err((c, e))) => {
+            info[0] = c;
+            info[1] = e;
+        }
+        Err(_) => info[0] = FAIL,
+    }
+}
+
+/// `MA27CD`: solve with the factors `MA27BD` stored (see the module docs).
+///
+/// # Safety
+/// Ipopt's contract: `A` of `LA`, `IW` of `LIW` as `MA27BD` left them, `W` of `MAXFRT`, `RHS`
+/// of `N`. The last argument is never read or written.
+#[allow(clippy::too_many_arguments)]
+unsafe extern "C" fn ma27cd(
+    n: *mut Int,
+    a: *mut f64,
+    la: *mut Int,
+    iw: *mut Int,
+    liw: *mut Int,
+    w: *mut f64,
+    maxfrt: *mut Int,
+    rhs: *mut f64,
+    _iw1: *mut Int,
+    _nsteps: *mut Int,
+    _icntl: *mut Int,
+    _last: *mut f64,
+) {
+    // SAFETY: null or readable.
+    let Some(nn) = (unsafe { read_len(n) }) else {
+        return;
+    };
+    if rhs.is_null() {
+        return;
+    }
+    // SAFETY: `RHS` has `N` entries.
+    let rhs = unsafe { std::slice::from_raw_parts_mut(rhs, nn) };
+    let body = AssertUnwindSafe(|| -> Result<(), ()> {
+        // SAFETY: null or readable.
+        let dims = unsafe { (read_len(la), read_len(liw), read_len(maxfrt)) };
+        let (Some(la), Some(liw), Some(maxfrt)) = dims else {
+            return Err(());
+        };
+        if a.is_null() || iw.is_null() || w.is_null() || liw < IW_HEADER {
+            return Err(());
+        }
+        // SAFETY: lengths as Ipopt allocated them; `IW` read as `u32` (same layout). `A`, `IW`,
+        // `W` and `RHS` are separate allocations.
+        let (a, iw, w) = unsafe {
+            (
+                std::slice::from_raw_parts(a.cast_const(), la),
+                std::slice::from_raw_parts(iw.cast_const().cast::<u32>(), liw),
+                std::slice::from_raw_parts_mut(w, maxfrt),
+            )
+        };
+        if iw[0] != IW_MAGIC || iw[1] as usize > la {
+            return Err(());
+        }
+        let view = FactorView::from_flat(&iw[IW_HEADER..], &a[iw[1] as usize..]).map_err(|_| ())?;
+        if view.n() != nn || w.len() < view.work_len() {
+            return Err(());
+        }
+        view.solve(rhs, w).map_err(|_| ())
+    });
+    if !matches!(catch_unwind(body), Ok(Ok(()))) {
+        rhs.fill(f64::NAN);
+    }
+}
+
+/// `MA27ID`: MA27's default controls (`ICNTL` 30 integers, `CNTL` 5 reals).
+///
+/// # Safety
+/// `ICNTL` and `CNTL` are null or hold 30 and 5 entries (Ipopt's `icntl_[30]`, `cntl_[5]`).
+unsafe extern "C" fn ma27id(icntl: *mut Int, cntl: *mut f64) {
+    if !icntl.is_null() {
+        // SAFETY: 30 entries by MA27's interface.
+        let icntl = unsafe { std::slice::from_raw_parts_mut(icntl, 30) };
+        icntl.fill(0);
+        // Message units (unused: the adapter never prints).
+        icntl[0] = 6;
+        icntl[1] = 6;
+    }
+    if !cntl.is_null() {
+        // SAFETY: 5 entries by MA27's interface.
+        let cntl = unsafe { std::slice::from_raw_parts_mut(cntl, 5) };
+        // CNTL(1): pivot threshold (Ipopt overwrites it with `ma27_pivtol`).
+        cntl.copy_from_slice(&[0.1, 1.0, 0.0, 0.0, 0.0]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The adapter through its C entry points on `[[4, 1, 2], [1, 0, 0], [2, 0, -1]]`
+    /// (1-based triplets, MA27 style), as Ipopt calls it: AD, BD, CD.
+    #[test]
+    fn entry_points_solve_a_small_kkt_matrix() {
+        let mut n: Int = 3;
+        let irn: [Int; 5] = [1, 2, 3, 2, 3];
+        let icn: [Int; 5] = [1, 1, 1, 2, 3];
+        let vals = [4.0, 1.0, 2.0, 0.0, -1.0];
+        let mut nz: Int = 5;
+        let mut ikeep = [0 as Int; 9];
+        let mut nsteps: Int = 0;
+        let mut info = [0 as Int; 20];
+        let (mut icntl, mut cntl) = ([0 as Int; 30], [0.0; 5]);
+        let mut ops = 0.0;
+        let mut iflag: Int = 0;
+        let mut liw: Int = 0;
+        // SAFETY: every pointer is to a live local array of the documented length.
+        unsafe {
+            ma27id(icntl.as_mut_ptr(), cntl.as_mut_ptr());
+            cntl[0] = 1e-8;
+            ma27ad(
+                &mut n,
+                &mut nz,
+                irn.as_ptr(),
+                icn.as_ptr(),
+                std::ptr::null_mut(),
+                &mut liw,
+                ikeep.as_mut_ptr(),
+                std::ptr::null_mut(),
+                &mut nsteps,
+                &mut iflag,
+                icntl.as_mut_ptr(),
+                cntl.as_mut_ptr(),
+                info.as_mut_ptr(),
+                &mut ops,
+            );
+        }
+        assert_eq!(info[0], 0);
+        let (mut la, mut liw) = (info[4], info[5]);
+        assert!(la >= nz && liw > 0);
+        let mut a = vec![0.0; la as usize];
+        a[..5].copy_from_slice(&vals);
+        let mut iw = vec![0 as Int; liw as usize];
+        let mut maxfrt: Int = 0;
+        // SAFETY: as above.
+        unsafe {
+            ma27bd(
+                &mut n,
+                &mut nz,
+                irn.as_ptr(),
+                icn.as_ptr(),
+                a.as_mut_ptr(),
+                &mut la,
+                iw.as_mut_ptr(),
+                &mut liw,
+                ikeep.as_mut_ptr(),
+                &mut nsteps,
+                &mut maxfrt,
+                std::ptr::null_mut(),
+                icntl.as_mut_ptr(),
+                cntl.as_mut_ptr(),
+                info.as_mut_ptr(),
+            );
+        }
+        assert_eq!(info[0], 0, "info {info:?}");
+        // Eigenvalues of the matrix: two negative, one positive.
+        assert_eq!(info[14], 2);
+        assert_eq!(&a[..5], &vals, "Ipopt's values stay where they were");
+        let mut w = vec![0.0; maxfrt as usize];
+        // A x = b for x = (1, 2, 3).
+        let mut rhs = [4.0 + 2.0 + 6.0, 1.0, 2.0 - 3.0];
+        // SAFETY: as above.
+        unsafe {
+            ma27cd(
+                &mut n,
+                a.as_mut_ptr(),
+                &mut la,
+                iw.as_mut_ptr(),
+                &mut liw,
+                w.as_mut_ptr(),
+                &mut maxfrt,
+                rhs.as_mut_ptr(),
+                std::ptr::null_mut(),
+                &mut nsteps,
+                icntl.as_mut_ptr(),
+                cntl.as_mut_ptr(),
+            );
+        }
+        for (x, want) in rhs.iter().zip([1.0, 2.0, 3.0]) {
+            assert!((x - want).abs() < 1e-13, "{rhs:?}");
+        }
+        // Too small an IW: -3 and the length needed.
+        let mut short: Int = 3;
+        // SAFETY: `iw` is longer than `short`.
+        unsafe {
+            ma27bd(
+                &mut n,
+                &mut nz,
+                irn.as_ptr(),
+                icn.as_ptr(),
+                a.as_mut_ptr(),
+                &mut la,
+                iw.as_mut_ptr(),
+                &mut short,
+                ikeep.as_mut_ptr(),
+                &mut nsteps,
+                &mut maxfrt,
+                std::ptr::null_mut(),
+                icntl.as_mut_ptr(),
+                cntl.as_mut_ptr(),
+                info.as_mut_ptr(),
+            );
+        }
+        assert_eq!(info[0], -3);
+        assert!(info[1] > 3 && info[1] <= liw);
+        // A singular matrix (the constraint row zeroed): INFO(1) = 3.
+        a[1] = 0.0;
+        a[2] = 0.0;
+        // SAFETY: as above.
+        unsafe {
+            ma27bd(
+                &mut n,
+                &mut nz,
+                irn.as_ptr(),
+                icn.as_ptr(),
+                a.as_mut_ptr(),
+                &mut la,
+                iw.as_mut_ptr(),
+                &mut liw,
+                ikeep.as_mut_ptr(),
+                &mut nsteps,
+                &mut maxfrt,
+                std::ptr::null_mut(),
+                icntl.as_mut_ptr(),
+                cntl.as_mut_ptr(),
+                info.as_mut_ptr(),
+            );
+        }
+        assert_eq!(info[0], -5);
+        // A NaN value: a fatal error, not a factorisation.
+        a[0] = f64::NAN;
+        // SAFETY: as above.
+        unsafe {
+            ma27bd(
+                &mut n,
+                &mut nz,
+                irn.as_ptr(),
+                icn.as_ptr(),
+                a.as_mut_ptr(),
+                &mut la,
+                iw.as_mut_ptr(),
+                &mut liw,
+                ikeep.as_mut_ptr(),
+                &mut nsteps,
+                &mut maxfrt,
+                std::ptr::null_mut(),
+                icntl.as_mut_ptr(),
+                cntl.as_mut_ptr(),
+                info.as_mut_ptr(),
+            );
+        }
+        assert_eq!(info[0], FAIL);
+        // An index out of range in the analysis: INFO(1) = 1.
+        let bad: [Int; 5] = [1, 2, 4, 2, 3];
+        // SAFETY: as above.
+        unsafe {
+            ma27ad(
+                &mut n,
+                &mut nz,
+                bad.as_ptr(),
+                icn.as_ptr(),
+                std::ptr::null_mut(),
+                &mut liw,
+                ikeep.as_mut_ptr(),
+                std::ptr::null_mut(),
+                &mut nsteps,
+                &mut iflag,
+                icntl.as_mut_ptr(),
+                cntl.as_mut_ptr(),
+                info.as_mut_ptr(),
+                &mut ops,
+            );
+        }
+        assert_eq!(info[0], 1);
+    }
+}
