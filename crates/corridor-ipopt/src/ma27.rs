@@ -19,7 +19,7 @@
 //!   but with `ma27_ignore_singularity yes` it would take 3 as success and solve with factors
 //!   that do not exist; −5 it never ignores. `INFO(15)` = number of negative eigenvalues (Ipopt's inertia check).
 //!   The pivot threshold is `CNTL(1)` (Ipopt's `ma27_pivtol`, raised by `IncreaseQuality`).
-//!   `MAXFRT` is set to `3 n`, so that `MA27CD`'s `W` holds the solve's workspace.
+//!   `MAXFRT` is set to `4 n`, so that `MA27CD`'s `W` holds the solve's workspace.
 //! * `MA27CD` (each solve): reads the factors from `IW`/`A`, solves in place. It cannot report
 //!   a failure (no `INFO`), so a corrupt store yields NaNs, which Ipopt's residual checks see.
 //!   Its last argument (`INFO` in MA27, `CNTL` in Ipopt's call) is never touched.
@@ -299,7 +299,7 @@ unsafe extern "C" fn ma27bd(
         ldl.export(&mut iw[IW_HEADER..], reals)
             .map_err(|e| (code(&e), 0))?;
         // SAFETY: checked non-null; Ipopt's `maxfrt_`, the length of `MA27CD`'s `W`.
-        unsafe { *maxfrt = too_big(3 * nn.max(1)) };
+        unsafe { *maxfrt = too_big(ldl.view().work_len().max(1)) };
         info[14] = too_big(inertia.negative);
         Ok(())
     });

@@ -16,7 +16,12 @@
 //! * **Numeric.** Up-looking block LDLᵀ (row by row, a sparse triangular solve along the
 //!   elimination tree per block row); L is unit lower triangular with identity 2×2 diagonal
 //!   blocks, D block diagonal. No allocation: all storage is sized by the symbolic phase.
-//! * **Failure = singular.** A 1×1 pivot with `|d| ≤ zero_pivot · max|a_ij|`, a 2×2 pivot with
+//! * **Scaling.** Symmetric ∞-norm equilibration (`S A S`, a few Ruiz rounds) before the
+//!   factorisation: the tolerances below then act on a matrix whose rows have comparable scale
+//!   (an interior-point KKT matrix's barrier terms span many orders near the solution). The
+//!   inertia of `S A S` is that of `A`.
+//! * **Failure = singular.** A 1×1 pivot with `|d| ≤ zero_pivot · max|a_ij|` (of the scaled
+//!   matrix), a 2×2 pivot with
 //!   `|det| ≤ (zero_pivot · max|a_ij|)²`, or an entry of L larger than `1 / pivot_tolerance`
 //!   (the static-pivoting analogue of MA27's threshold test `CNTL(1)`, so that raising the
 //!   tolerance — Ipopt's `IncreaseQuality` — rejects more ill-conditioned pivots) ends the
@@ -25,7 +30,8 @@
 //!   with the sign of its trace). By Sylvester's law this is the inertia of the matrix when the
 //!   factorisation succeeds.
 //! * **Solve** with up to [`Settings::max_refinement_steps`] steps of iterative refinement
-//!   against the stored matrix, taken only when the residual is above `n · ε · (‖A‖‖x‖ + ‖b‖)`.
+//!   against the stored matrix, taken while the componentwise backward error
+//!   `max_i |r_i| / (|A||x| + |b|)_i` is above `2ε` and at least halves per step.
 //!
 //! Why static pivots: the KKT matrices of an interior-point method have the same pattern in every
 //! iteration and a structure (zero diagonal exactly on the constraint rows) that a value-based
@@ -151,6 +157,9 @@ pub struct Settings {
     /// Iterative-refinement steps at most per solve (taken only while the residual is large).
     /// Default 2.
     pub max_refinement_steps: usize,
+    /// Rounds of symmetric ∞-norm equilibration (`S A S`, Ruiz) before factorising; 0 = none.
+    /// Default 3.
+    pub equilibration_passes: usize,
 }
 
 impl Default for Settings {
@@ -160,6 +169,7 @@ impl Default for Settings {
             zero_pivot: 1e-14,
             pair_tolerance: 1e-8,
             max_refinement_steps: 2,
+            equilibration_passes: 3,
         }
     }
 }
@@ -180,6 +190,11 @@ impl Settings {
         self.pair_tolerance = t;
         self
     }
+    /// Sets [`Settings::equilibration_passes`].
+    pub fn with_equilibration_passes(mut self, p: usize) -> Self {
+        self.equilibration_passes = p;
+        self
+    }
     /// Sets [`Settings::max_refinement_steps`].
     pub fn with_max_refinement_steps(mut self, s: usize) -> Self {
         self.max_refinement_steps = s;
@@ -198,6 +213,7 @@ pub struct Ldl {
     li: Vec<u32>,
     lx: Vec<f64>,
     dinv: Vec<f64>,
+    scale: Vec<f64>,
     work: numeric::Work,
     solve_work: Vec<f64>,
     factored: bool,
@@ -267,9 +283,10 @@ impl Ldl {
             li: vec![0; nnz_l],
             lx: vec![0.0; nnz_l],
             dinv: vec![0.0; 2 * n],
+            scale: vec![1.0; n],
             sym,
             work,
-            solve_work: vec![0.0; 3 * n],
+            solve_work: vec![0.0; 4 * n],
             factored: false,
             analyses: 1,
         }
@@ -313,7 +330,14 @@ impl Ldl {
     pub fn factor_fixed(&mut self, values: &[f64]) -> Result<Inertia, LdlError> {
         self.factored = false;
         symbolic::check_values(&self.rows, &self.cols, values)?;
-        let scale = numeric::scatter(&self.sym, values, &mut self.ax);
+        numeric::scatter(&self.sym, values, &mut self.ax);
+        let scale = numeric::equilibrate(
+            &self.sym,
+            &mut self.ax,
+            self.settings.equilibration_passes,
+            &mut self.work,
+            &mut self.scale,
+        );
         let inertia = numeric::factor(
             &self.sym,
             &self.ax,
@@ -353,6 +377,7 @@ impl Ldl {
             ax: &self.ax,
             lx: &self.lx,
             dinv: &self.dinv,
+            scale: &self.scale,
         }
     }
 
@@ -422,7 +447,7 @@ impl Ldl {
             o += part.len();
         }
         let mut o = 0;
-        for part in [&self.ax[..], &self.lx, &self.dinv] {
+        for part in [&self.ax[..], &self.lx, &self.dinv, &self.scale] {
             reals[o..o + part.len()].copy_from_slice(part);
             o += part.len();
         }
@@ -435,7 +460,7 @@ impl Ldl {
 pub fn flat_len(n: usize, nnz_a: usize, nnz_l: usize) -> (usize, usize) {
     (
         HEADER + n + n + (n + 1) + nnz_a + (n + 1) + nnz_l,
-        nnz_a + nnz_l + 2 * n,
+        nnz_a + nnz_l + 3 * n,
     )
 }
 
@@ -486,7 +511,8 @@ impl<'a> FactorView<'a> {
             li,
             ax: &reals[..nnz_a],
             lx: &reals[nnz_a..nnz_a + nnz_l],
-            dinv: &reals[nnz_a + nnz_l..nr],
+            dinv: &reals[nnz_a + nnz_l..nnz_a + nnz_l + 2 * n],
+            scale: &reals[nnz_a + nnz_l + 2 * n..nr],
         })
     }
 }

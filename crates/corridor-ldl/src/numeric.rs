@@ -11,6 +11,7 @@ pub(crate) struct Work {
     yidx: Vec<u32>,
     elim: Vec<u32>,
     lnext: Vec<u32>,
+    rmax: Vec<f64>,
 }
 
 impl Work {
@@ -22,6 +23,7 @@ impl Work {
         self.yidx.resize(n, 0);
         self.elim.resize(n, 0);
         self.lnext.resize(n, 0);
+        self.rmax.resize(n, 0.0);
     }
 }
 
@@ -30,6 +32,44 @@ pub(crate) fn scatter(sym: &Symbolic, values: &[f64], ax: &mut [f64]) -> f64 {
     ax.fill(0.0);
     for (&v, &m) in values.iter().zip(&sym.map) {
         ax[m as usize] += v;
+    }
+    ax.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+}
+
+/// Symmetric equilibration `A ← S A S` in place (`passes` rounds of `s_i ← s_i / sqrt(max_j
+/// |a_ij|)`, Ruiz's scaling in the ∞-norm); `scale` receives `S` (per position). Returns
+/// `max |a_ij|` of the scaled matrix.
+pub(crate) fn equilibrate(
+    sym: &Symbolic,
+    ax: &mut [f64],
+    passes: usize,
+    work: &mut Work,
+    scale: &mut [f64],
+) -> f64 {
+    let n = sym.n;
+    let (ap, ai) = (&sym.ap, &sym.ai);
+    scale.fill(1.0);
+    let rmax = &mut work.rmax[..n];
+    for _ in 0..passes {
+        rmax.fill(0.0);
+        for col in 0..n {
+            for p in ap[col]..ap[col + 1] {
+                let i = ai[p as usize] as usize;
+                let v = ax[p as usize].abs();
+                rmax[i] = rmax[i].max(v);
+                rmax[col] = rmax[col].max(v);
+            }
+        }
+        for (d, s) in rmax.iter_mut().zip(scale.iter_mut()) {
+            *d = if *d > 0.0 { 1.0 / d.sqrt() } else { 1.0 };
+            *s *= *d;
+        }
+        for col in 0..n {
+            for p in ap[col]..ap[col + 1] {
+                let i = ai[p as usize] as usize;
+                ax[p as usize] *= rmax[i] * rmax[col];
+            }
+        }
     }
     ax.iter().fold(0.0f64, |m, v| m.max(v.abs()))
 }
@@ -56,6 +96,7 @@ pub(crate) fn factor(
         yidx,
         elim,
         lnext,
+        ..
     } = work;
     mark.fill(NONE);
     y.fill(0.0);
@@ -222,6 +263,8 @@ pub struct FactorView<'a> {
     pub(crate) ax: &'a [f64],
     pub(crate) lx: &'a [f64],
     pub(crate) dinv: &'a [f64],
+    /// Symmetric scaling per position: the factors are of `S A S`.
+    pub(crate) scale: &'a [f64],
 }
 
 impl FactorView<'_> {
@@ -230,14 +273,14 @@ impl FactorView<'_> {
         self.n
     }
 
-    /// Length of the scratch [`FactorView::solve`] needs: `3 n`.
+    /// Length of the scratch [`FactorView::solve`] needs: `4 n`.
     pub fn work_len(&self) -> usize {
-        3 * self.n
+        4 * self.n
     }
 
     /// Solves `A x = b` in place (`b` in the original row order), with up to the configured
-    /// number of iterative-refinement steps against the stored matrix when the residual is
-    /// above `n · ε · (‖A‖ ‖x‖ + ‖b‖)` (∞-norms).
+    /// number of iterative-refinement steps against the stored matrix while the componentwise
+    /// backward error is above `2ε` and halves per step.
     pub fn solve(&self, b: &mut [f64], work: &mut [f64]) -> Result<(), LdlError> {
         let n = self.n;
         if b.len() != n {
@@ -247,50 +290,66 @@ impl FactorView<'_> {
                 got: b.len(),
             });
         }
-        if work.len() < 3 * n {
+        if work.len() < 4 * n {
             return Err(LdlError::LengthMismatch {
                 what: "solve workspace",
-                expected: 3 * n,
+                expected: 4 * n,
                 got: work.len(),
             });
         }
         let (bp, rest) = work.split_at_mut(n);
         let (xp, rest) = rest.split_at_mut(n);
-        let r = &mut rest[..n];
+        let (r, rest) = rest.split_at_mut(n);
+        let den = &mut rest[..n];
         for k in 0..n {
-            bp[k] = b[self.perm[k] as usize];
+            bp[k] = self.scale[k] * b[self.perm[k] as usize];
         }
         xp.copy_from_slice(bp);
         self.solve_permuted(xp);
-        if self.refine > 0 {
-            let anorm = self.ax.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            let bnorm = bp.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            for _ in 0..self.refine {
-                // r = bp - A xp
-                r.copy_from_slice(bp);
-                for col in 0..n {
-                    for p in self.ap[col]..self.ap[col + 1] {
-                        let i = self.ai[p as usize] as usize;
-                        let v = self.ax[p as usize];
-                        r[i] -= v * xp[col];
-                        if i != col {
-                            r[col] -= v * xp[i];
-                        }
+        // Refinement while the componentwise backward error
+        // ω = max_i |r_i| / (|A| |x| + |b|)_i is above 2ε and falls by half each step
+        // (LAPACK's `xSYRFS` rule): the relevant measure when the scales of the rows differ
+        // by many orders, as an interior-point KKT matrix's do near the solution.
+        let mut last = f64::INFINITY;
+        for _ in 0..self.refine {
+            // r = bp - A xp, den = |bp| + |A| |xp|
+            r.copy_from_slice(bp);
+            for (d, b) in den.iter_mut().zip(bp.iter()) {
+                *d = b.abs();
+            }
+            for col in 0..n {
+                let xc = xp[col];
+                for p in self.ap[col]..self.ap[col + 1] {
+                    let i = self.ai[p as usize] as usize;
+                    let v = self.ax[p as usize];
+                    r[i] -= v * xc;
+                    den[i] += (v * xc).abs();
+                    if i != col {
+                        r[col] -= v * xp[i];
+                        den[col] += (v * xp[i]).abs();
                     }
                 }
-                let xnorm = xp.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                let rnorm = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                if rnorm.is_nan() || rnorm <= n as f64 * f64::EPSILON * (anorm * xnorm + bnorm) {
-                    break;
+            }
+            let omega = r.iter().zip(den.iter()).fold(0.0f64, |m, (r, d)| {
+                if *d > 0.0 {
+                    m.max(r.abs() / d)
+                } else if *r != 0.0 {
+                    f64::INFINITY
+                } else {
+                    m
                 }
-                self.solve_permuted(r);
-                for (x, d) in xp.iter_mut().zip(r.iter()) {
-                    *x += d;
-                }
+            });
+            if omega.is_nan() || omega <= 2.0 * f64::EPSILON || omega > 0.5 * last {
+                break;
+            }
+            last = omega;
+            self.solve_permuted(r);
+            for (x, d) in xp.iter_mut().zip(r.iter()) {
+                *x += d;
             }
         }
         for k in 0..n {
-            b[self.perm[k] as usize] = xp[k];
+            b[self.perm[k] as usize] = self.scale[k] * xp[k];
         }
         Ok(())
     }

@@ -66,7 +66,32 @@ pub(crate) fn check_partner(n: usize, partner: &[u32]) -> Result<(), LdlError> {
     Ok(())
 }
 
-/// Per row: the summed diagonal value and the largest off-diagonal magnitude of the triplets.
+/// Ruiz's symmetric ∞-norm equilibration on triplets (duplicates counted separately, which is
+/// good enough for choosing pivots): the scaled values `s_r v s_c`.
+fn equilibrated(n: usize, rows: &[u32], cols: &[u32], values: &[f64]) -> Vec<f64> {
+    let mut s = vec![1.0f64; n];
+    let mut rmax = vec![0.0f64; n];
+    let mut scaled = values.to_vec();
+    for _ in 0..3 {
+        rmax.fill(0.0);
+        for ((&r, &c), &v) in rows.iter().zip(cols).zip(&scaled) {
+            rmax[r as usize] = rmax[r as usize].max(v.abs());
+            rmax[c as usize] = rmax[c as usize].max(v.abs());
+        }
+        for (si, m) in s.iter_mut().zip(&rmax) {
+            if *m > 0.0 {
+                *si /= m.sqrt();
+            }
+        }
+        for (((&r, &c), &v), out) in rows.iter().zip(cols).zip(values).zip(scaled.iter_mut()) {
+            *out = s[r as usize] * v * s[c as usize];
+        }
+    }
+    scaled
+}
+
+/// Per row (of the equilibrated matrix, as the callers pass it): the summed diagonal value and the largest off-diagonal
+/// magnitude of the triplets.
 fn row_scales(n: usize, rows: &[u32], cols: &[u32], values: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let mut diag = vec![0.0; n];
     let mut offmax = vec![0.0f64; n];
@@ -116,8 +141,11 @@ pub(crate) fn pair_by_value(
     values: &[f64],
     tol: f64,
 ) -> Vec<u32> {
-    let (diag, offmax) = row_scales(n, rows, cols, values);
-    greedy(n, rows, cols, values, |i| zero_diag(&diag, &offmax, i, tol))
+    let scaled = equilibrated(n, rows, cols, values);
+    let (diag, offmax) = row_scales(n, rows, cols, &scaled);
+    greedy(n, rows, cols, &scaled, |i| {
+        zero_diag(&diag, &offmax, i, tol)
+    })
 }
 
 fn greedy(
@@ -238,6 +266,7 @@ pub(crate) fn pairing_acceptable(
     partner: &[u32],
     tol: f64,
 ) -> bool {
+    let values = &equilibrated(n, rows, cols, values);
     let (diag, offmax) = row_scales(n, rows, cols, values);
     let mut coupling = vec![0.0f64; n];
     // A zero-diagonal single that has a single neighbour could have been paired.

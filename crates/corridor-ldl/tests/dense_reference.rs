@@ -387,3 +387,47 @@ fn flat_storage_round_trip_solves_the_same() {
     ints[0] = 0;
     assert!(FactorView::from_flat(&ints, &reals).is_err());
 }
+
+#[test]
+fn badly_scaled_kkt_matrices_keep_inertia_and_small_backward_error() {
+    let mut rng = Rng(0xbad5_ca1e);
+    for trial in 0..60 {
+        let nx = 5 + rng.below(20);
+        let m = rng.below(nx);
+        let k = random_kkt(&mut rng, nx, m, trial % 2 == 0, false);
+        let (want, cond) = eigen_inertia(&dense(&k));
+        if cond < 1e-6 {
+            continue;
+        }
+        // D A D with D spanning 12 orders of magnitude: same inertia (congruence).
+        let d: Vec<f64> = (0..k.n).map(|_| 10f64.powf(rng.range(-6.0, 6.0))).collect();
+        let vals: Vec<f64> = k
+            .rows
+            .iter()
+            .zip(&k.cols)
+            .zip(&k.vals)
+            .map(|((&r, &c), &v)| d[r as usize] * v * d[c as usize])
+            .collect();
+        let scaled = Kkt {
+            n: k.n,
+            rows: k.rows.clone(),
+            cols: k.cols.clone(),
+            vals: vals.clone(),
+        };
+        let a = dense(&scaled);
+        let mut ldl = Ldl::new(k.n, &k.rows, &k.cols, &vals, Settings::default()).unwrap();
+        assert_eq!(ldl.factor(&vals).unwrap(), want, "trial {trial}");
+        let b: Vec<f64> = (0..k.n).map(|i| d[i] * rng.range(-1.0, 1.0)).collect();
+        let mut x = b.clone();
+        ldl.solve(&mut x).unwrap();
+        // Componentwise backward error max_i |b - A x|_i / (|A| |x| + |b|)_i.
+        let xv = DVector::from_column_slice(&x);
+        let r = DVector::from_column_slice(&b) - &a * &xv;
+        let den = a.abs() * xv.abs() + DVector::from_column_slice(&b).abs();
+        let omega = r
+            .iter()
+            .zip(den.iter())
+            .fold(0.0f64, |m, (r, d)| m.max(r.abs() / d));
+        assert!(omega < 1e-13, "trial {trial}: backward error {omega:e}");
+    }
+}
