@@ -4,14 +4,16 @@
 //!
 //! # Contract with Ipopt 3.11's `Ma27TSolverInterface`
 //!
-//! * `MA27AD` (once per `IpoptSolve`, pattern only): checks the 1-based pattern, orders it
-//!   (structural pairing + AMD) and keeps the order and the pairing in the caller-owned `IKEEP`
-//!   (`3 n` integers). It reports the real (`INFO(5)`) and integer (`INFO(6)`) storage
-//!   `MA27BD` needs; Ipopt allocates `ma27_la_init_factor` (5) times that. The `IW` of this call
-//!   is freed by Ipopt afterwards, so nothing is kept there.
+//! * `MA27AD` (once per `IpoptSolve`, pattern only): checks the 1-based pattern and marks the
+//!   caller-owned `IKEEP` (`3 n` integers) as not yet ordered: the 2×2 pairing needs values,
+//!   so ordering here would be redone by the first factorisation (measured: AMD twice per
+//!   solve was ~9 % of the instructions). It reports an estimate of the real (`INFO(5)`) and
+//!   integer (`INFO(6)`) storage `MA27BD` needs; Ipopt allocates `ma27_la_init_factor` (5) times
+//!   that. The `IW` of this call is freed by Ipopt afterwards, so nothing is kept there.
 //! * `MA27BD` (each factorisation): the values are `A[0..NZ]` (Ipopt copies them there, and
-//!   copies them over when it grows `A`). If the stored pairing no longer suits the values it
-//!   pairs and orders again and rewrites `IKEEP`. It then factorises and stores the factors and
+//!   copies them over when it grows `A`). The first call pairs by value and orders (AMD) and
+//!   keeps order and pairing in `IKEEP`; later calls reuse them, unless the stored pairing no
+//!   longer suits the values, when it pairs and orders again and rewrites `IKEEP`. It then factorises and stores the factors and
 //!   a copy of the permuted matrix (for iterative refinement) in `IW` and `A[NZ..]`; `A[0..NZ]`
 //!   is left as Ipopt wrote it. Too little storage → `INFO(1) = -3` (`IW`) or `-4` (`A`) with the
 //!   needed length in `INFO(2)`, and Ipopt grows the array and calls again. Singular (a failed
@@ -159,17 +161,21 @@ unsafe extern "C" fn ma27ad(
                 std::slice::from_raw_parts_mut(ikeep, 3 * nn),
             )
         };
-        let (rows, cols) = pattern(nn, irn, icn).map_err(|e| code(&e))?;
-        let ldl =
-            Ldl::new_structural(nn, &rows, &cols, Settings::default()).map_err(|e| code(&e))?;
-        write_ikeep(ikeep, nn, ldl.perm(), ldl.partner());
+        // Checks the indices only (the pattern is read again by every MA27BD).
+        pattern(nn, irn, icn).map_err(|e| code(&e))?;
+        // No ordering yet: the pairing needs the values, so the first MA27BD orders.
+        ikeep.fill(0);
+        if nn > 0 {
+            ikeep[2 * nn] = IKEEP_MAGIC as Int;
+        }
         // SAFETY: checked non-null above; Ipopt's `nsteps_`.
         unsafe { *nsteps = nn.max(1) as Int };
         if !ops.is_null() {
             // SAFETY: Ipopt's `double OPS`.
             unsafe { *ops = 0.0 };
         }
-        Ok(storage(nzz, &ldl))
+        // The merged upper triangle has at most `NZ` entries.
+        Ok(storage_estimate(nn, nzz, nzz))
     });
     match catch_unwind(body) {
         Ok(Ok((la, liw))) => match (Int::try_from(la), Int::try_from(liw)) {
@@ -184,7 +190,7 @@ unsafe extern "C" fn ma27ad(
     }
 }
 
-/// `IKEEP` = `perm (n) | partner (n) | magic, 0…` (0-based).
+/// `IKEEP` = `perm (n) | partner (n) | magic, ordered (1) or not (0), 0…` (0-based).
 fn write_ikeep(ikeep: &mut [Int], n: usize, perm: &[u32], partner: &[u32]) {
     for (d, &p) in ikeep[..n].iter_mut().zip(perm) {
         *d = p as Int;
@@ -196,6 +202,25 @@ fn write_ikeep(ikeep: &mut [Int], n: usize, perm: &[u32], partner: &[u32]) {
     if n > 0 {
         ikeep[2 * n] = IKEEP_MAGIC as Int;
     }
+    if n > 1 {
+        ikeep[2 * n + 1] = 1;
+    }
+}
+
+/// Whether `IKEEP` holds an order (`MA27AD` leaves none; the first `MA27BD` writes one).
+/// `n == 1` has room for the magic only and is ordered afresh every time (trivially).
+fn ordered(ikeep: &[Int], n: usize) -> bool {
+    n > 1 && ikeep[2 * n + 1] == 1
+}
+
+/// `(LA, LIW)` `MA27AD` reports before any ordering: the exact sizes with `nnz(L)` guessed as
+/// `4 (nnz(A) + n)` (at most a full triangle). Ipopt allocates `ma27_la_init_factor` (5)
+/// times this; when the real factor needs more, `MA27BD` answers −3/−4 and Ipopt grows.
+fn storage_estimate(n: usize, nz: usize, nnz_a: usize) -> (usize, usize) {
+    let full = n * n.saturating_sub(1) / 2;
+    let nnz_l = (4 * (nnz_a + n)).min(full);
+    let (ints, reals) = corridor_ldl::flat_len(n, nnz_a, nnz_l);
+    (nz + reals, IW_HEADER + ints)
 }
 
 /// `MA27BD`: numeric factorisation (see the module docs).
@@ -270,13 +295,19 @@ unsafe extern "C" fn ma27bd(
         if nn > 0 && ikeep[2 * nn] != IKEEP_MAGIC as Int {
             return Err(fail);
         }
-        let perm: Vec<u32> = ikeep[..nn].iter().map(|&v| v as u32).collect();
-        let partner: Vec<u32> = ikeep[nn..2 * nn].iter().map(|&v| v as u32).collect();
-        let mut ldl = Ldl::with_order(nn, &rows, &cols, &perm, &partner, settings)
-            .map_err(|e| (code(&e), 0))?;
+        let (mut ldl, fresh) = if ordered(ikeep, nn) {
+            let perm: Vec<u32> = ikeep[..nn].iter().map(|&v| v as u32).collect();
+            let partner: Vec<u32> = ikeep[nn..2 * nn].iter().map(|&v| v as u32).collect();
+            let ldl = Ldl::with_order(nn, &rows, &cols, &perm, &partner, settings);
+            (ldl.map_err(|e| (code(&e), 0))?, false)
+        } else {
+            // The first factorisation of this structure: pair by value, order.
+            let ldl = Ldl::new(nn, &rows, &cols, values, settings);
+            (ldl.map_err(|e| (code(&e), 0))?, true)
+        };
         // Re-pairs and re-orders when the values ask for it (a zero diagonal appeared...).
         let inertia = ldl.factor(values);
-        if ldl.analyses() > 1 {
+        if fresh || ldl.analyses() > 1 {
             write_ikeep(ikeep, nn, ldl.perm(), ldl.partner());
         }
         let inertia = match inertia {

@@ -242,19 +242,6 @@ impl Ldl {
         Ok(Self::from_symbolic(sym, rows, cols, settings))
     }
 
-    /// Analyses with the structural pairing only (rows without a diagonal entry are paired).
-    pub fn new_structural(
-        n: usize,
-        rows: &[u32],
-        cols: &[u32],
-        settings: Settings,
-    ) -> Result<Self, LdlError> {
-        symbolic::check_pattern(n, rows, cols)?;
-        let partner = symbolic::pair_structural(n, rows, cols);
-        let sym = Symbolic::analyse(n, rows, cols, &partner)?;
-        Ok(Self::from_symbolic(sym, rows, cols, settings))
-    }
-
     /// Uses a given order and pairing (e.g. stored from an earlier analysis) without AMD.
     /// `perm[k]` is the original row at position `k`; `partner[i] == i` or a symmetric pairing
     /// whose members are adjacent in `perm`.
@@ -298,15 +285,14 @@ impl Ldl {
     pub fn factor(&mut self, values: &[f64]) -> Result<Inertia, LdlError> {
         self.factored = false;
         symbolic::check_values(&self.rows, &self.cols, values)?;
-        let n = self.sym.n;
-        if !symbolic::pairing_acceptable(
-            n,
-            &self.rows,
-            &self.cols,
-            values,
-            &self.sym.partner,
+        let scale = self.scatter(values);
+        if !numeric::pairing_acceptable(
+            &self.sym,
+            &self.ax,
             self.settings.pair_tolerance,
+            &mut self.work,
         ) {
+            let n = self.sym.n;
             let partner = symbolic::pair_by_value(
                 n,
                 &self.rows,
@@ -322,22 +308,34 @@ impl Ldl {
             let analyses = self.analyses + 1;
             *self = Self::from_symbolic(sym, &rows, &cols, self.settings);
             self.analyses = analyses;
+            let scale = self.scatter(values);
+            return self.factor_scattered(scale);
         }
-        self.factor_fixed(values)
+        self.factor_scattered(scale)
     }
 
     /// Factorises with the current order and pairing, whatever the values (no re-analysis).
     pub fn factor_fixed(&mut self, values: &[f64]) -> Result<Inertia, LdlError> {
         self.factored = false;
         symbolic::check_values(&self.rows, &self.cols, values)?;
+        let scale = self.scatter(values);
+        self.factor_scattered(scale)
+    }
+
+    /// Sums the triplets into the permuted upper triangle and equilibrates it; returns the
+    /// largest scaled magnitude.
+    fn scatter(&mut self, values: &[f64]) -> f64 {
         numeric::scatter(&self.sym, values, &mut self.ax);
-        let scale = numeric::equilibrate(
+        numeric::equilibrate(
             &self.sym,
             &mut self.ax,
             self.settings.equilibration_passes,
             &mut self.work,
             &mut self.scale,
-        );
+        )
+    }
+
+    fn factor_scattered(&mut self, scale: f64) -> Result<Inertia, LdlError> {
         let inertia = numeric::factor(
             &self.sym,
             &self.ax,

@@ -50,28 +50,78 @@ pub(crate) fn equilibrate(
     let (ap, ai) = (&sym.ap, &sym.ai);
     scale.fill(1.0);
     let rmax = &mut work.rmax[..n];
+    // Each pass reads |a_ij| s_i s_j; the scaling is applied once at the end.
     for _ in 0..passes {
         rmax.fill(0.0);
         for col in 0..n {
+            let sc = scale[col];
             for p in ap[col]..ap[col + 1] {
                 let i = ai[p as usize] as usize;
-                let v = ax[p as usize].abs();
+                let v = (ax[p as usize] * scale[i] * sc).abs();
                 rmax[i] = rmax[i].max(v);
                 rmax[col] = rmax[col].max(v);
             }
         }
-        for (d, s) in rmax.iter_mut().zip(scale.iter_mut()) {
-            *d = if *d > 0.0 { 1.0 / d.sqrt() } else { 1.0 };
-            *s *= *d;
+        for (d, s) in rmax.iter().zip(scale.iter_mut()) {
+            if *d > 0.0 {
+                *s /= d.sqrt();
+            }
         }
+    }
+    if passes > 0 {
         for col in 0..n {
+            let sc = scale[col];
             for p in ap[col]..ap[col + 1] {
-                let i = ai[p as usize] as usize;
-                ax[p as usize] *= rmax[i] * rmax[col];
+                ax[p as usize] *= scale[ai[p as usize] as usize] * sc;
             }
         }
     }
     ax.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+}
+
+/// Whether the current pairing still suits the (scattered, equilibrated) values: every 1×1
+/// pivot has a nonzero diagonal (`|a_kk| > tol · max_j |a_kj|`) unless no unpaired neighbour
+/// could take it, and every pair's coupling `|a_k,k+1|` is at least `1e-3` of the larger of
+/// its two rows' largest off-diagonal magnitudes.
+pub(crate) fn pairing_acceptable(sym: &Symbolic, ax: &[f64], tol: f64, work: &mut Work) -> bool {
+    let n = sym.n;
+    let (ap, ai, bsize) = (&sym.ap, &sym.ai, &sym.bsize);
+    let (diag, offmax) = work.y.split_at_mut(n);
+    let offmax = &mut offmax[..n];
+    let coupling = &mut work.rmax[..n];
+    let pairable = &mut work.mark[..n];
+    diag.fill(0.0);
+    offmax.fill(0.0);
+    coupling.fill(0.0);
+    pairable.fill(0);
+    for col in 0..n {
+        for p in ap[col]..ap[col + 1] {
+            let i = ai[p as usize] as usize;
+            let v = ax[p as usize];
+            if i == col {
+                diag[i] += v;
+                continue;
+            }
+            offmax[i] = offmax[i].max(v.abs());
+            offmax[col] = offmax[col].max(v.abs());
+            if bsize[i] == 2 && col == i + 1 {
+                coupling[i] += v;
+            }
+            if bsize[i] == 1 && bsize[col] == 1 && v != 0.0 {
+                pairable[i] = 1;
+                pairable[col] = 1;
+            }
+        }
+    }
+    let ok = (0..n).all(|k| match bsize[k] {
+        1 => !(diag[k].abs() <= tol * offmax[k] && pairable[k] == 1),
+        2 => coupling[k].abs() >= 1e-3 * offmax[k].max(offmax[k + 1]),
+        _ => true,
+    });
+    // `factor` expects these cleared.
+    work.y.fill(0.0);
+    work.mark.fill(NONE);
+    ok
 }
 
 /// Factorises; fills `li`, `lx` (length `nnz(L)`) and `dinv` (length `2n`: per position the

@@ -111,27 +111,6 @@ fn zero_diag(diag: &[f64], offmax: &[f64], i: usize, tol: f64) -> bool {
     diag[i].abs() <= tol * offmax[i]
 }
 
-/// Structural pairing: rows without any diagonal entry are paired (greedily, in row order) with
-/// an unpaired neighbour; everything else is a 1×1 pivot. Used when no values are known yet.
-pub(crate) fn pair_structural(n: usize, rows: &[u32], cols: &[u32]) -> Vec<u32> {
-    let mut has_diag = vec![false; n];
-    for (&r, &c) in rows.iter().zip(cols) {
-        if r == c {
-            has_diag[r as usize] = true;
-        }
-    }
-    let values: Vec<f64> = rows
-        .iter()
-        .zip(cols)
-        .map(|(r, c)| if r == c { 0.0 } else { 1.0 })
-        .collect();
-    let diag: Vec<f64> = has_diag
-        .iter()
-        .map(|&d| if d { 1.0 } else { 0.0 })
-        .collect();
-    greedy(n, rows, cols, &values, |i| diag[i] == 0.0)
-}
-
 /// Value-based pairing (see the crate docs): rows whose diagonal is at most `tol` times their
 /// largest off-diagonal magnitude are matched, largest `|a_ij|` first, with an unpaired neighbour.
 pub(crate) fn pair_by_value(
@@ -253,47 +232,6 @@ fn augment(
         }
     }
     false
-}
-
-/// Whether a pairing still suits new values: every zero-diagonal row is in a pair (or has no
-/// unpaired neighbour it could be paired with), and every pair's coupling `|a_ij|` is at least
-/// `1e-3` of the larger row's largest off-diagonal magnitude.
-pub(crate) fn pairing_acceptable(
-    n: usize,
-    rows: &[u32],
-    cols: &[u32],
-    values: &[f64],
-    partner: &[u32],
-    tol: f64,
-) -> bool {
-    let values = &equilibrated(n, rows, cols, values);
-    let (diag, offmax) = row_scales(n, rows, cols, values);
-    let mut coupling = vec![0.0f64; n];
-    // A zero-diagonal single that has a single neighbour could have been paired.
-    let mut pairable = vec![false; n];
-    for ((&r, &c), &v) in rows.iter().zip(cols).zip(values) {
-        let (ri, ci) = (r as usize, c as usize);
-        if ri == ci || v == 0.0 {
-            continue;
-        }
-        if partner[ri] == c {
-            coupling[ri] += v;
-            coupling[ci] += v;
-        }
-        if partner[ri] == r && partner[ci] == c {
-            pairable[ri] = true;
-            pairable[ci] = true;
-        }
-    }
-    (0..n).all(|i| {
-        let j = partner[i] as usize;
-        if j == i {
-            !(zero_diag(&diag, &offmax, i, tol) && pairable[i])
-        } else {
-            // `coupling` counted each triplet once per row of the pair.
-            coupling[i].abs() >= 1e-3 * offmax[i].max(offmax[j])
-        }
-    })
 }
 
 /// The ordering and the symbolic factorisation of one pattern with one pairing.
