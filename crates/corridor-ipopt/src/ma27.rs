@@ -20,7 +20,9 @@
 //!   static pivot) → `INFO(1) = -5`, `INFO(2)` = pivots accepted. Ipopt regularises on 3 or −5,
 //!   but with `ma27_ignore_singularity yes` it would take 3 as success and solve with factors
 //!   that do not exist; −5 it never ignores. `INFO(15)` = number of negative eigenvalues (Ipopt's inertia check).
-//!   The pivot threshold is `CNTL(1)` (Ipopt's `ma27_pivtol`, raised by `IncreaseQuality`).
+//!   `CNTL(1)` (Ipopt's `ma27_pivtol`, raised by `IncreaseQuality`) sets the number of
+//!   refinement steps, not a pivot threshold: see [`refinement_steps`] and the crate docs of
+//!   corridor-ldl for why the growth bound stays fixed.
 //!   `MAXFRT` is set to `4 n`, so that `MA27CD`'s `W` holds the solve's workspace.
 //! * `MA27CD` (each solve): reads the factors from `IW`/`A`, solves in place. It cannot report
 //!   a failure (no `INFO`), so a corrupt store yields NaNs, which Ipopt's residual checks see.
@@ -223,6 +225,19 @@ fn storage_estimate(n: usize, nz: usize, nnz_a: usize) -> (usize, usize) {
     (nz + reals, IW_HEADER + ints)
 }
 
+/// Iterative-refinement steps (at most) for MA27's pivot tolerance `CNTL(1)`: 2 at Ipopt's
+/// default `ma27_pivtol` (1e-8) or below, two more per decade above it, at most 10 (Ipopt's
+/// `ma27_pivtolmax` 1e-4 gives 10). This is how Ipopt's `IncreaseQuality` (raising the pivot
+/// tolerance when a solution is not accurate enough) takes effect: static pivots cannot be
+/// chosen more stably, but the solution can be refined further.
+fn refinement_steps(u: f64) -> usize {
+    if !(u.is_finite() && u > 1e-8) {
+        return 2;
+    }
+    let decades = (u / 1e-8).log10().ceil();
+    (2.0 + 2.0 * decades).min(10.0) as usize
+}
+
 /// `MA27BD`: numeric factorisation (see the module docs).
 ///
 /// # Safety
@@ -285,9 +300,7 @@ unsafe extern "C" fn ma27bd(
         if !cntl.is_null() {
             // SAFETY: `CNTL` has 5 entries; CNTL(1) is the pivot tolerance Ipopt sets.
             let u = unsafe { *cntl };
-            if u.is_finite() && u > 0.0 {
-                settings = settings.with_pivot_tolerance(u.min(1.0));
-            }
+            settings = settings.with_max_refinement_steps(refinement_steps(u));
         }
         let (rows, cols) = pattern(nn, irn, icn).map_err(|e| (code(&e), 0))?;
         let (values, reals) = a.split_at_mut(nzz);
@@ -432,6 +445,16 @@ mod tests {
 
     /// The adapter through its C entry points on `[[4, 1, 2], [1, 0, 0], [2, 0, -1]]`
     /// (1-based triplets, MA27 style), as Ipopt calls it: AD, BD, CD.
+    #[test]
+    fn pivot_tolerance_sets_the_refinement_steps() {
+        assert_eq!(refinement_steps(1e-8), 2);
+        assert_eq!(refinement_steps(0.0), 2);
+        assert_eq!(refinement_steps(f64::NAN), 2);
+        assert_eq!(refinement_steps(1e-6), 6);
+        assert_eq!(refinement_steps(1e-4), 10);
+        assert_eq!(refinement_steps(0.5), 10);
+    }
+
     #[test]
     fn entry_points_solve_a_small_kkt_matrix() {
         let mut n: Int = 3;

@@ -16,7 +16,7 @@ use std::time::Duration;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 #[non_exhaustive]
 pub enum LinearSolver {
-    /// MUMPS, sequential (the only solver in Debian's build).
+    /// MUMPS, sequential (the only solver in Debian's build; the default).
     #[default]
     Mumps,
     /// corridor-ldl's sparse LDLᵀ through Ipopt's MA27 hooks: the solver registers
@@ -24,7 +24,9 @@ pub enum LinearSolver {
     /// per process) and sets `linear_solver ma27`; the `ma27_*` raw options apply
     /// (`ma27_pivtol` is its pivot threshold). Needs a linked Ipopt with the HSL loader
     /// (Debian's 3.11.9 has it); refused with the feature `hsl`, where `ma27` is HSL's own.
-    /// Static 1×1/2×2 pivots, see the `corridor-ldl` crate docs.
+    /// Static 1×1/2×2 pivots, see the `corridor-ldl` crate docs. Opt-in: ~45 % fewer
+    /// instructions per double-lane-change solve than MUMPS, but it changes one closed loop
+    /// of the root tests (`vendor-notes/ipopt.md`, "corridor-ldl as MA27").
     Ldl,
     /// HSL MA27 (needs an Ipopt built with HSL; feature `hsl`).
     #[cfg(feature = "hsl")]
@@ -198,7 +200,7 @@ impl Default for IpoptSettings {
             print_level: 0,
             output_file: None,
             file_print_level: 5,
-            linear_solver: LinearSolver::Mumps,
+            linear_solver: LinearSolver::default(),
             mu_strategy: MuStrategy::Monotone,
             mu_init: 0.1,
             hessian: Hessian::Exact,

@@ -23,9 +23,15 @@
 //! * **Failure = singular.** A 1×1 pivot with `|d| ≤ zero_pivot · max|a_ij|` (of the scaled
 //!   matrix), a 2×2 pivot with
 //!   `|det| ≤ (zero_pivot · max|a_ij|)²`, or an entry of L larger than `1 / pivot_tolerance`
-//!   (the static-pivoting analogue of MA27's threshold test `CNTL(1)`, so that raising the
-//!   tolerance — Ipopt's `IncreaseQuality` — rejects more ill-conditioned pivots) ends the
-//!   factorisation with [`LdlError::Singular`]. Ipopt then regularises the matrix and retries.
+//!   (default 1e12) ends the factorisation with [`LdlError::Singular`]. Ipopt then
+//!   regularises the matrix and retries. The growth bound is deliberately loose and *not*
+//!   MA27's threshold `CNTL(1)` = 1e-8: with `1/CNTL(1)` = 1e8 as the bound, the curved-road
+//!   following loop of `tests/curved_road.rs` saw ~65 000 such failures on matrices MUMPS
+//!   factorises fine; Ipopt answered each with a larger Hessian regularisation (up to 1e4),
+//!   and 134 of 400 steps hit the iteration cap. With a bound of 1e11…1e14 the loop is the
+//!   same as with MUMPS (all 400 solved, 7 339 vs 7 352 iterations); iterative refinement
+//!   recovers the accuracy that large L entries cost. The Ipopt adapter maps `CNTL(1)` to the
+//!   number of refinement steps instead.
 //! * **Inertia** = the signs of the D blocks (a 2×2 block: `det < 0` → one of each, else both
 //!   with the sign of its trace). By Sylvester's law this is the inertia of the matrix when the
 //!   factorisation succeeds.
@@ -147,8 +153,9 @@ pub struct Inertia {
 /// Tolerances of the factorisation (all relative, dimensionless).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Settings {
-    /// Threshold `u` (MA27's `CNTL(1)`): an entry of L above `1/u` in magnitude makes the
-    /// factorisation fail as singular. In `(0, 1]`; default `1e-8` (Ipopt's `ma27_pivtol`).
+    /// Growth threshold `u`: an entry of L (of the equilibrated matrix) above `1/u` in
+    /// magnitude makes the factorisation fail as singular. In `(0, 1]`; default `1e-12`.
+    /// Not MA27's `CNTL(1)` (1e-8 in Ipopt): see the crate docs.
     pub pivot_tolerance: f64,
     /// A 1×1 pivot `|d| ≤ zero_pivot · max|a_ij|` is zero. Default `1e-14`.
     pub zero_pivot: f64,
@@ -165,7 +172,7 @@ pub struct Settings {
 impl Default for Settings {
     fn default() -> Self {
         Settings {
-            pivot_tolerance: 1e-8,
+            pivot_tolerance: 1e-12,
             zero_pivot: 1e-14,
             pair_tolerance: 1e-8,
             max_refinement_steps: 2,
