@@ -101,6 +101,11 @@
 //!   reconstructs them from stationarity at the final point (one extra gradient and Jacobian
 //!   evaluation, only when the problem has fixed variables), so warm starts and KKT checks
 //!   stay right.
+//! - **Linear solver.** MUMPS by default. [`LinearSolver::Ldl`] registers corridor-ldl's
+//!   sparse LDLᵀ with Ipopt's HSL loader as MA27 (once per process; the adapter keeps no
+//!   global state — order, pairing and factors live in the arrays Ipopt passes) and sets
+//!   `linear_solver ma27`: ~40 % fewer instructions per double-lane-change solve, opt-in
+//!   because it changes one closed loop of the root tests (`vendor-notes/ipopt.md`).
 //! - **Silence.** `print_level 0`, `sb yes` and `option_file_name ""` by default: nothing
 //!   reaches stdout, and a stray `ipopt.opt` changes nothing.
 //! - **Warm start.** Given multipliers, the solve passes `mult_g`, `mult_x_L`, `mult_x_U`

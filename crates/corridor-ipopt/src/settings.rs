@@ -24,7 +24,7 @@ pub enum LinearSolver {
     /// per process) and sets `linear_solver ma27`; the `ma27_*` raw options apply
     /// (`ma27_pivtol` is its pivot threshold). Needs a linked Ipopt with the HSL loader
     /// (Debian's 3.11.9 has it); refused with the feature `hsl`, where `ma27` is HSL's own.
-    /// Static 1×1/2×2 pivots, see the `corridor-ldl` crate docs. Opt-in: ~45 % fewer
+    /// Static 1×1/2×2 pivots, see the `corridor-ldl` crate docs. Opt-in: ~40 % fewer
     /// instructions per double-lane-change solve than MUMPS, but it changes one closed loop
     /// of the root tests (`vendor-notes/ipopt.md`, "corridor-ldl as MA27").
     Ldl,
