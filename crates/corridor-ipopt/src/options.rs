@@ -142,10 +142,11 @@ fn refused_value(name: &str, value: &str) -> Option<&'static str> {
         ("warm_start_same_structure", "yes") => {
             Some("IpoptSolver creates a new problem per solve; there is no previous structure")
         }
-        ("ma27_ignore_singularity", "yes") => Some(
-            "a singular factorisation has no factors to solve with (LinearSolver::Ldl reports \
-             singular as MA27's INFO(1) = -5, which Ipopt never ignores, so the option would only \
-             mislead)",
+        // Without `hsl`, `ma27` can only be corridor-ldl (LinearSolver::Ldl).
+        ("ma27_ignore_singularity", "yes") if !hsl => Some(
+            "corridor-ldl (LinearSolver::Ldl) has no factors to solve with after a singular \
+             pivot; it reports singular as MA27's INFO(1) = -5, which Ipopt never ignores, so \
+             the option would only mislead",
         ),
         ("skip_finalize_solution_call", "yes") => {
             Some("IpoptSolver reads the solution that the finalize call writes")
