@@ -13,20 +13,24 @@ use std::time::Duration;
 /// process — except `ma27` once [`LinearSolver::Ldl`] has handed Ipopt our own MA27-compatible
 /// functions through the HSL loader. With the cargo feature `hsl` (for an Ipopt built with the
 /// HSL solvers, see `build.md`) the HSL variants appear.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+///
+/// The default is [`LinearSolver::Ldl`] where the linked Ipopt has the HSL loader (Debian's
+/// 3.11.9 does) and the feature `hsl` is off, otherwise [`LinearSolver::Mumps`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[non_exhaustive]
 pub enum LinearSolver {
-    /// MUMPS, sequential (the only solver in Debian's build; the default).
-    #[default]
+    /// MUMPS, sequential (the only solver in Debian's build; the default where
+    /// [`LinearSolver::Ldl`] is not available).
     Mumps,
     /// corridor-ldl's sparse LDLᵀ through Ipopt's MA27 hooks: the solver registers
     /// corridor-ldl's MA27-compatible functions with Ipopt's HSL loader (`LSL_setMA27`, once
     /// per process) and sets `linear_solver ma27`; the `ma27_*` raw options apply
     /// (`ma27_pivtol` is its pivot threshold). Needs a linked Ipopt with the HSL loader
     /// (Debian's 3.11.9 has it); refused with the feature `hsl`, where `ma27` is HSL's own.
-    /// Static 1×1/2×2 pivots, see the `corridor-ldl` crate docs. Opt-in: ~40 % fewer
-    /// instructions per double-lane-change solve than MUMPS, but it changes one closed loop
-    /// of the root tests (`vendor-notes/ipopt.md`, "corridor-ldl as MA27").
+    /// Static 1×1/2×2 pivots, see the `corridor-ldl` crate docs. The default where available:
+    /// ~40 % fewer instructions per double-lane-change solve than MUMPS, the same iteration
+    /// counts on every test problem, warm median 2.1 instead of 3.0 ms
+    /// (`vendor-notes/ipopt.md`, "corridor-ldl as MA27").
     Ldl,
     /// HSL MA27 (needs an Ipopt built with HSL; feature `hsl`).
     #[cfg(feature = "hsl")]
@@ -40,6 +44,16 @@ pub enum LinearSolver {
     /// HSL MA97 (needs an Ipopt built with HSL; feature `hsl`).
     #[cfg(feature = "hsl")]
     Ma97,
+}
+
+impl Default for LinearSolver {
+    fn default() -> Self {
+        if cfg!(all(ipopt_hsl_loader, not(feature = "hsl"))) {
+            LinearSolver::Ldl
+        } else {
+            LinearSolver::Mumps
+        }
+    }
 }
 
 impl LinearSolver {

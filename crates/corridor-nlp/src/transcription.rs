@@ -1997,7 +1997,10 @@ mod tests {
                 let straight = directional(v, 0.0, w);
                 for theta in [0.01, 0.1, 0.3, 0.7, 1.2, -0.4] {
                     let turned = directional(v, theta, w);
-                    assert!(turned >= straight, "w {w} v {v} theta {theta}: {turned} < {straight}");
+                    assert!(
+                        turned >= straight,
+                        "w {w} v {v} theta {theta}: {turned} < {straight}"
+                    );
                 }
             }
         }

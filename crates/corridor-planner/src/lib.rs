@@ -102,6 +102,4 @@ pub use plan::{
     CORRIDOR_SOFTENED_FLAG_M,
 };
 pub use planner::TrajectoryPlanner;
-pub use settings::{
-    DrivingMode, Formulation, PlannerSettings, DEFAULT_CORRIDOR_PENALTY, DEFAULT_DEFICIT_WEIGHT,
-};
+pub use settings::{DrivingMode, Formulation, PlannerSettings, DEFAULT_CORRIDOR_PENALTY};

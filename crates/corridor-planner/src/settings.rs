@@ -160,7 +160,7 @@ pub struct PlannerSettings {
     /// solver-level longitudinal jerk no longer orders by the comfort weight.
     pub rolled_out_warm_start: bool,
     /// Default formulation only: the progress-deficit weight `w` of its speed term
-    /// (dimensionless, `>= 0`, default [`DEFAULT_DEFICIT_WEIGHT`];
+    /// (dimensionless, `>= 0`, default 0, i.e. off; 0.5 is the measured choice;
     /// [`corridor_nlp::SpeedTerm::Directional`]). Behind a slower car the rest of the term is
     /// flat along "same progress along the road, more speed spent sideways", so weaving at
     /// the desired speed would cost no more than braking to the lead's speed (and saves the
@@ -170,12 +170,14 @@ pub struct PlannerSettings {
     /// changes are barely stiffened. Measured (`docs/architecture.md`, "Formulations"): 8
     /// behind 5 m/s on a straight road, 0 gives 171 Ipopt fallbacks in 267 steps, 0.1 a weave
     /// across the lane, 0.3 and more a straight car; the double lane change's lateral error at
-    /// a = 100 goes from 0.50 to 0.45 m with 0.5. 0 removes the term.
+    /// a = 100 goes from 0.50 to 0.45 m with 0.5. Opt-in because of its side effects on
+    /// a keep-out circle that blocks the whole corridor (hard corridor: with MUMPS 76
+    /// infeasible-solve fallbacks and a stop 13 m short, with corridor-ldl a slow creep
+    /// still at 0.48 m/s after 8 s) and one sampled obstacle step where full SQP and
+    /// Ipopt+MUMPS then find different local optima; and the 8-behind-5 cure holds with
+    /// MUMPS, not with corridor-ldl (which weaves there with 0.5: the loop is on a knife-edge).
     pub directional_deficit_weight: f64,
 }
-
-/// The default [`PlannerSettings::directional_deficit_weight`].
-pub const DEFAULT_DEFICIT_WEIGHT: f64 = 0.5;
 
 impl Default for PlannerSettings {
     fn default() -> Self {
@@ -192,7 +194,7 @@ impl Default for PlannerSettings {
             deadline: None,
             directional_margin_mps: 0.0,
             rolled_out_warm_start: false,
-            directional_deficit_weight: DEFAULT_DEFICIT_WEIGHT,
+            directional_deficit_weight: 0.0,
         }
     }
 }
@@ -287,7 +289,10 @@ impl PlannerSettings {
             ("feasibility_tolerance", self.feasibility_tolerance),
             ("cold_start_min_speed_mps", self.cold_start_min_speed_mps),
             ("directional_margin_mps", self.directional_margin_mps),
-            ("directional_deficit_weight", self.directional_deficit_weight),
+            (
+                "directional_deficit_weight",
+                self.directional_deficit_weight,
+            ),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("{name} must be finite and non-negative, got {v}"));
