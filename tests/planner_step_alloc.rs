@@ -11,47 +11,12 @@ use corridor::models::{KinematicBicycle, Plant, VehicleModel};
 use corridor::nlp::PAPER_DT;
 use corridor::planner::{backend_from_name, Plan, PlannerSettings, TrajectoryPlanner};
 use corridor::sim::{Scenario, World};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
-thread_local! {
-    /// Allocations made by this thread (the harness allocates on other threads). A `const`
-    /// thread-local `Cell<usize>` needs no allocation and no destructor, so the allocator
-    /// may use it.
-    static THREAD_ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn count_one() {
-    THREAD_ALLOCATIONS.with(|c| c.set(c.get() + 1));
-}
-
-/// This thread's allocations so far.
-fn allocations() -> usize {
-    THREAD_ALLOCATIONS.with(Cell::get)
-}
-
-struct Counting;
-
-// SAFETY: every call is forwarded unchanged to the system allocator; only a counter is added.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count_one();
-        // SAFETY: the caller's contract for `alloc` is passed on as is.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: `ptr` was allocated by `System` with `layout` (see `alloc`).
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count_one();
-        // SAFETY: the caller's contract for `realloc` is passed on as is.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use corridor_test_problems::alloc_count::{
+    thread_allocations as allocations, ThreadCountingAllocator,
+};
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: ThreadCountingAllocator = ThreadCountingAllocator;
 
 /// Closed-loop periods (4.5 s of the double lane change: through both lane changes).
 const PERIODS: usize = 60;

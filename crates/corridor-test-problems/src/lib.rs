@@ -1,7 +1,11 @@
 //! Small NLPs with known answers, shared by the backends' tests, examples and benchmarks:
-//! HS071 (`f* = 17.0140173`), the Rosenbrock function, and an infeasible problem.
+//! HS071 (`f* = 17.0140173`), the Rosenbrock function, and an infeasible problem; and
+//! [`alloc_count`], the per-thread counting allocator of the no-allocation tests.
 #![deny(missing_docs)]
-#![forbid(unsafe_code)]
+#![deny(unsafe_code)]
+
+#[allow(unsafe_code)] // a `GlobalAlloc` impl; every unsafe block has its SAFETY line
+pub mod alloc_count;
 
 use corridor_nlp::{EvalError, Nlp, SparsityPattern};
 
