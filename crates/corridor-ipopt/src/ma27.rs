@@ -443,8 +443,6 @@ unsafe extern "C" fn ma27id(icntl: *mut Int, cntl: *mut f64) {
 mod tests {
     use super::*;
 
-    /// The adapter through its C entry points on `[[4, 1, 2], [1, 0, 0], [2, 0, -1]]`
-    /// (1-based triplets, MA27 style), as Ipopt calls it: AD, BD, CD.
     #[test]
     fn pivot_tolerance_sets_the_refinement_steps() {
         assert_eq!(refinement_steps(1e-8), 2);
@@ -455,187 +453,162 @@ mod tests {
         assert_eq!(refinement_steps(0.5), 10);
     }
 
+    /// The caller's side of the four entry points for one 3×3 matrix with 5 triplets: the
+    /// arrays Ipopt keeps between the calls, and one method per call.
+    struct Caller {
+        n: Int,
+        nz: Int,
+        icn: [Int; 5],
+        ikeep: [Int; 9],
+        nsteps: Int,
+        maxfrt: Int,
+        icntl: [Int; 30],
+        cntl: [f64; 5],
+        a: Vec<f64>,
+        la: Int,
+        iw: Vec<Int>,
+    }
+
+    impl Caller {
+        fn new(icn: [Int; 5]) -> Self {
+            let mut c = Caller {
+                n: 3,
+                nz: 5,
+                icn,
+                ikeep: [0; 9],
+                nsteps: 0,
+                maxfrt: 0,
+                icntl: [0; 30],
+                cntl: [0.0; 5],
+                a: Vec::new(),
+                la: 0,
+                iw: Vec::new(),
+            };
+            // SAFETY: both arrays are live and longer than MA27ID writes (30 and 5).
+            unsafe { ma27id(c.icntl.as_mut_ptr(), c.cntl.as_mut_ptr()) };
+            c.cntl[0] = 1e-8;
+            c
+        }
+
+        /// MA27AD on the row indices `irn`; returns INFO.
+        fn analyse(&mut self, irn: &[Int; 5]) -> [Int; 20] {
+            let (mut info, mut iflag, mut liw, mut ops) = ([0 as Int; 20], 0 as Int, 0 as Int, 0.0);
+            // SAFETY: every pointer is to a live array of the documented length (IKEEP 3N,
+            // INFO 20, ICNTL 30, CNTL 5); IW and IW1 may be null (the adapter does not use them).
+            unsafe {
+                ma27ad(
+                    &mut self.n,
+                    &mut self.nz,
+                    irn.as_ptr(),
+                    self.icn.as_ptr(),
+                    std::ptr::null_mut(),
+                    &mut liw,
+                    self.ikeep.as_mut_ptr(),
+                    std::ptr::null_mut(),
+                    &mut self.nsteps,
+                    &mut iflag,
+                    self.icntl.as_mut_ptr(),
+                    self.cntl.as_mut_ptr(),
+                    info.as_mut_ptr(),
+                    &mut ops,
+                );
+            }
+            info
+        }
+
+        /// MA27BD on the values in `self.a`, telling it that IW has length `liw` (at most
+        /// `self.iw.len()`); returns INFO.
+        fn factor(&mut self, irn: &[Int; 5], mut liw: Int) -> [Int; 20] {
+            assert!(liw as usize <= self.iw.len());
+            let mut info = [0 as Int; 20];
+            // SAFETY: as in `analyse`; A has `la` entries and IW at least `liw`.
+            unsafe {
+                ma27bd(
+                    &mut self.n,
+                    &mut self.nz,
+                    irn.as_ptr(),
+                    self.icn.as_ptr(),
+                    self.a.as_mut_ptr(),
+                    &mut self.la,
+                    self.iw.as_mut_ptr(),
+                    &mut liw,
+                    self.ikeep.as_mut_ptr(),
+                    &mut self.nsteps,
+                    &mut self.maxfrt,
+                    std::ptr::null_mut(),
+                    self.icntl.as_mut_ptr(),
+                    self.cntl.as_mut_ptr(),
+                    info.as_mut_ptr(),
+                );
+            }
+            info
+        }
+
+        /// MA27CD: solves in place with the last factorisation.
+        fn solve(&mut self, rhs: &mut [f64; 3]) {
+            let mut w = vec![0.0; self.maxfrt as usize];
+            let mut liw = self.iw.len() as Int;
+            // SAFETY: as in `factor`; W has MAXFRT entries, RHS N.
+            unsafe {
+                ma27cd(
+                    &mut self.n,
+                    self.a.as_mut_ptr(),
+                    &mut self.la,
+                    self.iw.as_mut_ptr(),
+                    &mut liw,
+                    w.as_mut_ptr(),
+                    &mut self.maxfrt,
+                    rhs.as_mut_ptr(),
+                    std::ptr::null_mut(),
+                    &mut self.nsteps,
+                    self.icntl.as_mut_ptr(),
+                    self.cntl.as_mut_ptr(),
+                );
+            }
+        }
+    }
+
+    /// The adapter through its C entry points on `[[4, 1, 2], [1, 0, 0], [2, 0, -1]]`
+    /// (1-based triplets, MA27 style), as Ipopt calls it: AD, BD, CD.
     #[test]
     fn entry_points_solve_a_small_kkt_matrix() {
-        let mut n: Int = 3;
         let irn: [Int; 5] = [1, 2, 3, 2, 3];
-        let icn: [Int; 5] = [1, 1, 1, 2, 3];
         let vals = [4.0, 1.0, 2.0, 0.0, -1.0];
-        let mut nz: Int = 5;
-        let mut ikeep = [0 as Int; 9];
-        let mut nsteps: Int = 0;
-        let mut info = [0 as Int; 20];
-        let (mut icntl, mut cntl) = ([0 as Int; 30], [0.0; 5]);
-        let mut ops = 0.0;
-        let mut iflag: Int = 0;
-        let mut liw: Int = 0;
-        // SAFETY: every pointer is to a live local array of the documented length.
-        unsafe {
-            ma27id(icntl.as_mut_ptr(), cntl.as_mut_ptr());
-            cntl[0] = 1e-8;
-            ma27ad(
-                &mut n,
-                &mut nz,
-                irn.as_ptr(),
-                icn.as_ptr(),
-                std::ptr::null_mut(),
-                &mut liw,
-                ikeep.as_mut_ptr(),
-                std::ptr::null_mut(),
-                &mut nsteps,
-                &mut iflag,
-                icntl.as_mut_ptr(),
-                cntl.as_mut_ptr(),
-                info.as_mut_ptr(),
-                &mut ops,
-            );
-        }
+        let mut c = Caller::new([1, 1, 1, 2, 3]);
+        let info = c.analyse(&irn);
         assert_eq!(info[0], 0);
-        let (mut la, mut liw) = (info[4], info[5]);
-        assert!(la >= nz && liw > 0);
-        let mut a = vec![0.0; la as usize];
-        a[..5].copy_from_slice(&vals);
-        let mut iw = vec![0 as Int; liw as usize];
-        let mut maxfrt: Int = 0;
-        // SAFETY: as above.
-        unsafe {
-            ma27bd(
-                &mut n,
-                &mut nz,
-                irn.as_ptr(),
-                icn.as_ptr(),
-                a.as_mut_ptr(),
-                &mut la,
-                iw.as_mut_ptr(),
-                &mut liw,
-                ikeep.as_mut_ptr(),
-                &mut nsteps,
-                &mut maxfrt,
-                std::ptr::null_mut(),
-                icntl.as_mut_ptr(),
-                cntl.as_mut_ptr(),
-                info.as_mut_ptr(),
-            );
-        }
+        let (la, liw) = (info[4], info[5]);
+        assert!(la >= c.nz && liw > 0);
+        c.la = la;
+        c.a = vec![0.0; la as usize];
+        c.a[..5].copy_from_slice(&vals);
+        c.iw = vec![0 as Int; liw as usize];
+        let info = c.factor(&irn, liw);
         assert_eq!(info[0], 0, "info {info:?}");
         // Eigenvalues of the matrix: two negative, one positive.
         assert_eq!(info[14], 2);
-        assert_eq!(&a[..5], &vals, "Ipopt's values stay where they were");
-        let mut w = vec![0.0; maxfrt as usize];
+        assert_eq!(&c.a[..5], &vals, "Ipopt's values stay where they were");
         // A x = b for x = (1, 2, 3).
         let mut rhs = [4.0 + 2.0 + 6.0, 1.0, 2.0 - 3.0];
-        // SAFETY: as above.
-        unsafe {
-            ma27cd(
-                &mut n,
-                a.as_mut_ptr(),
-                &mut la,
-                iw.as_mut_ptr(),
-                &mut liw,
-                w.as_mut_ptr(),
-                &mut maxfrt,
-                rhs.as_mut_ptr(),
-                std::ptr::null_mut(),
-                &mut nsteps,
-                icntl.as_mut_ptr(),
-                cntl.as_mut_ptr(),
-            );
-        }
+        c.solve(&mut rhs);
         for (x, want) in rhs.iter().zip([1.0, 2.0, 3.0]) {
             assert!((x - want).abs() < 1e-13, "{rhs:?}");
         }
         // Too small an IW: -3 and the length needed.
-        let mut short: Int = 3;
-        // SAFETY: `iw` is longer than `short`.
-        unsafe {
-            ma27bd(
-                &mut n,
-                &mut nz,
-                irn.as_ptr(),
-                icn.as_ptr(),
-                a.as_mut_ptr(),
-                &mut la,
-                iw.as_mut_ptr(),
-                &mut short,
-                ikeep.as_mut_ptr(),
-                &mut nsteps,
-                &mut maxfrt,
-                std::ptr::null_mut(),
-                icntl.as_mut_ptr(),
-                cntl.as_mut_ptr(),
-                info.as_mut_ptr(),
-            );
-        }
+        let info = c.factor(&irn, 3);
         assert_eq!(info[0], -3);
         assert!(info[1] > 3 && info[1] <= liw);
-        // A singular matrix (the constraint row zeroed): INFO(1) = 3.
-        a[1] = 0.0;
-        a[2] = 0.0;
-        // SAFETY: as above.
-        unsafe {
-            ma27bd(
-                &mut n,
-                &mut nz,
-                irn.as_ptr(),
-                icn.as_ptr(),
-                a.as_mut_ptr(),
-                &mut la,
-                iw.as_mut_ptr(),
-                &mut liw,
-                ikeep.as_mut_ptr(),
-                &mut nsteps,
-                &mut maxfrt,
-                std::ptr::null_mut(),
-                icntl.as_mut_ptr(),
-                cntl.as_mut_ptr(),
-                info.as_mut_ptr(),
-            );
-        }
+        // A singular matrix (the constraint row zeroed): INFO(1) = -5.
+        c.a[1] = 0.0;
+        c.a[2] = 0.0;
+        let info = c.factor(&irn, liw);
         assert_eq!(info[0], -5);
         // A NaN value: a fatal error, not a factorisation.
-        a[0] = f64::NAN;
-        // SAFETY: as above.
-        unsafe {
-            ma27bd(
-                &mut n,
-                &mut nz,
-                irn.as_ptr(),
-                icn.as_ptr(),
-                a.as_mut_ptr(),
-                &mut la,
-                iw.as_mut_ptr(),
-                &mut liw,
-                ikeep.as_mut_ptr(),
-                &mut nsteps,
-                &mut maxfrt,
-                std::ptr::null_mut(),
-                icntl.as_mut_ptr(),
-                cntl.as_mut_ptr(),
-                info.as_mut_ptr(),
-            );
-        }
+        c.a[0] = f64::NAN;
+        let info = c.factor(&irn, liw);
         assert_eq!(info[0], FAIL);
         // An index out of range in the analysis: INFO(1) = 1.
-        let bad: [Int; 5] = [1, 2, 4, 2, 3];
-        // SAFETY: as above.
-        unsafe {
-            ma27ad(
-                &mut n,
-                &mut nz,
-                bad.as_ptr(),
-                icn.as_ptr(),
-                std::ptr::null_mut(),
-                &mut liw,
-                ikeep.as_mut_ptr(),
-                std::ptr::null_mut(),
-                &mut nsteps,
-                &mut iflag,
-                icntl.as_mut_ptr(),
-                cntl.as_mut_ptr(),
-                info.as_mut_ptr(),
-                &mut ops,
-            );
-        }
+        let info = c.analyse(&[1, 2, 4, 2, 3]);
         assert_eq!(info[0], 1);
     }
 }
