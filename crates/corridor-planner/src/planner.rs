@@ -457,13 +457,16 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         };
         self.data.weights = self.settings.weights;
         self.data.speed_term = self.settings.formulation.speed_term();
-        self.data.directional_margin_mps = match self.settings.formulation {
-            Formulation::Default => self.settings.directional_margin_mps,
-            Formulation::Paper => 0.0,
-        };
-        self.data.directional_deficit_weight = match self.settings.formulation {
-            Formulation::Default => self.settings.directional_deficit_weight,
-            Formulation::Paper => 0.0,
+        // The directional speed term's margin and deficit weight (the paper's term has none).
+        (
+            self.data.directional_margin_mps,
+            self.data.directional_deficit_weight,
+        ) = match self.settings.formulation {
+            Formulation::Default => (
+                self.settings.directional_margin_mps,
+                self.settings.directional_deficit_weight,
+            ),
+            Formulation::Paper => (0.0, 0.0),
         };
         self.data.corridor = corridor_rows;
         let limits = *self.model.limits();
