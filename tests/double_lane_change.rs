@@ -19,10 +19,16 @@ fn sweep(formulation: Formulation) -> Vec<corridor::sim::Metrics> {
 const LATERAL_MANOEUVRE_JERK_MPS3: f64 = 0.25;
 
 /// Every weight: inside the corridor, no fallback, speed held, longitudinal jerk below
-/// [`LATERAL_MANOEUVRE_JERK_MPS3`]. Across weights: lateral error grows, steering rate falls,
-/// and with `jerk_ordered` the (tiny) jerk falls too. `slack_up_to_1` (m) is allowed on the
-/// lateral-error ordering between weights up to a = 1.
-fn check_sweep(name: &str, m: &[corridor::sim::Metrics], slack_up_to_1: f64, jerk_ordered: bool) {
+/// [`LATERAL_MANOEUVRE_JERK_MPS3`]. Across weights: lateral error grows, steering rate falls.
+/// `slack_up_to_1` (m) is allowed on the lateral-error ordering between weights up to a = 1.
+///
+/// The longitudinal jerk is not ordered by the weight in either formulation. (The paper
+/// formulation's was, 9.5e-3 falling to 6.7e-4 m/s³, while the warm start repeated the last
+/// state: the planner evaluates the callables at the guessed states, so the last stage's
+/// centre point sat `v dt` = 0.75 m behind the car, and its pull along the road grew with the
+/// accuracy weight. With the rolled-out warm start it is gone, and what is left is
+/// 1.7e-4–8.6e-4 m/s³ in no order, the same with Ipopt and SQP.)
+fn check_sweep(name: &str, m: &[corridor::sim::Metrics], slack_up_to_1: f64) {
     for (a, m) in WEIGHTS.iter().zip(m) {
         assert!(
             m.max_corridor_violation_m <= 0.01,
@@ -63,20 +69,12 @@ fn check_sweep(name: &str, m: &[corridor::sim::Metrics], slack_up_to_1: f64, jer
             pair[0].max_steering_rate_deg_s,
             pair[1].max_steering_rate_deg_s
         );
-        assert!(
-            !jerk_ordered || pair[1].max_abs_jerk_mps3 < pair[0].max_abs_jerk_mps3,
-            "{name}: jerk must fall from a={} to a={}: {} -> {}",
-            w[0],
-            w[1],
-            pair[0].max_abs_jerk_mps3,
-            pair[1].max_abs_jerk_mps3
-        );
     }
 }
 
 #[test]
 fn paper_formulation_trades_accuracy_for_comfort() {
-    check_sweep("paper", &sweep(Formulation::Paper), 0.0, true);
+    check_sweep("paper", &sweep(Formulation::Paper), 0.0);
 }
 
 #[test]
@@ -89,7 +87,7 @@ fn default_formulation_trades_accuracy_for_comfort() {
     // change the speed follows the lateral offset by about `kappa n v` (centimetres per
     // second); the longitudinal jerk that leaves (0.02-0.11 m/s³ over the weights) does not
     // order by a. It is bounded instead.
-    check_sweep("default", &m, 0.005, false);
+    check_sweep("default", &m, 0.005);
     assert!(
         m[0].max_lateral_error_m < 0.05,
         "default a=0.01 tracks within 5 cm: {}",

@@ -52,7 +52,14 @@ fn compare_writes_the_report_and_the_plots() {
         assert_eq!(runs.len(), 3);
         for r in runs {
             assert!(r["metrics"]["solve_time_ms"]["p99"].as_f64().unwrap() > 0.0);
-            assert!(r["iterations"]["median"].as_f64().unwrap() >= 1.0);
+            let it = &r["iterations"];
+            let (median, max) = (it["median"].as_f64().unwrap(), it["max"].as_f64().unwrap());
+            assert!(median >= 0.0 && median <= max, "{it}");
+            // On the straight first second of the other scenarios the rolled-out warm start
+            // is already optimal (full SQP: 0 iterations); the lane change needs work.
+            if sc["scenario"] == "double-lane-change" {
+                assert!(median >= 1.0, "{it}");
+            }
         }
         // 1 s = 13 periods: every step is sampled, each solved by the three backends.
         let samples = sc["samples"].as_array().unwrap();

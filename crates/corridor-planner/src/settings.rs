@@ -150,14 +150,14 @@ pub struct PlannerSettings {
     pub directional_margin_mps: f64,
     /// Warm start: roll the shifted guess's new last state out through the model
     /// ([`corridor_nlp::MpcTranscription::shift_guess`]) instead of repeating the last state
-    /// ([`corridor_nlp::Layout::shift_guess`], which violates the last dynamics row by `v dt`).
-    /// Off by default. Measured on the DLC closed loop (`docs/architecture.md`, "Per-step
-    /// speed: where full SQP's time goes, and what was tried"): with it, and the SQP's `qp_tolerance_max` at 1e-9, full SQP
-    /// needs 2.21 instead of 2.60 SQP iterations per step and is about 15 % faster, Ipopt
-    /// 2.23 instead of 2.43 iterations; but with Ipopt the blocked-obstacle stop of
-    /// `tests/infeasible_situations.rs` (soft corridor) ends creeping at 0.19 m/s instead of
-    /// stopped (another local optimum near the keep-out circle), and the paper formulation's
-    /// solver-level longitudinal jerk no longer orders by the comfort weight.
+    /// ([`corridor_nlp::Layout::shift_guess`], which violates the last dynamics row by `v dt`,
+    /// 0.75 m at 10 m/s). **On by default.** Measured on the DLC closed loop
+    /// (`corridor bench --repeats 2`, two rounds, 320 warm steps each; `docs/architecture.md`,
+    /// "Per-step speed: where full SQP's time goes, and what was tried"): Ipopt 2.23 instead
+    /// of 2.43 iterations per step and 1.68–1.74 instead of 2.18–2.26 ms; full SQP (with its
+    /// `qp_tolerance_max` of 1e-9) 2.21 instead of 2.60 iterations and 0.53 instead of 0.70 ms.
+    /// Off, the paper formulation's longitudinal jerk in the DLC sweep is larger
+    /// (9.5e-3 against 1.7e-4 m/s³ at a = 0.01): both are solver-level noise.
     pub rolled_out_warm_start: bool,
     /// Default formulation only: the progress-deficit weight `w` of its speed term
     /// (dimensionless, `>= 0`, default 0, i.e. off; 0.5 is the measured choice;
@@ -193,7 +193,7 @@ impl Default for PlannerSettings {
             corridor: CorridorConstraint::Hard,
             deadline: None,
             directional_margin_mps: 0.0,
-            rolled_out_warm_start: false,
+            rolled_out_warm_start: true,
             directional_deficit_weight: 0.0,
         }
     }

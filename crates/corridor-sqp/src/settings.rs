@@ -65,7 +65,7 @@ pub struct SqpSettings {
     /// decided on the NLP's KKT error, never on the QP's, so a full SQP still stops only at
     /// a point meeting [`SqpSettings::tolerance`].
     ///
-    /// Default 1e-2 (with `qp_tolerance_max` = 1e-6). Measured (`corridor bench`, DLC closed
+    /// Default 1e-2 (with `qp_tolerance_max` = 1e-6 at the time; now 1e-9, see there). Measured (`corridor bench`, DLC closed
     /// loop, 320 steps): full SQP's interior-point iterations drop, but its mean SQP
     /// iterations rise from 2.42 to 2.60 — these MPC problems are nearly quadratic, so one QP
     /// step often takes the KKT error from 1e-2 to below 1e-8, and then the QP's own error
@@ -77,7 +77,11 @@ pub struct SqpSettings {
     /// Clarabel (fallback) always uses `qp_tolerance`.
     pub qp_forcing: f64,
     /// The loosest banded QP tolerance [`SqpSettings::qp_forcing`] may choose (dimensionless,
-    /// `> 0`; below `qp_tolerance` it has no effect).
+    /// `> 0`; below `qp_tolerance` it has no effect). Default 1e-9 for full SQP, 1e-6 for
+    /// [`SqpSettings::rti`]. With the planner's rolled-out warm start a step starts at a KKT
+    /// error of about 3e-3, and one QP solved to 1e-9 usually ends the solve: measured
+    /// (`corridor bench`, DLC closed loop, 320 warm steps) 2.21 SQP iterations per step with
+    /// 1e-9 against 2.44 with 1e-6, and 0.53 against 0.60–0.62 ms.
     pub qp_tolerance_max: f64,
     /// Iteration limit of one QP solve, per QP solver (count, `>= 1`).
     pub qp_max_iterations: u32,
@@ -113,7 +117,7 @@ impl Default for SqpSettings {
             rti: false,
             qp_tolerance: 1e-10,
             qp_forcing: 1e-2,
-            qp_tolerance_max: 1e-6,
+            qp_tolerance_max: 1e-9,
             qp_max_iterations: 200,
             qp_equilibration: false,
             qp_solver: QpSolver::Banded,
@@ -127,6 +131,9 @@ impl SqpSettings {
     pub fn rti() -> Self {
         Self {
             rti: true,
+            // RTI's one QP sits at `err` ≈ 1e-2, where 1e-6 is already far below the step's
+            // own error (see `qp_forcing`); full SQP's tighter cap would only add iterations.
+            qp_tolerance_max: 1e-6,
             ..Self::default()
         }
     }
