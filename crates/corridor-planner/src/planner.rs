@@ -96,8 +96,9 @@ struct Rollout<Z> {
 /// # Problem building
 ///
 /// - The initial guess is the previous optimal solution shifted by one step (the last control
-///   and state repeated; with [`PlannerSettings::rolled_out_warm_start`] the last state
-///   rolled out through the model, [`MpcTranscription::shift_guess`]), with `z_0` set to
+///   repeated and the last state rolled out through the model,
+///   [`MpcTranscription::shift_guess`]; with [`PlannerSettings::rolled_out_warm_start`] off
+///   the last state repeated), with `z_0` set to
 ///   the measured state. Without one (first step, or after a fallback that used it up) it is
 ///   the last iterate of a solve the deadline stopped, shifted likewise, if there is one, else
 ///   the corridor's centre line at the current speed (at least the desired speed at step 1).
