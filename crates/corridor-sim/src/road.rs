@@ -3,6 +3,7 @@
 
 use corridor_api::{CorridorSample, DriveableCorridor};
 use serde::{Deserialize, Serialize};
+use std::sync::OnceLock;
 
 /// One sample of a road's centre line.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -35,10 +36,43 @@ pub struct Projection {
 ///
 /// Beyond its ends the road continues straight along its first/last heading, with the
 /// first/last widths, so a horizon that looks past the end still gets a corridor.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Road {
     points: Vec<RoadPoint>,
+    /// Bounding boxes of runs of segments for [`Road::project`], built on first use (derived
+    /// from `points`, so neither stored nor compared).
+    #[serde(skip)]
+    index: OnceLock<Vec<SegmentRun>>,
 }
+
+impl PartialEq for Road {
+    fn eq(&self, other: &Self) -> bool {
+        self.points == other.points
+    }
+}
+
+/// Consecutive centre-line segments `first..end` (segment `i` joins points `i` and `i + 1`)
+/// and the bounding box of their end points, m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct SegmentRun {
+    first: usize,
+    end: usize,
+    min: [f64; 2],
+    max: [f64; 2],
+}
+
+impl SegmentRun {
+    /// Squared distance from `(x, y)` to the box: a lower bound of the squared distance to
+    /// every segment of the run.
+    fn lower_bound(&self, x: f64, y: f64) -> f64 {
+        let dx = (self.min[0] - x).max(x - self.max[0]).max(0.0);
+        let dy = (self.min[1] - y).max(y - self.max[1]).max(0.0);
+        dx * dx + dy * dy
+    }
+}
+
+/// Segments per [`SegmentRun`]: at the 0.1 m spacing a run is 3.2 m of road.
+const SEGMENTS_PER_RUN: usize = 32;
 
 /// A polyline of `(x, y)` points, m.
 pub type Polyline = Vec<(f64, f64)>;
@@ -68,7 +102,10 @@ impl Road {
                     && p.right >= 0.0
                     && p.left + p.right > 0.0
             });
-        ok.then_some(Self { points })
+        ok.then_some(Self {
+            points,
+            index: OnceLock::new(),
+        })
     }
 
     /// A centre line given as a parametric curve `t -> (x, y)` for `t` in `[0, 1]`, resampled
@@ -238,35 +275,91 @@ impl Road {
     }
 
     /// Projects `(x, y)` onto the centre line (closest point over all segments and the two
-    /// straight extensions).
+    /// straight extensions; of equally close segments the first).
+    ///
+    /// Exact, and the same result as comparing every segment, but only the segments of runs
+    /// whose bounding box is not farther than the best segment found so far are compared
+    /// (on a 200 m road about 100 of 2,000).
     pub fn project(&self, x: f64, y: f64) -> Projection {
-        let mut best = (f64::INFINITY, 0.0, 0.0); // (distance², s, lateral)
-        let mut consider = |ax: f64, ay: f64, bx: f64, by: f64, s0: f64, t_min: f64, t_max: f64| {
-            let (dx, dy) = (bx - ax, by - ay);
+        let n = self.points.len();
+        let last = n - 2;
+        let runs = self.index.get_or_init(|| self.segment_runs());
+        // (distance², segment, s, lateral): the first segment of the smallest distance wins.
+        let mut best = (f64::INFINITY, usize::MAX, 0.0, 0.0);
+        let consider = |best: &mut (f64, usize, f64, f64), i: usize| {
+            let (a, b) = (self.points[i], self.points[i + 1]);
+            let t_min = if i == 0 { f64::NEG_INFINITY } else { 0.0 };
+            let t_max = if i == last { f64::INFINITY } else { 1.0 };
+            let (dx, dy) = (b.x - a.x, b.y - a.y);
             let len2 = dx * dx + dy * dy;
             if len2 <= 0.0 {
                 return;
             }
-            let t = (((x - ax) * dx + (y - ay) * dy) / len2).clamp(t_min, t_max);
-            let (px, py) = (ax + t * dx, ay + t * dy);
+            let t = (((x - a.x) * dx + (y - a.y) * dy) / len2).clamp(t_min, t_max);
+            let (px, py) = (a.x + t * dx, a.y + t * dy);
             let d2 = (x - px).powi(2) + (y - py).powi(2);
-            if d2 < best.0 {
+            if d2 < best.0 || (d2 == best.0 && i < best.1) {
                 let len = len2.sqrt();
-                let lateral = (dx * (y - ay) - dy * (x - ax)) / len;
-                best = (d2, s0 + t * len, lateral);
+                let lateral = (dx * (y - a.y) - dy * (x - a.x)) / len;
+                *best = (d2, i, a.s + t * len, lateral);
             }
         };
-        let n = self.points.len();
-        for i in 0..n - 1 {
-            let (a, b) = (self.points[i], self.points[i + 1]);
-            let t_min = if i == 0 { f64::NEG_INFINITY } else { 0.0 };
-            let t_max = if i == n - 2 { f64::INFINITY } else { 1.0 };
-            consider(a.x, a.y, b.x, b.y, a.s, t_min, t_max);
+        // The two extensions are unbounded, so no box holds them: always compared.
+        consider(&mut best, 0);
+        consider(&mut best, last);
+        // The nearest run first (a tight bound), then every run that may hold a closer or an
+        // equally close earlier segment.
+        let nearest = runs
+            .iter()
+            .enumerate()
+            .map(|(r, run)| (run.lower_bound(x, y), r))
+            .fold((f64::INFINITY, usize::MAX), |acc, v| {
+                if v.0 < acc.0 {
+                    v
+                } else {
+                    acc
+                }
+            });
+        if let Some(run) = runs.get(nearest.1) {
+            for i in run.first..run.end {
+                consider(&mut best, i);
+            }
+        }
+        for (r, run) in runs.iter().enumerate() {
+            if r != nearest.1 && run.lower_bound(x, y) <= best.0 {
+                for i in run.first..run.end {
+                    consider(&mut best, i);
+                }
+            }
         }
         Projection {
-            s: best.1,
-            lateral: best.2,
+            s: best.2,
+            lateral: best.3,
         }
+    }
+
+    /// The inner segments (all but the first and the last, which extend to infinity) in runs
+    /// of [`SEGMENTS_PER_RUN`].
+    fn segment_runs(&self) -> Vec<SegmentRun> {
+        let inner = 1..self.points.len().saturating_sub(2);
+        inner
+            .clone()
+            .step_by(SEGMENTS_PER_RUN)
+            .map(|first| {
+                let end = (first + SEGMENTS_PER_RUN).min(inner.end);
+                let mut run = SegmentRun {
+                    first,
+                    end,
+                    min: [f64::INFINITY; 2],
+                    max: [f64::NEG_INFINITY; 2],
+                };
+                for p in &self.points[first..=end] {
+                    run.min = [run.min[0].min(p.x), run.min[1].min(p.y)];
+                    run.max = [run.max[0].max(p.x), run.max[1].max(p.y)];
+                }
+                run
+            })
+            .collect()
     }
 
     /// The corridor boundaries as polylines `(left, right)` of `(x, y)` points, for plotting.
@@ -299,6 +392,70 @@ impl DriveableCorridor for Road {
 mod tests {
     use super::*;
     use approx::assert_abs_diff_eq;
+
+    /// [`Road::project`] by comparing every segment (what it did before the index).
+    fn project_by_scan(road: &Road, x: f64, y: f64) -> Projection {
+        let mut best = (f64::INFINITY, 0.0, 0.0);
+        let n = road.points.len();
+        for i in 0..n - 1 {
+            let (a, b) = (road.points[i], road.points[i + 1]);
+            let t_min = if i == 0 { f64::NEG_INFINITY } else { 0.0 };
+            let t_max = if i == n - 2 { f64::INFINITY } else { 1.0 };
+            let (dx, dy) = (b.x - a.x, b.y - a.y);
+            let len2 = dx * dx + dy * dy;
+            let t = (((x - a.x) * dx + (y - a.y) * dy) / len2).clamp(t_min, t_max);
+            let (px, py) = (a.x + t * dx, a.y + t * dy);
+            let d2 = (x - px).powi(2) + (y - py).powi(2);
+            if d2 < best.0 {
+                let len = len2.sqrt();
+                best = (d2, a.s + t * len, (dx * (y - a.y) - dy * (x - a.x)) / len);
+            }
+        }
+        Projection {
+            s: best.1,
+            lateral: best.2,
+        }
+    }
+
+    proptest::proptest! {
+        /// The indexed projection is bit for bit the scan's: anywhere around a straight road,
+        /// the lane change and a hairpin (where two far apart parts of the road are equally
+        /// close to points between them), on the centre line's samples too.
+        #[test]
+        fn projection_matches_the_scan_of_every_segment(
+            u in -0.2f64..1.2,
+            off in -40.0f64..40.0,
+            on_sample in proptest::bool::ANY,
+        ) {
+            let roads = [
+                Road::straight(3.0, -2.0, 0.4, 120.0, 2.0, 2.0).unwrap(),
+                Road::double_lane_change(200.0, 2.5, 2.5).unwrap(),
+                Road::curve(30.0, 10.0, std::f64::consts::PI, 2.0, 2.0).unwrap(),
+            ];
+            for road in &roads {
+                let k = ((u.clamp(0.0, 1.0) * (road.points.len() - 1) as f64) as usize)
+                    .min(road.points.len() - 1);
+                let p = road.points[k];
+                let (x, y) = if on_sample {
+                    (p.x, p.y)
+                } else {
+                    let q = road.at(p.s + (u - u.clamp(0.0, 1.0)) * road.length());
+                    let (sn, cs) = q.heading.sin_cos();
+                    (q.x - sn * off, q.y + cs * off)
+                };
+                let fast = road.project(x, y);
+                let scan = project_by_scan(road, x, y);
+                proptest::prop_assert_eq!(fast.s.to_bits(), scan.s.to_bits(), "s at ({}, {})", x, y);
+                proptest::prop_assert_eq!(
+                    fast.lateral.to_bits(),
+                    scan.lateral.to_bits(),
+                    "lateral at ({}, {})",
+                    x,
+                    y
+                );
+            }
+        }
+    }
 
     #[test]
     fn straight_road_projection_and_extension() {
