@@ -48,6 +48,7 @@
 // as the formulas; iterator chains over four slices would not.
 #![allow(clippy::needless_range_loop)]
 
+use crate::band::{Band, MAX_STRIDE};
 use thiserror::Error;
 
 /// Why a [`BandedQp`] could not be built or run.
@@ -152,13 +153,15 @@ pub enum BandedQpStatus {
 }
 
 /// Lower envelope storage: row `i` holds columns `first[i]..i` (strictly below the
-/// diagonal) contiguously from `start[i]`; the diagonal is separate.
+/// diagonal) contiguously from `start[i]` in `values`; the diagonal follows at
+/// `values[lower_len..]` (one array, so that an entry is added by its index alone).
 #[derive(Clone, Debug)]
 struct Profile {
     first: Vec<usize>,
     start: Vec<usize>,
-    lower: Vec<f64>,
-    diag: Vec<f64>,
+    /// Entries strictly below the diagonal (the start of the diagonal in `values`).
+    lower_len: usize,
+    values: Vec<f64>,
 }
 
 impl Profile {
@@ -177,26 +180,32 @@ impl Profile {
         Self {
             first,
             start,
-            lower: vec![0.0; len],
-            diag: vec![0.0; dim],
+            lower_len: len,
+            values: vec![0.0; len + dim],
         }
     }
 
-    /// Storage index of `(r, c)`: `r > c` in `lower`, `r == c` as `usize::MAX - r`
-    /// (decoded by [`Profile::add`]).
+    /// Entries of the lower envelope, diagonal included.
+    fn len(&self) -> usize {
+        self.values.len()
+    }
+
+    /// The half bandwidth: the largest `r - c` in the envelope.
+    fn bandwidth(&self) -> usize {
+        self.first
+            .iter()
+            .enumerate()
+            .map(|(i, &f)| i - f)
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// Storage index of `(r, c)`, `r >= c`, inside the envelope.
     fn index(&self, r: usize, c: usize) -> usize {
         if r == c {
-            usize::MAX - r
+            self.lower_len + r
         } else {
             self.start[r] + (c - self.first[r])
-        }
-    }
-
-    fn add(values: &mut [f64], diag: &mut [f64], idx: usize, v: f64) {
-        if idx >= values.len() {
-            diag[usize::MAX - idx] += v;
-        } else {
-            values[idx] += v;
         }
     }
 
@@ -205,7 +214,8 @@ impl Profile {
     /// `None` on a non-finite pivot.
     fn factor(&mut self, sign: &[f64], tiny: f64, replace: f64) -> Option<usize> {
         let mut replaced = 0;
-        let n = self.diag.len();
+        let (lower, diag) = self.values.split_at_mut(self.lower_len);
+        let n = diag.len();
         for i in 0..n {
             let fi = self.first[i];
             let ri = self.start[i];
@@ -215,19 +225,19 @@ impl Profile {
                 let fj = self.first[j];
                 let k0 = fi.max(fj);
                 let rj = self.start[j];
-                let mut s = self.lower[ri + (j - fi)];
+                let mut s = lower[ri + (j - fi)];
                 let (a, b) = (
-                    &self.lower[ri + (k0 - fi)..ri + (j - fi)],
-                    &self.lower[rj + (k0 - fj)..rj + (j - fj)],
+                    &lower[ri + (k0 - fi)..ri + (j - fi)],
+                    &lower[rj + (k0 - fj)..rj + (j - fj)],
                 );
                 s -= a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-                self.lower[ri + (j - fi)] = s;
+                lower[ri + (j - fi)] = s;
             }
-            let mut d = self.diag[i];
+            let mut d = diag[i];
             for t in 0..len_i {
-                let s = self.lower[ri + t];
-                let l = s / self.diag[fi + t];
-                self.lower[ri + t] = l;
+                let s = lower[ri + t];
+                let l = s / diag[fi + t];
+                lower[ri + t] = l;
                 d -= s * l;
             }
             if !d.is_finite() {
@@ -237,32 +247,81 @@ impl Profile {
                 d = sign[i] * replace;
                 replaced += 1;
             }
-            self.diag[i] = d;
+            diag[i] = d;
         }
         Some(replaced)
     }
 
-    /// Solves `L D L^T v = r` in place.
+    /// Solves `L D L^T v = r` in place (`v.len()` at least the dimension).
     fn solve(&self, v: &mut [f64]) {
-        let n = self.diag.len();
+        let (lower, diag) = self.values.split_at(self.lower_len);
+        let n = diag.len();
         for i in 0..n {
             let fi = self.first[i];
             let ri = self.start[i];
-            let row = &self.lower[ri..ri + (i - fi)];
+            let row = &lower[ri..ri + (i - fi)];
             let s: f64 = row.iter().zip(&v[fi..i]).map(|(l, x)| l * x).sum();
             v[i] -= s;
         }
         for i in 0..n {
-            v[i] /= self.diag[i];
+            v[i] /= diag[i];
         }
         for i in (0..n).rev() {
             let fi = self.first[i];
             let ri = self.start[i];
             let vi = v[i];
-            let row = &self.lower[ri..ri + (i - fi)];
+            let row = &lower[ri..ri + (i - fi)];
             for (x, l) in v[fi..i].iter_mut().zip(row) {
                 *x -= l * vi;
             }
+        }
+    }
+}
+
+/// The KKT factorisation: dense band storage with a constant-stride kernel ([`Band`]) when
+/// the band is not much larger than the envelope, the envelope ([`Profile`]) otherwise.
+#[derive(Clone, Debug)]
+enum Kkt {
+    Band(Band),
+    Profile(Profile),
+}
+
+impl Kkt {
+    /// The values, in the layout that [`Kkt::index`] addresses.
+    fn values(&mut self) -> &mut [f64] {
+        match self {
+            Kkt::Band(b) => &mut b.values,
+            Kkt::Profile(p) => &mut p.values,
+        }
+    }
+
+    fn len(&self) -> usize {
+        match self {
+            Kkt::Band(b) => b.len(),
+            Kkt::Profile(p) => p.len(),
+        }
+    }
+
+    /// Storage index of the lower entry `(r, c)`, `r >= c` (an entry of the envelope).
+    fn index(&self, r: usize, c: usize) -> usize {
+        match self {
+            Kkt::Band(b) => b.index(r, c),
+            Kkt::Profile(p) => p.index(r, c),
+        }
+    }
+
+    fn factor(&mut self, sign: &[f64], tiny: f64, replace: f64) -> Option<usize> {
+        match self {
+            Kkt::Band(b) => b.factor(sign, tiny, replace),
+            Kkt::Profile(p) => p.factor(sign, tiny, replace),
+        }
+    }
+
+    /// Solves `L D L^T v = r` in place; `v` holds [`MAX_STRIDE`] zeros after the dimension.
+    fn solve(&self, v: &mut [f64]) {
+        match self {
+            Kkt::Band(b) => b.solve(v),
+            Kkt::Profile(p) => p.solve(v),
         }
     }
 }
@@ -332,9 +391,14 @@ pub struct BandedQp {
     pairs: Vec<(usize, usize, usize, usize)>,
     /// Storage index of each KKT diagonal, by natural index.
     diag_idx: Vec<usize>,
-    profile: Profile,
-    base_lower: Vec<f64>,
-    base_diag: Vec<f64>,
+    /// The factorisation (storage and kernel).
+    kkt: Kkt,
+    /// The `W`-independent part of the KKT matrix, in the storage of `kkt`.
+    base: Vec<f64>,
+    /// Entries of the lower envelope of the KKT matrix (diagonal included).
+    envelope: usize,
+    /// Half bandwidth of the KKT matrix.
+    bandwidth: usize,
     // Iterates and work vectors.
     x: Vec<f64>,
     y: Vec<f64>,
@@ -385,6 +449,25 @@ impl BandedQp {
         a_colptr: &[usize],
         a_rowval: &[usize],
         settings: BandedQpSettings,
+    ) -> Result<Self, BandedQpError> {
+        Self::build(
+            n, m, ne, p_colptr, p_rowval, a_colptr, a_rowval, settings, false,
+        )
+    }
+
+    /// [`BandedQp::new`]; `force_profile` selects the envelope kernel even for a narrow band
+    /// (to test one kernel against the other).
+    #[allow(clippy::too_many_arguments)]
+    fn build(
+        n: usize,
+        m: usize,
+        ne: usize,
+        p_colptr: &[usize],
+        p_rowval: &[usize],
+        a_colptr: &[usize],
+        a_rowval: &[usize],
+        settings: BandedQpSettings,
+        force_profile: bool,
     ) -> Result<Self, BandedQpError> {
         if ne > m {
             return Err(BandedQpError::EqualityRows { ne, m });
@@ -449,7 +532,8 @@ impl BandedQp {
             }
         }
         let profile = Profile::new(dim, &entries);
-        let envelope = profile.lower.len() + dim;
+        let envelope = profile.len();
+        let bandwidth = profile.bandwidth();
         let limit = settings
             .max_mean_row_width
             .saturating_mul(dim)
@@ -461,12 +545,20 @@ impl BandedQp {
                 limit,
             });
         }
+        // The band kernel when its storage (hence work) is not much more than the
+        // envelope's, or the matrix is tiny; else the envelope kernel.
+        let kkt = match Band::new(dim, bandwidth) {
+            Some(band) if !force_profile && (band.len() <= 2 * envelope || dim <= 64) => {
+                Kkt::Band(band)
+            }
+            _ => Kkt::Profile(profile),
+        };
         let mut p_idx = Vec::with_capacity(p_rowval.len());
         let mut ae_idx = vec![None; a_rowval.len()];
         for c in 0..n {
             for k in p_colptr[c]..p_colptr[c + 1] {
                 let (r, cc) = lower(perm[p_rowval[k]], perm[c]);
-                p_idx.push(profile.index(r, cc));
+                p_idx.push(kkt.index(r, cc));
             }
             for (k, slot) in ae_idx
                 .iter_mut()
@@ -477,7 +569,7 @@ impl BandedQp {
                 let r = a_rowval[k];
                 if r < ne {
                     let (rr, cc) = lower(perm[n + r], perm[c]);
-                    *slot = Some(profile.index(rr, cc));
+                    *slot = Some(kkt.index(rr, cc));
                 }
             }
         }
@@ -486,12 +578,12 @@ impl BandedQp {
             for (a, &(ka, ca)) in row.iter().enumerate() {
                 for &(kb, cb) in &row[..=a] {
                     let (rr, cc) = lower(perm[ca], perm[cb]);
-                    pairs.push((profile.index(rr, cc), ka, kb, r));
+                    pairs.push((kkt.index(rr, cc), ka, kb, r));
                 }
             }
         }
-        let diag_idx = (0..dim).map(|i| profile.index(perm[i], perm[i])).collect();
-        let len = profile.lower.len();
+        let diag_idx = (0..dim).map(|i| kkt.index(perm[i], perm[i])).collect();
+        let len = kkt.len();
         Ok(Self {
             settings,
             n,
@@ -507,9 +599,10 @@ impl BandedQp {
             ae_idx,
             pairs,
             diag_idx,
-            profile,
-            base_lower: vec![0.0; len],
-            base_diag: vec![0.0; dim],
+            kkt,
+            base: vec![0.0; len],
+            envelope,
+            bandwidth,
             x: vec![0.0; n],
             y: vec![0.0; m],
             s: vec![0.0; m],
@@ -530,7 +623,7 @@ impl BandedQp {
             sol: vec![0.0; dim],
             res: vec![0.0; dim],
             kv: vec![0.0; dim],
-            perm_buf: vec![0.0; dim],
+            perm_buf: vec![0.0; dim + MAX_STRIDE],
             iterations: 0,
             replaced_pivots: 0,
             start_x: vec![0.0; n],
@@ -542,18 +635,12 @@ impl BandedQp {
     /// Entries of the lower envelope of the permuted KKT matrix (diagonal included): the
     /// factorisation's storage, `O(N)` for a stage-ordered optimal-control problem.
     pub fn envelope_size(&self) -> usize {
-        self.profile.lower.len() + self.profile.diag.len()
+        self.envelope
     }
 
     /// Largest number of positions any KKT row reaches back (the half bandwidth).
     pub fn bandwidth(&self) -> usize {
-        self.profile
-            .first
-            .iter()
-            .enumerate()
-            .map(|(i, &f)| i - f)
-            .max()
-            .unwrap_or(0)
+        self.bandwidth
     }
 
     /// The primal solution `x` of the last solve.
@@ -652,43 +739,31 @@ impl BandedQp {
 
     /// Writes the W-independent part of the KKT matrix: `P + delta I`, `A_E`, `-eps I`.
     fn assemble_base(&mut self, p: &[f64], a: &[f64]) {
-        self.base_lower.fill(0.0);
-        self.base_diag.fill(0.0);
+        let base = &mut self.base;
+        base.fill(0.0);
         for (&idx, &v) in self.p_idx.iter().zip(p) {
-            Profile::add(&mut self.base_lower, &mut self.base_diag, idx, v);
+            base[idx] += v;
         }
         for (idx, &v) in self.ae_idx.iter().zip(a) {
             if let Some(idx) = *idx {
-                Profile::add(&mut self.base_lower, &mut self.base_diag, idx, v);
+                base[idx] += v;
             }
         }
         let reg = self.settings.regularisation;
         for i in 0..self.n + self.ne {
-            let pos = self.perm[i];
-            let idx = self.diag_idx[i];
-            Profile::add(
-                &mut self.base_lower,
-                &mut self.base_diag,
-                idx,
-                self.sign[pos] * reg,
-            );
+            base[self.diag_idx[i]] += self.sign[self.perm[i]] * reg;
         }
     }
 
     /// Factorises the KKT matrix at the current `w`.
     fn factor(&mut self, a: &[f64]) -> bool {
-        self.profile.lower.copy_from_slice(&self.base_lower);
-        self.profile.diag.copy_from_slice(&self.base_diag);
+        let values = self.kkt.values();
+        values.copy_from_slice(&self.base);
         for &(idx, ka, kb, r) in &self.pairs {
-            Profile::add(
-                &mut self.profile.lower,
-                &mut self.profile.diag,
-                idx,
-                self.w[r] * a[ka] * a[kb],
-            );
+            values[idx] += self.w[r] * a[ka] * a[kb];
         }
         let reg = self.settings.regularisation;
-        match self.profile.factor(&self.sign, 1e-3 * reg, reg.sqrt()) {
+        match self.kkt.factor(&self.sign, 1e-3 * reg, reg.sqrt()) {
             Some(replaced) => {
                 self.replaced_pivots = replaced;
                 true
@@ -722,7 +797,7 @@ impl BandedQp {
         for i in 0..dim {
             self.perm_buf[self.perm[i]] = self.rhs[i];
         }
-        self.profile.solve(&mut self.perm_buf);
+        self.kkt.solve(&mut self.perm_buf);
         for i in 0..dim {
             self.sol[i] = self.perm_buf[self.perm[i]];
         }
@@ -746,7 +821,7 @@ impl BandedQp {
             for i in 0..dim {
                 self.perm_buf[self.perm[i]] = self.res[i];
             }
-            self.profile.solve(&mut self.perm_buf);
+            self.kkt.solve(&mut self.perm_buf);
             for i in 0..dim {
                 self.sol[i] += self.perm_buf[self.perm[i]];
             }

@@ -70,6 +70,7 @@
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
+mod band;
 pub mod banded;
 mod chol;
 mod qp;
