@@ -367,6 +367,62 @@ fn first_non_finite(v: &[f64]) -> Option<usize> {
     v.iter().position(|x| !x.is_finite())
 }
 
+/// Row-compressed structure of the entries `(row, col, source index)` of a matrix with
+/// `nrows` rows: row pointers, column indices and source indices, rows in order and each
+/// row's entries in the order given.
+fn by_rows(
+    nrows: usize,
+    entries: impl Iterator<Item = (usize, usize, usize)> + Clone,
+) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
+    let mut rowptr = vec![0usize; nrows + 1];
+    for (r, _, _) in entries.clone() {
+        rowptr[r + 1] += 1;
+    }
+    for r in 0..nrows {
+        rowptr[r + 1] += rowptr[r];
+    }
+    let mut next = rowptr.clone();
+    let mut colidx = vec![0usize; rowptr[nrows]];
+    let mut src = vec![0usize; rowptr[nrows]];
+    for (r, c, k) in entries {
+        colidx[next[r]] = c;
+        src[next[r]] = k;
+        next[r] += 1;
+    }
+    (rowptr, colidx, src)
+}
+
+/// `(M v)_r` for row `r` of a row-compressed matrix.
+#[inline(always)]
+fn row_dot(rowptr: &[usize], colidx: &[usize], vals: &[f64], v: &[f64], r: usize) -> f64 {
+    let range = rowptr[r]..rowptr[r + 1];
+    colidx[range.clone()]
+        .iter()
+        .zip(&vals[range])
+        .map(|(&c, &a)| a * v[c])
+        .sum()
+}
+
+/// Largest `alpha` in `(0, limit]` with `v + alpha dv >= 0`, over pairs `(v, dv)`; four
+/// independent minima (the processor overlaps them), the quotient only where `dv < 0`.
+fn ratio_test(limit: f64, v: &[f64], dv: &[f64]) -> f64 {
+    let mut acc = [limit; 4];
+    let (cv, cd) = (v.chunks_exact(4), dv.chunks_exact(4));
+    let (rv, rd) = (cv.remainder(), cd.remainder());
+    for (x, d) in cv.zip(cd) {
+        for t in 0..4 {
+            let r = if d[t] < 0.0 { -x[t] / d[t] } else { limit };
+            acc[t] = acc[t].min(r);
+        }
+    }
+    for (x, d) in rv.iter().zip(rd) {
+        if *d < 0.0 {
+            acc[0] = acc[0].min(-x / d);
+        }
+    }
+    (acc[0].min(acc[1])).min(acc[2].min(acc[3]))
+}
+
 /// A banded interior-point QP solver, set up once for a fixed sparsity structure (see the
 /// module docs for the problem and the method).
 #[derive(Clone, Debug)]
@@ -375,7 +431,6 @@ pub struct BandedQp {
     n: usize,
     m: usize,
     ne: usize,
-    p_colptr: Vec<usize>,
     p_rowval: Vec<usize>,
     a_colptr: Vec<usize>,
     a_rowval: Vec<usize>,
@@ -399,6 +454,17 @@ pub struct BandedQp {
     envelope: usize,
     /// Half bandwidth of the KKT matrix.
     bandwidth: usize,
+    /// `A` by rows (`a_rowptr`, `a_colidx`), `a_src[t]`: index in the column-compressed
+    /// values of row-compressed entry `t`; `a_csr` the values of the current solve.
+    a_rowptr: Vec<usize>,
+    a_colidx: Vec<usize>,
+    a_src: Vec<usize>,
+    a_csr: Vec<f64>,
+    /// `P` with both triangles, by rows, in the same layout as `A`'s.
+    p_rowptr: Vec<usize>,
+    p_colidx: Vec<usize>,
+    p_src: Vec<usize>,
+    p_csr: Vec<f64>,
     // Iterates and work vectors.
     x: Vec<f64>,
     y: Vec<f64>,
@@ -410,8 +476,6 @@ pub struct BandedQp {
     dx: Vec<f64>,
     dy: Vec<f64>,
     ds: Vec<f64>,
-    ds_aff: Vec<f64>,
-    dy_aff: Vec<f64>,
     tmp_m: Vec<f64>,
     t_m: Vec<f64>,
     tmp_n: Vec<f64>,
@@ -583,13 +647,26 @@ impl BandedQp {
             }
         }
         let diag_idx = (0..dim).map(|i| kkt.index(perm[i], perm[i])).collect();
+        let (a_rowptr, a_colidx, a_src) = by_rows(
+            m,
+            (0..n).flat_map(|c| (a_colptr[c]..a_colptr[c + 1]).map(move |k| (a_rowval[k], c, k))),
+        );
+        let (p_rowptr, p_colidx, p_src) = by_rows(
+            n,
+            (0..n).flat_map(|c| {
+                (p_colptr[c]..p_colptr[c + 1]).flat_map(move |k| {
+                    let r = p_rowval[k];
+                    let mirror = (r != c).then_some((c, r, k));
+                    std::iter::once((r, c, k)).chain(mirror)
+                })
+            }),
+        );
         let len = kkt.len();
         Ok(Self {
             settings,
             n,
             m,
             ne,
-            p_colptr: p_colptr.to_vec(),
             p_rowval: p_rowval.to_vec(),
             a_colptr: a_colptr.to_vec(),
             a_rowval: a_rowval.to_vec(),
@@ -603,6 +680,14 @@ impl BandedQp {
             base: vec![0.0; len],
             envelope,
             bandwidth,
+            a_csr: vec![0.0; a_src.len()],
+            a_rowptr,
+            a_colidx,
+            a_src,
+            p_csr: vec![0.0; p_src.len()],
+            p_rowptr,
+            p_colidx,
+            p_src,
             x: vec![0.0; n],
             y: vec![0.0; m],
             s: vec![0.0; m],
@@ -613,8 +698,6 @@ impl BandedQp {
             dx: vec![0.0; n],
             dy: vec![0.0; m],
             ds: vec![0.0; m],
-            ds_aff: vec![0.0; m],
-            dy_aff: vec![0.0; m],
             tmp_m: vec![0.0; m],
             t_m: vec![0.0; m],
             tmp_n: vec![0.0; n],
@@ -703,13 +786,17 @@ impl BandedQp {
         self.iterations
     }
 
-    /// `out = A v` (`tmp` style: overwrites `out`).
-    fn a_mul(colptr: &[usize], rowval: &[usize], a: &[f64], v: &[f64], out: &mut [f64]) {
-        out.fill(0.0);
-        for (c, &vc) in v.iter().enumerate() {
-            for k in colptr[c]..colptr[c + 1] {
-                out[rowval[k]] += a[k] * vc;
-            }
+    /// `out[r] = (A v)_r` for the rows `r` in `rows` (row-compressed copy of this solve).
+    fn a_mul_rows(&self, v: &[f64], out: &mut [f64], rows: std::ops::Range<usize>) {
+        for r in rows {
+            out[r] = row_dot(&self.a_rowptr, &self.a_colidx, &self.a_csr, v, r);
+        }
+    }
+
+    /// `out = P v` (both triangles, row-compressed copy of this solve).
+    fn p_mul(&self, v: &[f64], out: &mut [f64]) {
+        for (r, o) in out.iter_mut().enumerate() {
+            *o = row_dot(&self.p_rowptr, &self.p_colidx, &self.p_csr, v, r);
         }
     }
 
@@ -724,20 +811,8 @@ impl BandedQp {
         }
     }
 
-    /// `out += P v` with `P` symmetric from its upper triangle.
-    fn p_mul_add(colptr: &[usize], rowval: &[usize], p: &[f64], v: &[f64], out: &mut [f64]) {
-        for c in 0..v.len() {
-            for k in colptr[c]..colptr[c + 1] {
-                let r = rowval[k];
-                out[r] += p[k] * v[c];
-                if r != c {
-                    out[c] += p[k] * v[r];
-                }
-            }
-        }
-    }
-
-    /// Writes the W-independent part of the KKT matrix: `P + delta I`, `A_E`, `-eps I`.
+    /// Writes the W-independent part of the KKT matrix (`P + delta I`, `A_E`, `-eps I`) and
+    /// the row-compressed copies of `P` and `A`.
     fn assemble_base(&mut self, p: &[f64], a: &[f64]) {
         let base = &mut self.base;
         base.fill(0.0);
@@ -752,6 +827,12 @@ impl BandedQp {
         let reg = self.settings.regularisation;
         for i in 0..self.n + self.ne {
             base[self.diag_idx[i]] += self.sign[self.perm[i]] * reg;
+        }
+        for (v, &k) in self.a_csr.iter_mut().zip(&self.a_src) {
+            *v = a[k];
+        }
+        for (v, &k) in self.p_csr.iter_mut().zip(&self.p_src) {
+            *v = p[k];
         }
     }
 
@@ -772,27 +853,28 @@ impl BandedQp {
         }
     }
 
-    /// `kv = K v` for the unregularised KKT matrix at the current `w` (natural order).
-    fn kkt_mul(&mut self, p: &[f64], a: &[f64]) {
-        let (n, ne) = (self.n, self.ne);
+    /// `kv = K v` for the unregularised KKT matrix at the current `w` (natural order), `v`
+    /// in `sol`.
+    fn kkt_mul(&mut self, a: &[f64]) {
+        let (n, ne, m) = (self.n, self.ne, self.m);
+        let mut kv = std::mem::take(&mut self.kv);
+        let mut tmp_m = std::mem::take(&mut self.tmp_m);
         let (vx, vy) = self.sol.split_at(n);
-        let (kx, ky) = self.kv.split_at_mut(n);
-        kx.fill(0.0);
-        Self::p_mul_add(&self.p_colptr, &self.p_rowval, p, vx, kx);
-        Self::a_mul(&self.a_colptr, &self.a_rowval, a, vx, &mut self.tmp_m);
-        ky.copy_from_slice(&self.tmp_m[..ne]);
-        for j in 0..self.m {
-            if j < ne {
-                self.tmp_m[j] = vy[j];
-            } else {
-                self.tmp_m[j] *= self.w[j];
-            }
+        let (kx, ky) = kv.split_at_mut(n);
+        self.p_mul(vx, kx);
+        self.a_mul_rows(vx, &mut tmp_m, 0..m);
+        ky.copy_from_slice(&tmp_m[..ne]);
+        tmp_m[..ne].copy_from_slice(vy);
+        for (t, &w) in tmp_m[ne..].iter_mut().zip(&self.w[ne..]) {
+            *t *= w;
         }
-        Self::at_mul_add(&self.a_colptr, &self.a_rowval, a, &self.tmp_m, kx);
+        Self::at_mul_add(&self.a_colptr, &self.a_rowval, a, &tmp_m, kx);
+        self.kv = kv;
+        self.tmp_m = tmp_m;
     }
 
     /// Solves `K sol = rhs` (natural order) with the current factorisation and refinement.
-    fn kkt_solve(&mut self, p: &[f64], a: &[f64], refine: bool) {
+    fn kkt_solve(&mut self, a: &[f64], refine: bool) {
         let dim = self.n + self.ne;
         for i in 0..dim {
             self.perm_buf[self.perm[i]] = self.rhs[i];
@@ -807,7 +889,7 @@ impl BandedQp {
         let scale = 1.0 + self.rhs.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
         let mut last_err = f64::INFINITY;
         for _ in 0..self.settings.refinement_steps {
-            self.kkt_mul(p, a);
+            self.kkt_mul(a);
             let mut err = 0.0f64;
             for i in 0..dim {
                 self.res[i] = self.rhs[i] - self.kv[i];
@@ -828,58 +910,37 @@ impl BandedQp {
         }
     }
 
-    /// Newton direction for the complementarity target in `rc` (`rc_j = s_j y_j - target`):
-    /// writes `dx`, `dy` (all rows) and `ds`.
-    fn direction(&mut self, p: &[f64], a: &[f64], refine: bool) {
+    /// Newton direction for the complementarity target in `rc` (`rc_j = s_j y_j - target`,
+    /// inequality rows): writes `dx`, `dy` (all rows) and `ds`, and returns the largest step
+    /// `alpha <= 1` with `s + alpha ds >= 0` and `y_I + alpha dy_I >= 0`.
+    fn direction(&mut self, a: &[f64], refine: bool) -> f64 {
         let (n, ne, m) = (self.n, self.ne, self.m);
-        // t_j = (y_j rp_j - rc_j) / s_j on the inequality rows.
-        for j in 0..m {
-            self.t_m[j] = if j < ne {
-                0.0
-            } else {
-                (self.y[j] * self.rp[j] - self.rc[j]) / self.s[j]
-            };
-        }
-        for i in 0..n {
-            self.tmp_n[i] = -self.rd[i];
+        // t_j = (y_j rp_j - rc_j) / s_j on the inequality rows (zero on the equality rows,
+        // never written).
+        for j in ne..m {
+            self.t_m[j] = (self.y[j] * self.rp[j] - self.rc[j]) / self.s[j];
         }
         // rhs_x = -rd - A_I^T t
-        for (c, t) in self.tmp_n.iter_mut().enumerate() {
+        for c in 0..n {
+            let mut acc = 0.0;
             for k in self.a_colptr[c]..self.a_colptr[c + 1] {
-                *t -= a[k] * self.t_m[self.a_rowval[k]];
+                acc += a[k] * self.t_m[self.a_rowval[k]];
             }
+            self.rhs[c] = -self.rd[c] - acc;
         }
-        self.rhs[..n].copy_from_slice(&self.tmp_n);
         for j in 0..ne {
             self.rhs[n + j] = -self.rp[j];
         }
-        self.kkt_solve(p, a, refine);
+        self.kkt_solve(a, refine);
         self.dx.copy_from_slice(&self.sol[..n]);
-        Self::a_mul(&self.a_colptr, &self.a_rowval, a, &self.dx, &mut self.ds);
-        for j in 0..m {
-            if j < ne {
-                self.dy[j] = self.sol[n + j];
-                self.ds[j] = 0.0;
-            } else {
-                let adx = self.ds[j];
-                self.dy[j] = self.w[j] * adx + self.t_m[j];
-                self.ds[j] = -self.rp[j] - adx;
-            }
+        self.dy[..ne].copy_from_slice(&self.sol[n..]);
+        for j in ne..m {
+            let adx = row_dot(&self.a_rowptr, &self.a_colidx, &self.a_csr, &self.dx, j);
+            self.dy[j] = self.w[j] * adx + self.t_m[j];
+            self.ds[j] = -self.rp[j] - adx;
         }
-    }
-
-    /// Largest `alpha <= 1` with `s + alpha ds >= 0` and `y_I + alpha dy_I >= 0`.
-    fn max_step(&self) -> f64 {
-        let mut alpha = 1.0f64;
-        for j in self.ne..self.m {
-            if self.ds[j] < 0.0 {
-                alpha = alpha.min(-self.s[j] / self.ds[j]);
-            }
-            if self.dy[j] < 0.0 {
-                alpha = alpha.min(-self.y[j] / self.dy[j]);
-            }
-        }
-        alpha
+        let alpha = ratio_test(1.0, &self.s[ne..], &self.ds[ne..]);
+        ratio_test(alpha, &self.y[ne..], &self.dy[ne..])
     }
 
     fn check_inputs(
@@ -913,7 +974,7 @@ impl BandedQp {
 
     /// CVXOPT's start: the QP with the inequalities penalised quadratically (`W = I`), its
     /// slacks and multipliers shifted into the interior. `false` on a failed factorisation.
-    fn default_start(&mut self, p: &[f64], a: &[f64], q: &[f64], b: &[f64]) -> bool {
+    fn default_start(&mut self, a: &[f64], q: &[f64], b: &[f64]) -> bool {
         let (n, ne, m) = (self.n, self.ne, self.m);
         let mi = m - ne;
         // Start: W = I, rhs = (-q + A_I^T b_I, b_E).
@@ -936,17 +997,14 @@ impl BandedQp {
         if !self.factor(a) {
             return false;
         }
-        self.kkt_solve(p, a, true);
+        self.kkt_solve(a, true);
         self.x.copy_from_slice(&self.sol[..n]);
-        Self::a_mul(&self.a_colptr, &self.a_rowval, a, &self.x, &mut self.tmp_m);
-        for j in 0..m {
-            if j < ne {
-                self.y[j] = self.sol[n + j];
-                self.s[j] = 0.0;
-            } else {
-                self.y[j] = self.tmp_m[j] - b[j];
-                self.s[j] = -self.y[j];
-            }
+        self.y[..ne].copy_from_slice(&self.sol[n..]);
+        self.s[..ne].fill(0.0);
+        for j in ne..m {
+            let ax = row_dot(&self.a_rowptr, &self.a_colidx, &self.a_csr, &self.x, j);
+            self.y[j] = ax - b[j];
+            self.s[j] = -self.y[j];
         }
         if mi > 0 {
             let min_s = self.s[ne..]
@@ -988,52 +1046,55 @@ impl BandedQp {
         if let Some(floor) = self.start_floor.take() {
             self.x.copy_from_slice(&self.start_x);
             self.y.copy_from_slice(&self.start_y);
-            Self::a_mul(&self.a_colptr, &self.a_rowval, a, &self.x, &mut self.tmp_m);
-            for j in 0..m {
-                if j < ne {
-                    self.s[j] = 0.0;
-                } else {
-                    self.s[j] = (b[j] - self.tmp_m[j]).max(floor);
-                    self.y[j] = self.y[j].max(floor);
-                }
+            self.s[..ne].fill(0.0);
+            for j in ne..m {
+                let ax = row_dot(&self.a_rowptr, &self.a_colidx, &self.a_csr, &self.x, j);
+                self.s[j] = (b[j] - ax).max(floor);
+                self.y[j] = self.y[j].max(floor);
             }
-        } else {
-            if !self.default_start(p, a, q, b) {
-                return Ok(BandedQpStatus::NumericalError);
-            }
+        } else if !self.default_start(a, q, b) {
+            return Ok(BandedQpStatus::NumericalError);
         }
         let q_norm = q.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
         let b_norm = b.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
         loop {
-            // Residuals: rd = P x + q + A^T y, rp = A x + s - b.
-            self.px.fill(0.0);
-            Self::p_mul_add(&self.p_colptr, &self.p_rowval, p, &self.x, &mut self.px);
-            for ((r, &qi), &pxi) in self.rd.iter_mut().zip(q).zip(&self.px) {
-                *r = qi + pxi;
+            // Residuals rd = P x + q + A^T y, rp = A x + s - b, and the norms and products of
+            // the tests, in one pass over the variables and one over the rows.
+            let mut px = std::mem::take(&mut self.px);
+            self.p_mul(&self.x, &mut px);
+            let (mut aty_norm, mut rd_norm, mut px_norm, mut x_norm) =
+                (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+            let (mut xpx, mut qx) = (0.0, 0.0);
+            for c in 0..n {
+                let mut aty = 0.0;
+                for k in self.a_colptr[c]..self.a_colptr[c + 1] {
+                    aty += a[k] * self.y[self.a_rowval[k]];
+                }
+                let (xc, pxc) = (self.x[c], px[c]);
+                let rd = (q[c] + pxc) + aty;
+                self.rd[c] = rd;
+                aty_norm = aty_norm.max(aty.abs());
+                rd_norm = rd_norm.max(rd.abs());
+                px_norm = px_norm.max(pxc.abs());
+                x_norm = x_norm.max(xc.abs());
+                xpx += xc * pxc;
+                qx += q[c] * xc;
             }
-            self.tmp_n.fill(0.0);
-            Self::at_mul_add(&self.a_colptr, &self.a_rowval, a, &self.y, &mut self.tmp_n);
-            let aty_norm = self.tmp_n.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
-            for (r, t) in self.rd.iter_mut().zip(&self.tmp_n) {
-                *r += t;
-            }
-            Self::a_mul(&self.a_colptr, &self.a_rowval, a, &self.x, &mut self.rp);
-            let mut bty = 0.0;
+            self.px = px;
+            let (mut bty, mut gap, mut y_norm, mut rp_norm) = (0.0, 0.0, 0.0f64, 0.0f64);
             for j in 0..m {
-                self.rp[j] += self.s[j] - b[j];
-                bty += b[j] * self.y[j];
+                let ax = row_dot(&self.a_rowptr, &self.a_colidx, &self.a_csr, &self.x, j);
+                let (sj, yj) = (self.s[j], self.y[j]);
+                let rp = ax + (sj - b[j]);
+                self.rp[j] = rp;
+                bty += b[j] * yj;
+                gap += sj * yj;
+                y_norm = y_norm.max(yj.abs());
+                rp_norm = rp_norm.max(rp.abs());
             }
-            let gap: f64 = (ne..m).map(|j| self.s[j] * self.y[j]).sum();
-            let x_norm = self.x.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
-            let y_norm = self.y.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
-            let rd_norm = self.rd.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
-            let rp_norm = self.rp.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
             if !(rd_norm.is_finite() && rp_norm.is_finite() && gap.is_finite()) {
                 return Ok(BandedQpStatus::NumericalError);
             }
-            let xpx: f64 = self.x.iter().zip(&self.px).map(|(a, b)| a * b).sum();
-            let px_norm = self.px.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
-            let qx: f64 = q.iter().zip(&self.x).map(|(a, b)| a * b).sum();
             let pobj = 0.5 * xpx + qx;
             let within = |tol: f64| {
                 rp_norm <= tol * (1.0 + b_norm.max(x_norm))
@@ -1064,23 +1125,22 @@ impl BandedQp {
             }
             self.iterations += 1;
             let mu = if mi > 0 { gap / mi as f64 } else { 0.0 };
+            // Predictor.
             for j in ne..m {
-                self.w[j] = self.y[j] / self.s[j];
+                let (sj, yj) = (self.s[j], self.y[j]);
+                self.w[j] = yj / sj;
+                self.rc[j] = sj * yj;
             }
             if !self.factor(a) {
                 return Ok(failed);
-            }
-            // Predictor.
-            for j in 0..m {
-                self.rc[j] = if j < ne { 0.0 } else { self.s[j] * self.y[j] };
             }
             // The static regularisation changes the step only at rounding level (the
             // iteration converges on the true residuals anyway): refinement only after
             // pivots were replaced. Measured on the DLC QPs: same iteration counts, 20 %
             // less time per QP than refining every solve.
             let refine = self.replaced_pivots > 0;
-            self.direction(p, a, refine);
-            let alpha_aff = self.max_step();
+            let alpha_aff = self.direction(a, refine);
+            // Corrector: the target sigma mu, and the second-order term ds_aff dy_aff.
             let mut sigma = 0.0;
             if mi > 0 {
                 let mut gap_aff = 0.0;
@@ -1090,14 +1150,10 @@ impl BandedQp {
                 }
                 sigma = (gap_aff / gap).clamp(0.0, 1.0).powi(3);
             }
-            // Corrector.
-            self.ds_aff.copy_from_slice(&self.ds);
-            self.dy_aff.copy_from_slice(&self.dy);
             for j in ne..m {
-                self.rc[j] = self.s[j] * self.y[j] + self.ds_aff[j] * self.dy_aff[j] - sigma * mu;
+                self.rc[j] = self.s[j] * self.y[j] + self.ds[j] * self.dy[j] - sigma * mu;
             }
-            self.direction(p, a, refine);
-            let alpha = (0.99 * self.max_step()).min(1.0);
+            let alpha = (0.99 * self.direction(a, refine)).min(1.0);
             if alpha.is_nan()
                 || alpha <= 0.0
                 || self.dx.iter().chain(&self.dy).any(|v| !v.is_finite())
@@ -1107,15 +1163,16 @@ impl BandedQp {
             for i in 0..n {
                 self.x[i] += alpha * self.dx[i];
             }
-            for j in 0..m {
+            for j in 0..ne {
                 self.y[j] += alpha * self.dy[j];
-                if j >= ne {
-                    // In exact arithmetic the step keeps 1 % of each slack and multiplier;
-                    // rounding must not take them to zero.
-                    let s_old = self.s[j];
-                    self.s[j] = (s_old + alpha * self.ds[j]).max(1e-4 * s_old);
-                    self.y[j] = self.y[j].max(1e-4 * (self.y[j] - alpha * self.dy[j]));
-                }
+            }
+            for j in ne..m {
+                // In exact arithmetic the step keeps 1 % of each slack and multiplier;
+                // rounding must not take them to zero.
+                let (s_old, y_old) = (self.s[j], self.y[j]);
+                let y_new = y_old + alpha * self.dy[j];
+                self.s[j] = (s_old + alpha * self.ds[j]).max(1e-4 * s_old);
+                self.y[j] = y_new.max(1e-4 * (y_new - alpha * self.dy[j]));
             }
         }
     }
