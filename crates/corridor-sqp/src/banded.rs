@@ -465,6 +465,12 @@ pub struct BandedQp {
     p_colidx: Vec<usize>,
     p_src: Vec<usize>,
     p_csr: Vec<f64>,
+    /// The inequality rows of `A` by columns (`ai_colptr`, `ai_rowval`), `ai_src` and
+    /// `ai_val` as for the row-compressed copy.
+    ai_colptr: Vec<usize>,
+    ai_rowval: Vec<usize>,
+    ai_src: Vec<usize>,
+    ai_val: Vec<f64>,
     // Iterates and work vectors.
     x: Vec<f64>,
     y: Vec<f64>,
@@ -651,6 +657,14 @@ impl BandedQp {
             m,
             (0..n).flat_map(|c| (a_colptr[c]..a_colptr[c + 1]).map(move |k| (a_rowval[k], c, k))),
         );
+        let (ai_colptr, ai_rowval, ai_src) = by_rows(
+            n,
+            (0..n).flat_map(|c| {
+                (a_colptr[c]..a_colptr[c + 1])
+                    .filter(move |&k| a_rowval[k] >= ne)
+                    .map(move |k| (c, a_rowval[k], k))
+            }),
+        );
         let (p_rowptr, p_colidx, p_src) = by_rows(
             n,
             (0..n).flat_map(|c| {
@@ -688,6 +702,10 @@ impl BandedQp {
             p_rowptr,
             p_colidx,
             p_src,
+            ai_val: vec![0.0; ai_src.len()],
+            ai_colptr,
+            ai_rowval,
+            ai_src,
             x: vec![0.0; n],
             y: vec![0.0; m],
             s: vec![0.0; m],
@@ -834,6 +852,9 @@ impl BandedQp {
         for (v, &k) in self.p_csr.iter_mut().zip(&self.p_src) {
             *v = p[k];
         }
+        for (v, &k) in self.ai_val.iter_mut().zip(&self.ai_src) {
+            *v = a[k];
+        }
     }
 
     /// Factorises the KKT matrix at the current `w`.
@@ -917,15 +938,23 @@ impl BandedQp {
         let (n, ne, m) = (self.n, self.ne, self.m);
         // t_j = (y_j rp_j - rc_j) / s_j on the inequality rows (zero on the equality rows,
         // never written).
-        for j in ne..m {
-            self.t_m[j] = (self.y[j] * self.rp[j] - self.rc[j]) / self.s[j];
+        for ((((t, &y), &rp), &rc), &s) in self.t_m[ne..]
+            .iter_mut()
+            .zip(&self.y[ne..])
+            .zip(&self.rp[ne..])
+            .zip(&self.rc[ne..])
+            .zip(&self.s[ne..])
+        {
+            *t = (y * rp - rc) / s;
         }
         // rhs_x = -rd - A_I^T t
         for c in 0..n {
-            let mut acc = 0.0;
-            for k in self.a_colptr[c]..self.a_colptr[c + 1] {
-                acc += a[k] * self.t_m[self.a_rowval[k]];
-            }
+            let range = self.ai_colptr[c]..self.ai_colptr[c + 1];
+            let acc: f64 = self.ai_rowval[range.clone()]
+                .iter()
+                .zip(&self.ai_val[range])
+                .map(|(&r, &v)| v * self.t_m[r])
+                .sum();
             self.rhs[c] = -self.rd[c] - acc;
         }
         for j in 0..ne {
@@ -1126,10 +1155,14 @@ impl BandedQp {
             self.iterations += 1;
             let mu = if mi > 0 { gap / mi as f64 } else { 0.0 };
             // Predictor.
-            for j in ne..m {
-                let (sj, yj) = (self.s[j], self.y[j]);
-                self.w[j] = yj / sj;
-                self.rc[j] = sj * yj;
+            for (((w, rc), &sj), &yj) in self.w[ne..]
+                .iter_mut()
+                .zip(&mut self.rc[ne..])
+                .zip(&self.s[ne..])
+                .zip(&self.y[ne..])
+            {
+                *w = yj / sj;
+                *rc = sj * yj;
             }
             if !self.factor(a) {
                 return Ok(failed);
@@ -1143,15 +1176,18 @@ impl BandedQp {
             // Corrector: the target sigma mu, and the second-order term ds_aff dy_aff.
             let mut sigma = 0.0;
             if mi > 0 {
-                let mut gap_aff = 0.0;
-                for j in ne..m {
-                    gap_aff +=
-                        (self.s[j] + alpha_aff * self.ds[j]) * (self.y[j] + alpha_aff * self.dy[j]);
-                }
+                let gap_aff: f64 = (self.s[ne..].iter().zip(&self.ds[ne..]))
+                    .zip(self.y[ne..].iter().zip(&self.dy[ne..]))
+                    .map(|((&s, &ds), (&y, &dy))| (s + alpha_aff * ds) * (y + alpha_aff * dy))
+                    .sum();
                 sigma = (gap_aff / gap).clamp(0.0, 1.0).powi(3);
             }
-            for j in ne..m {
-                self.rc[j] = self.s[j] * self.y[j] + self.ds[j] * self.dy[j] - sigma * mu;
+            for ((rc, (&s, &ds)), (&y, &dy)) in self.rc[ne..]
+                .iter_mut()
+                .zip(self.s[ne..].iter().zip(&self.ds[ne..]))
+                .zip(self.y[ne..].iter().zip(&self.dy[ne..]))
+            {
+                *rc = s * y + ds * dy - sigma * mu;
             }
             let alpha = (0.99 * self.direction(a, refine)).min(1.0);
             if alpha.is_nan()
@@ -1160,19 +1196,20 @@ impl BandedQp {
             {
                 return Ok(failed);
             }
-            for i in 0..n {
-                self.x[i] += alpha * self.dx[i];
+            for (x, &dx) in self.x.iter_mut().zip(&self.dx) {
+                *x += alpha * dx;
             }
-            for j in 0..ne {
-                self.y[j] += alpha * self.dy[j];
+            for (y, &dy) in self.y[..ne].iter_mut().zip(&self.dy[..ne]) {
+                *y += alpha * dy;
             }
-            for j in ne..m {
+            for ((s, y), (&ds, &dy)) in (self.s[ne..].iter_mut().zip(&mut self.y[ne..]))
+                .zip(self.ds[ne..].iter().zip(&self.dy[ne..]))
+            {
                 // In exact arithmetic the step keeps 1 % of each slack and multiplier;
                 // rounding must not take them to zero.
-                let (s_old, y_old) = (self.s[j], self.y[j]);
-                let y_new = y_old + alpha * self.dy[j];
-                self.s[j] = (s_old + alpha * self.ds[j]).max(1e-4 * s_old);
-                self.y[j] = y_new.max(1e-4 * (y_new - alpha * self.dy[j]));
+                let y_new = *y + alpha * dy;
+                *s = (*s + alpha * ds).max(1e-4 * *s);
+                *y = y_new.max(1e-4 * (y_new - alpha * dy));
             }
         }
     }
