@@ -180,3 +180,113 @@ fn solve_s<const S: usize>(v: &[f64], n: usize, x: &mut [f64]) {
         x[j] = (x[j] / col[0] - s) - col[1] * xs[1];
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Deterministic numbers in `[-1, 1)`.
+    struct Lcg(u64);
+    impl Lcg {
+        fn next(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        }
+    }
+
+    /// A random quasi-definite matrix of half bandwidth `bw` (dense, row-major) with the
+    /// expected pivot signs: every third pivot negative.
+    fn quasi_definite(n: usize, bw: usize, rng: &mut Lcg) -> (Vec<f64>, Vec<f64>) {
+        let sign: Vec<f64> = (0..n)
+            .map(|i| if i % 3 == 2 { -1.0 } else { 1.0 })
+            .collect();
+        let mut k = vec![0.0; n * n];
+        for r in 0..n {
+            for c in r.saturating_sub(bw)..r {
+                let v = rng.next();
+                k[r * n + c] = v;
+                k[c * n + r] = v;
+            }
+        }
+        for i in 0..n {
+            k[i * n + i] = sign[i] * (2.0 * bw as f64 + 1.0 + rng.next());
+        }
+        (k, sign)
+    }
+
+    fn band_of(k: &[f64], n: usize, bw: usize) -> Band {
+        let mut band = Band::new(n, bw).unwrap();
+        for r in 0..n {
+            for c in r.saturating_sub(bw)..=r {
+                let idx = band.index(r, c);
+                band.values[idx] = k[r * n + c];
+            }
+        }
+        band
+    }
+
+    #[test]
+    fn every_stride_solves_a_random_quasi_definite_band() {
+        let mut rng = Lcg(7);
+        for &stride in &STRIDES {
+            for bw in [stride - 1, (stride - 1) / 2] {
+                for n in [1, 2, stride - 1, stride, stride + 1, 3 * stride + 2, 61] {
+                    let (k, sign) = quasi_definite(n, bw, &mut rng);
+                    let mut band = band_of(&k, n, bw);
+                    assert_eq!(
+                        band.factor(&sign, 1e-14, 1e-7),
+                        Some(0),
+                        "stride {stride} n {n}"
+                    );
+                    let r: Vec<f64> = (0..n).map(|_| rng.next()).collect();
+                    let mut x = vec![0.0; n + MAX_STRIDE];
+                    x[..n].copy_from_slice(&r);
+                    band.solve(&mut x);
+                    assert!(x[n..].iter().all(|&v| v == 0.0), "padding written");
+                    let res = (0..n)
+                        .map(|i| {
+                            let kx: f64 = (0..n).map(|j| k[i * n + j] * x[j]).sum();
+                            (kx - r[i]).abs()
+                        })
+                        .fold(0.0, f64::max);
+                    assert!(
+                        res <= 1e-13,
+                        "stride {stride} bw {bw} n {n}: residual {res:e}"
+                    );
+                    // A second factorisation of the same values gives the same factor.
+                    let first = band.values.clone();
+                    let mut again = band_of(&k, n, bw);
+                    again.factor(&sign, 1e-14, 1e-7);
+                    assert_eq!(again.values, first);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_stride_is_the_smallest_above_the_bandwidth() {
+        assert_eq!(Band::new(10, 0).unwrap().stride, 2);
+        assert_eq!(Band::new(10, 11).unwrap().stride, 12);
+        assert_eq!(Band::new(10, 12).unwrap().stride, 14);
+        assert_eq!(Band::new(10, 31).unwrap().stride, 32);
+        assert!(Band::new(10, 32).is_none());
+    }
+
+    #[test]
+    fn bad_pivots_are_replaced_and_non_finite_ones_stop() {
+        // [[1, 1], [1, 1]] expected positive definite: the second pivot is 0.
+        let k = [1.0, 1.0, 1.0, 1.0];
+        let mut band = band_of(&k, 2, 1);
+        assert_eq!(band.factor(&[1.0, 1.0], 1e-12, 1e-3), Some(1));
+        assert_eq!(band.values[band.index(1, 1)], 1e-3);
+        // A pivot of the wrong sign.
+        let mut band = band_of(&[2.0, 0.0, 0.0, 1.0], 2, 1);
+        assert_eq!(band.factor(&[1.0, -1.0], 1e-12, 1e-3), Some(1));
+        assert_eq!(band.values[band.index(1, 1)], -1e-3);
+        let mut band = band_of(&[f64::NAN, 0.0, 0.0, 1.0], 2, 1);
+        assert_eq!(band.factor(&[1.0, 1.0], 1e-12, 1e-3), None);
+    }
+}

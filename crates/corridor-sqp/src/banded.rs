@@ -1214,3 +1214,122 @@ impl BandedQp {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Column-compressed structure and values from `(row, col, value)` triplets.
+    fn csc(ncols: usize, mut t: Vec<(usize, usize, f64)>) -> (Vec<usize>, Vec<usize>, Vec<f64>) {
+        t.sort_by_key(|&(r, c, _)| (c, r));
+        let mut colptr = vec![0; ncols + 1];
+        for &(_, c, _) in &t {
+            colptr[c + 1] += 1;
+        }
+        for c in 0..ncols {
+            colptr[c + 1] += colptr[c];
+        }
+        let rows = t.iter().map(|e| e.0).collect();
+        let vals = t.iter().map(|e| e.2).collect();
+        (colptr, rows, vals)
+    }
+
+    /// A stage-structured QP: `x_k = (z_k, u_k)`, dynamics `z_{k+1} = 0.9 z_k + 0.1 u_k`,
+    /// `z_0 = 1`, box `|u_k| <= 0.3`, cost pulling `z` to 2 with a rate term on `u`; with
+    /// `arrow`, a weak coupling of every variable to the first one as well.
+    #[allow(clippy::type_complexity)]
+    fn stage_qp(
+        stages: usize,
+        arrow: bool,
+    ) -> (
+        usize,
+        usize,
+        usize,
+        (Vec<usize>, Vec<usize>, Vec<f64>),
+        (Vec<usize>, Vec<usize>, Vec<f64>),
+        Vec<f64>,
+        Vec<f64>,
+    ) {
+        let n = 2 * stages;
+        let mut p = Vec::new();
+        for k in 0..stages {
+            p.push((2 * k, 2 * k, 1.0));
+            p.push((2 * k + 1, 2 * k + 1, 0.2));
+            if k + 1 < stages {
+                p.push((2 * k + 1, 2 * k + 3, -0.1));
+            }
+        }
+        if arrow {
+            for c in 2..n {
+                p.push((0, c, 1e-3));
+            }
+        }
+        let mut a = vec![(0, 0, 1.0)];
+        let mut b = vec![1.0];
+        for k in 0..stages - 1 {
+            let r = b.len();
+            a.extend([(r, 2 * k + 2, 1.0), (r, 2 * k, -0.9), (r, 2 * k + 1, -0.1)]);
+            b.push(0.0);
+        }
+        let ne = b.len();
+        for k in 0..stages {
+            let r = b.len();
+            a.extend([(r, 2 * k + 1, 1.0), (r + 1, 2 * k + 1, -1.0)]);
+            b.extend([0.3, 0.3]);
+        }
+        let m = b.len();
+        let q = (0..n)
+            .map(|i| if i % 2 == 0 { -2.0 } else { 0.0 })
+            .collect();
+        (n, m, ne, csc(n, p), csc(n, a), q, b)
+    }
+
+    fn setup(stages: usize, arrow: bool, force_profile: bool) -> (BandedQp, BandedQpStatus) {
+        let (n, m, ne, p, a, q, b) = stage_qp(stages, arrow);
+        let mut qp = BandedQp::build(
+            n,
+            m,
+            ne,
+            &p.0,
+            &p.1,
+            &a.0,
+            &a.1,
+            BandedQpSettings::default(),
+            force_profile,
+        )
+        .unwrap();
+        let status = qp.solve(&p.2, &a.2, &q, &b).unwrap();
+        (qp, status)
+    }
+
+    #[test]
+    fn band_and_envelope_kernels_give_the_same_solution() {
+        let (band, st_band) = setup(30, false, false);
+        let (profile, st_profile) = setup(30, false, true);
+        assert!(matches!(band.kkt, Kkt::Band(_)));
+        assert!(matches!(profile.kkt, Kkt::Profile(_)));
+        assert_eq!(st_band, BandedQpStatus::Solved);
+        assert_eq!(st_profile, BandedQpStatus::Solved);
+        assert_eq!(band.iterations(), profile.iterations());
+        let dx = band
+            .x()
+            .iter()
+            .zip(profile.x())
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(dx <= 1e-12, "|x_band - x_profile| = {dx:e}");
+        // Some box rows are active: the test exercises the inequality path.
+        assert!(band.s().iter().skip(30).any(|&s| s < 1e-6));
+    }
+
+    #[test]
+    fn an_arrow_envelope_takes_the_envelope_kernel() {
+        let (arrow, st) = setup(40, true, false);
+        assert!(matches!(arrow.kkt, Kkt::Profile(_)));
+        assert_eq!(st, BandedQpStatus::Solved);
+        // Same structure without the arrow: the band kernel.
+        let (plain, _) = setup(40, false, false);
+        assert!(matches!(plain.kkt, Kkt::Band(_)));
+        assert!(arrow.bandwidth() > 64 && plain.bandwidth() < 12);
+    }
+}
