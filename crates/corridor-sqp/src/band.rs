@@ -168,16 +168,22 @@ fn solve_s<const S: usize>(v: &[f64], n: usize, x: &mut [f64]) {
         }
         win[S - 1] = next - col[S - 1] * xj;
     }
-    // Backward with the diagonal: x_j = y_j / d_j - sum_t L(j+t, j) x_{j+t}.
+    // Backward with the diagonal: x_j = y_j / d_j - sum_t L(j+t, j) x_{j+t}, the x_{j+t}
+    // from a local window (win[t] = x_{j+t}), the one of the step before added last.
+    let mut win = [0.0f64; S];
     for j in (0..n).rev() {
         let col = &v[j * S..j * S + S];
-        let xs = &x[j..j + S];
         let mut acc = [0.0; 4];
         for t in 2..S {
-            acc[t % 4] += col[t] * xs[t];
+            acc[t % 4] += col[t] * win[t];
         }
         let s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-        x[j] = (x[j] / col[0] - s) - col[1] * xs[1];
+        let xj = (x[j] / col[0] - s) - col[1] * win[1];
+        x[j] = xj;
+        for t in (2..S).rev() {
+            win[t] = win[t - 1];
+        }
+        win[1] = xj;
     }
 }
 

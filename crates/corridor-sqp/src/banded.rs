@@ -485,7 +485,6 @@ pub struct BandedQp {
     tmp_m: Vec<f64>,
     t_m: Vec<f64>,
     tmp_n: Vec<f64>,
-    px: Vec<f64>,
     rhs: Vec<f64>,
     sol: Vec<f64>,
     res: Vec<f64>,
@@ -719,7 +718,6 @@ impl BandedQp {
             tmp_m: vec![0.0; m],
             t_m: vec![0.0; m],
             tmp_n: vec![0.0; n],
-            px: vec![0.0; n],
             rhs: vec![0.0; dim],
             sol: vec![0.0; dim],
             res: vec![0.0; dim],
@@ -955,14 +953,29 @@ impl BandedQp {
                 .zip(&self.ai_val[range])
                 .map(|(&r, &v)| v * self.t_m[r])
                 .sum();
-            self.rhs[c] = -self.rd[c] - acc;
+            let r = -self.rd[c] - acc;
+            self.rhs[c] = r;
+            self.perm_buf[self.perm[c]] = r;
         }
         for j in 0..ne {
-            self.rhs[n + j] = -self.rp[j];
+            let r = -self.rp[j];
+            self.rhs[n + j] = r;
+            self.perm_buf[self.perm[n + j]] = r;
         }
-        self.kkt_solve(a, refine);
-        self.dx.copy_from_slice(&self.sol[..n]);
-        self.dy[..ne].copy_from_slice(&self.sol[n..]);
+        if refine {
+            self.kkt_solve(a, true);
+            self.dx.copy_from_slice(&self.sol[..n]);
+            self.dy[..ne].copy_from_slice(&self.sol[n..]);
+        } else {
+            // The right-hand side is already in place: solve and read the step directly.
+            self.kkt.solve(&mut self.perm_buf);
+            for (d, &p) in self.dx.iter_mut().zip(&self.perm[..n]) {
+                *d = self.perm_buf[p];
+            }
+            for (d, &p) in self.dy[..ne].iter_mut().zip(&self.perm[n..]) {
+                *d = self.perm_buf[p];
+            }
+        }
         for j in ne..m {
             let adx = row_dot(&self.a_rowptr, &self.a_colidx, &self.a_csr, &self.dx, j);
             self.dy[j] = self.w[j] * adx + self.t_m[j];
@@ -1089,8 +1102,6 @@ impl BandedQp {
         loop {
             // Residuals rd = P x + q + A^T y, rp = A x + s - b, and the norms and products of
             // the tests, in one pass over the variables and one over the rows.
-            let mut px = std::mem::take(&mut self.px);
-            self.p_mul(&self.x, &mut px);
             let (mut aty_norm, mut rd_norm, mut px_norm, mut x_norm) =
                 (0.0f64, 0.0f64, 0.0f64, 0.0f64);
             let (mut xpx, mut qx) = (0.0, 0.0);
@@ -1099,7 +1110,8 @@ impl BandedQp {
                 for k in self.a_colptr[c]..self.a_colptr[c + 1] {
                     aty += a[k] * self.y[self.a_rowval[k]];
                 }
-                let (xc, pxc) = (self.x[c], px[c]);
+                let pxc = row_dot(&self.p_rowptr, &self.p_colidx, &self.p_csr, &self.x, c);
+                let xc = self.x[c];
                 let rd = (q[c] + pxc) + aty;
                 self.rd[c] = rd;
                 aty_norm = aty_norm.max(aty.abs());
@@ -1109,7 +1121,6 @@ impl BandedQp {
                 xpx += xc * pxc;
                 qx += q[c] * xc;
             }
-            self.px = px;
             let (mut bty, mut gap, mut y_norm, mut rp_norm) = (0.0, 0.0, 0.0f64, 0.0f64);
             for j in 0..m {
                 let ax = row_dot(&self.a_rowptr, &self.a_colidx, &self.a_csr, &self.x, j);
