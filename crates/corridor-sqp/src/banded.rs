@@ -22,15 +22,28 @@
 //! [ A_E                         -eps I    ] [dy] = [r_y],   W = diag(y_I / s_I)
 //! ```
 //!
-//! It is factorised by an `LDL^T` in envelope (profile) storage, no pivoting, in an order
-//! found from the sparsity alone: the variables in their own order, each equality row placed
-//! right after the last variable it touches. For an optimal-control problem whose variables
-//! are ordered by stage (multiple shooting: dynamics rows couple `(z_k, u_k, z_{k+1})`, other
-//! rows and the cost couple neighbouring stages), every row of that matrix reaches back a
-//! bounded number of positions, so the envelope, the factorisation and each iteration cost
+//! It is factorised by an `LDL^T` without pivoting, in an order found from the sparsity
+//! alone: the variables in their own order, each equality row placed right after the last
+//! variable it touches. For an optimal-control problem whose variables are ordered by stage
+//! (multiple shooting: dynamics rows couple `(z_k, u_k, z_{k+1})`, other rows and the cost
+//! couple neighbouring stages), every row of that matrix reaches back a bounded number of
+//! positions (the half bandwidth), so the envelope, the factorisation and each iteration cost
 //! `O(N)`. No knowledge of the problem is used beyond that order; [`BandedQp::new`] refuses
 //! structures whose envelope is too wide ([`BandedQpError::NotBanded`]) so the caller can use
 //! a general sparse solver instead.
+//!
+//! Two kernels, chosen in [`BandedQp::new`] from the structure: when the half bandwidth is
+//! below 32 and a dense band (columns of a constant stride, the smallest of a fixed list above
+//! the half bandwidth) holds at most twice the envelope's entries, or the matrix is tiny
+//! (dimension at most 64), a right-looking band `LDL^T` whose loops have compile-time bounds
+//! (`crate::band`); otherwise an up-looking `LDL^T` in envelope (profile) storage, which
+//! keeps irregular envelopes (one long row, say) at their own size.
+//!
+//! The vector work per iteration uses row-compressed copies of `A` and of `P` (both
+//! triangles) for the products `A x` and `P x` (gathers, one dot product per row, instead of
+//! scatters into the result), a column-compressed copy of the inequality rows of `A` alone
+//! for `A_I^T t`, and one pass over the variables and one over the rows for the residuals and
+//! all the norms and products of the convergence tests. The copies are filled once per solve.
 //!
 //! The regularisation `delta`, `eps` ([`BandedQpSettings::regularisation`]) keeps the pivots'
 //! signs; iterative refinement against the unregularised matrix removes its effect on the
