@@ -744,8 +744,10 @@ impl BandedQp {
         })
     }
 
-    /// Entries of the lower envelope of the permuted KKT matrix (diagonal included): the
-    /// factorisation's storage, `O(N)` for a stage-ordered optimal-control problem.
+    /// Entries of the lower envelope of the permuted KKT matrix (diagonal included), `O(N)`
+    /// for a stage-ordered optimal-control problem: the factorisation's storage with the
+    /// envelope kernel; the band kernel stores at most twice as many, or any number for a
+    /// dimension up to 64 (see the module docs).
     pub fn envelope_size(&self) -> usize {
         self.envelope
     }
