@@ -9,7 +9,7 @@ use corridor_api::Control;
 /// One classical Runge–Kutta (RK4) step of length `dt` (s) with the control held constant:
 /// `z_{k+1} = F(z_k, u_k)`. Generic over the scalar type like the dynamics, so the planner
 /// differentiates the discrete dynamics exactly.
-#[inline]
+#[inline(always)]
 pub fn rk4_step<M: VehicleModel, S: Scalar>(
     model: &M,
     z: &M::Vector<S>,

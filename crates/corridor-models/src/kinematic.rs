@@ -109,12 +109,12 @@ impl VehicleModel for KinematicBicycle {
 
     type Vector<S: Scalar> = [S; 4];
 
-    #[inline]
+    #[inline(always)]
     fn vector<S: Scalar>(f: impl FnMut(usize) -> S) -> [S; 4] {
         std::array::from_fn(f)
     }
 
-    #[inline]
+    #[inline(always)]
     fn dynamics<S: Scalar>(&self, z: &[S; 4], u: &[S; NU]) -> [S; 4] {
         let [_, _, psi, v] = *z;
         let [a, delta] = *u;
@@ -124,7 +124,7 @@ impl VehicleModel for KinematicBicycle {
     }
 
     /// `v psidot = v² / l_r * sin(beta)`, `beta = atan(l_r / (l_f + l_r) * tan(delta_f))`.
-    #[inline]
+    #[inline(always)]
     fn lateral_accel<S: Scalar>(&self, z: &[S; 4], u: &[S; NU]) -> S {
         let v = z[3];
         let beta = (u[1].tan() * (self.l_r / (self.l_f + self.l_r))).atan();
@@ -152,7 +152,7 @@ impl VehicleModel for KinematicBicycle {
         state.to_array()
     }
 
-    #[inline]
+    #[inline(always)]
     fn api_array<S: Scalar>(&self, z: &[S; 4]) -> [S; 4] {
         *z
     }

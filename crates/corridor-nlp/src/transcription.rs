@@ -274,22 +274,35 @@ fn lower_pairs<const N: usize>(t: &Trace<N>, limit: usize) -> Vec<(usize, usize)
 /// [`SpeedTerm::VelocityVector`]).
 pub const DIRECTIONAL_EPSILON_MPS: f64 = 0.1;
 
-/// The state cost terms `(J_accuracy, J_speed)` of one step, unweighted.
-#[inline]
-///
-/// `vel` is the velocity `(xdot, ydot)` of the reference point from the model's dynamics at
-/// `(z_k, u_k)` (m/s) where the stage has a control (`k < N`); without it (`k = N`) the
-/// velocity is taken along the yaw, `v (cos psi, sin psi)`.
+/// The state cost terms `(J_accuracy, J_speed)` of one step, unweighted (see
+/// [`speed_cost`] for `vel`).
+#[inline(always)]
 fn state_cost<S: Scalar>(
     p: &[S; 4],
     vel: Option<[S; 2]>,
     st: &StepNumbers,
     speed: SpeedTerm,
 ) -> (S, S) {
+    (accuracy_cost(p, st), speed_cost(p, vel, st, speed))
+}
+
+/// `J_accuracy` of one step, unweighted, m²: the squared distance of the API position
+/// `(p[0], p[1])` from the centre-line sample.
+#[inline(always)]
+fn accuracy_cost<S: Scalar>(p: &[S; 4], st: &StepNumbers) -> S {
     let dx = p[0] - st.center[0];
     let dy = p[1] - st.center[1];
-    let accuracy = dx * dx + dy * dy;
-    let speed = match speed {
+    dx * dx + dy * dy
+}
+
+/// `J_speed` of one step, unweighted, (m/s)².
+///
+/// `vel` is the velocity `(xdot, ydot)` of the reference point from the model's dynamics at
+/// `(z_k, u_k)` (m/s) where the stage has a control (`k < N`); without it (`k = N`) the
+/// velocity is taken along the yaw, `v (cos psi, sin psi)`.
+#[inline(always)]
+fn speed_cost<S: Scalar>(p: &[S; 4], vel: Option<[S; 2]>, st: &StepNumbers, speed: SpeedTerm) -> S {
+    match speed {
         SpeedTerm::Paper => {
             let dv = p[3] - st.v_des;
             dv * dv
@@ -317,7 +330,7 @@ fn state_cost<S: Scalar>(
             // cost a little more speed term than the centre, never less. Without it a car
             // behind a slower one on a bend keeps more speed on the outside edge (same
             // centre-line progress, smaller deficit) and runs there.
-            let n = dx * st.normal[0] + dy * st.normal[1];
+            let n = (p[0] - st.center[0]) * st.normal[0] + (p[1] - st.center[1]) * st.normal[1];
             let g = (n * st.curvature).exp();
             let e = p[3] * g - st.v_des;
             let [vx, vy] = vel.unwrap_or_else(|| {
@@ -338,8 +351,7 @@ fn state_cost<S: Scalar>(
                 + loss * loss
                 + ((e * e + eps2).sqrt() + st.margin + q * st.deficit_weight) * loss * 2.0
         }
-    };
-    (accuracy, speed)
+    }
 }
 
 /// The control cost terms `(J_jerk, J_steering, J_accel)` of the element
@@ -851,11 +863,12 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
     }
 
     /// The state-cost part of the Lagrangian of stage `k >= 1`, split in two: `sigma` times
-    /// the weighted accuracy term, and `sigma` times the weighted speed term (through the
-    /// dynamics' velocity when `k < N`) plus the multipliers times the corridor rows (the
-    /// slack part is linear). Their sum is `sigma` times [`Self::state_objective`] plus the
-    /// corridor rows; apart they depend on fewer inputs (the accuracy term on the position
+    /// the weighted accuracy term ([`Self::accuracy_lagrangian`]), and `sigma` times the
+    /// weighted speed term plus the multipliers times the corridor rows
+    /// ([`Self::speed_lagrangian`]). Their sum is `sigma` times [`Self::state_objective`] plus
+    /// the corridor rows; apart they depend on fewer inputs (the accuracy term on the position
     /// alone).
+    #[cfg(test)]
     fn cost_lagrangian<S: Scalar>(
         &self,
         z: &M::Vector<S>,
@@ -864,16 +877,40 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         sigma: f64,
         lambda: &[f64],
     ) -> (S, S) {
+        (
+            self.accuracy_lagrangian(z, k, sigma),
+            self.speed_lagrangian(z, u, k, sigma, lambda),
+        )
+    }
+
+    /// `sigma` times the weighted accuracy term of stage `k >= 1`.
+    #[inline(always)]
+    fn accuracy_lagrangian<S: Scalar>(&self, z: &M::Vector<S>, k: usize, sigma: f64) -> S {
+        let p = self.model.api_array(z);
+        accuracy_cost(&p, &self.steps[k - 1]) * (self.weights.accuracy * sigma)
+    }
+
+    /// `sigma` times the weighted speed term of stage `k >= 1` (through the dynamics'
+    /// velocity when `k < N`) plus the multipliers times the corridor rows (the slack part is
+    /// linear).
+    #[inline(always)]
+    fn speed_lagrangian<S: Scalar>(
+        &self,
+        z: &M::Vector<S>,
+        u: &[S; NU],
+        k: usize,
+        sigma: f64,
+        lambda: &[f64],
+    ) -> S {
         let st = &self.steps[k - 1];
         let p = self.model.api_array(z);
         let vel = self.stage_velocity(k, z, u);
-        let (acc, spd) = state_cost(&p, vel, st, self.speed_term);
-        let mut rest = spd * (self.weights.speed * sigma);
+        let mut rest = speed_cost(&p, vel, st, self.speed_term) * (self.weights.speed * sigma);
         let rows = self.layout.corridor_rows(k);
         for (side, plane) in st.planes.iter().enumerate() {
             rest = rest + corridor_row(&p, plane) * lambda[rows.start + side];
         }
-        (acc * (self.weights.accuracy * sigma), rest)
+        rest
     }
 
     /// The user-constraint part of the Lagrangian of stage `k >= 1`: the multipliers times
@@ -912,8 +949,11 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
     ) {
         let pos = &self.structure.cost_pos[which];
         let (z, u) = self.seed(w, k, |v, j| Dual2Packed::<K, T>::variable(v, pos[j]));
-        let parts = self.cost_lagrangian(&z, &u, k, sigma, lambda);
-        let lag = if which == 0 { parts.0 } else { parts.1 };
+        let lag = if which == 0 {
+            self.accuracy_lagrangian(&z, k, sigma)
+        } else {
+            self.speed_lagrangian(&z, &u, k, sigma, lambda)
+        };
         let active = &self.structure.cost_active[which];
         for (a, &i) in active.iter().enumerate() {
             for (b, &j) in active.iter().enumerate() {
@@ -1761,8 +1801,12 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
                         }
                         _ => {
                             let (z, u) = self.seed(w, k, Dual2::<NS>::variable);
-                            let parts = self.cost_lagrangian(&z, &u, k, sigma, lambda);
-                            add_full(&mut block, if which == 0 { &parts.0 } else { &parts.1 });
+                            let lag = if which == 0 {
+                                self.accuracy_lagrangian(&z, k, sigma)
+                            } else {
+                                self.speed_lagrangian(&z, &u, k, sigma, lambda)
+                            };
+                            add_full(&mut block, &lag);
                         }
                     }
                 }
