@@ -17,23 +17,32 @@ pub fn rk4_step<M: VehicleModel, S: Scalar>(
     dt: f64,
 ) -> M::Vector<S> {
     let half = 0.5 * dt;
+    // `z + h k` and the final sum in place on a copy of `z` rather than through
+    // `M::vector(|i| ...)`: `std::array::from_fn` did not inline its closure for the
+    // transcription's second-order dual numbers, and every call copied them through `memcpy`.
+    let euler = |k: &M::Vector<S>, h: f64| {
+        let mut out = *z;
+        for (o, &ki) in out.as_mut().iter_mut().zip(k.as_ref()) {
+            *o = *o + ki * h;
+        }
+        out
+    };
     let k1 = model.dynamics(z, u);
-    let z2 = M::vector(|i| z.as_ref()[i] + k1.as_ref()[i] * half);
-    let k2 = model.dynamics(&z2, u);
-    let z3 = M::vector(|i| z.as_ref()[i] + k2.as_ref()[i] * half);
-    let k3 = model.dynamics(&z3, u);
-    let z4 = M::vector(|i| z.as_ref()[i] + k3.as_ref()[i] * dt);
-    let k4 = model.dynamics(&z4, u);
+    let k2 = model.dynamics(&euler(&k1, half), u);
+    let k3 = model.dynamics(&euler(&k2, half), u);
+    let k4 = model.dynamics(&euler(&k3, dt), u);
     let sixth = dt / 6.0;
-    M::vector(|i| {
-        let (a, b, c, d) = (
-            k1.as_ref()[i],
-            k2.as_ref()[i],
-            k3.as_ref()[i],
-            k4.as_ref()[i],
-        );
-        z.as_ref()[i] + (a + (b + c) * 2.0 + d) * sixth
-    })
+    let mut out = *z;
+    let ks = k1
+        .as_ref()
+        .iter()
+        .zip(k2.as_ref())
+        .zip(k3.as_ref())
+        .zip(k4.as_ref());
+    for (o, (((&a, &b), &c), &d)) in out.as_mut().iter_mut().zip(ks) {
+        *o = *o + (a + (b + c) * 2.0 + d) * sixth;
+    }
+    out
 }
 
 /// The simulated vehicle: integrates the model with RK4 over `substeps` equal substeps per

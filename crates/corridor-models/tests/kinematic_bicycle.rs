@@ -98,3 +98,46 @@ fn the_plant_brakes_to_a_stop_and_does_not_reverse() {
     let z = plant.step(&z, &corridor_api::Control::new(1.0, 0.0), 0.5);
     assert!((z[3] - 0.5).abs() < 1e-12);
 }
+
+/// `rk4_step` (written in place, without `M::vector` closures) is the textbook formula
+/// `z + dt/6 (k1 + 2 k2 + 2 k3 + k4)` with `k2 = f(z + dt/2 k1)`, … to the last bit, for both
+/// models at states, controls and steps spread over their ranges.
+#[test]
+fn rk4_step_is_the_textbook_formula_bit_for_bit() {
+    fn textbook<M: VehicleModel>(m: &M, z: &M::Vector<f64>, u: &[f64; 2], dt: f64) -> Vec<f64> {
+        let z = z.as_ref();
+        let f = |x: &[f64]| m.dynamics(&M::vector(|i| x[i]), u).as_ref().to_vec();
+        let shift =
+            |k: &[f64], h: f64| -> Vec<f64> { (0..z.len()).map(|i| z[i] + k[i] * h).collect() };
+        let k1 = f(z);
+        let k2 = f(&shift(&k1, 0.5 * dt));
+        let k3 = f(&shift(&k2, 0.5 * dt));
+        let k4 = f(&shift(&k3, dt));
+        (0..z.len())
+            .map(|i| z[i] + (k1[i] + (k2[i] + k3[i]) * 2.0 + k4[i]) * (dt / 6.0))
+            .collect()
+    }
+    let kin = KinematicBicycle::paper();
+    let dynamic = corridor_models::DynamicBicycle::from_config(
+        &corridor_models::VehicleConfig::preset("sedan").expect("preset"),
+    )
+    .expect("valid");
+    let mut checked = 0;
+    for i in 0..40 {
+        let t = f64::from(i);
+        let u = [-4.0 + 0.15 * t, -0.7 + 0.035 * t];
+        let dt = 0.01 + 0.005 * t;
+        let z = [3.0 * t, -t, 0.3 * t - 6.0, 0.5 + 0.8 * t];
+        assert_eq!(
+            rk4_step(&kin, &z, &u, dt).to_vec(),
+            textbook(&kin, &z, &u, dt)
+        );
+        let z6 = [z[0], z[1], z[2], z[3], 0.1 * t - 2.0, 0.05 * t - 1.0];
+        assert_eq!(
+            rk4_step(&dynamic, &z6, &u, dt).to_vec(),
+            textbook(&dynamic, &z6, &u, dt)
+        );
+        checked += 2;
+    }
+    assert_eq!(checked, 80);
+}
