@@ -147,6 +147,9 @@ struct Structure {
     cost_active: [Vec<usize>; 2],
     /// Per part and stage input: its position in `cost_active`, or `usize::MAX`.
     cost_pos: [Vec<usize>; 2],
+    /// The speed part over the lateral offset instead of the position, when the model
+    /// allows it (see [`OffsetReduction`]); else it goes over `cost_active[1]`.
+    offset: Option<OffsetReduction>,
     /// Lower Hessian pattern of the dynamics (union over outputs), local to a stage.
     dyn_hess: Vec<(usize, usize)>,
     /// Lower Hessian pattern of the state terms (cost, corridor), local to a stage.
@@ -166,6 +169,66 @@ struct Structure {
     /// Scatter lists of the control elements `k = 0..N`.
     ctrl_scatter: Vec<Scatter>,
     ctrl_start: Vec<usize>,
+}
+
+/// The speed part of the stage Lagrangian (speed term plus corridor rows) differentiated
+/// over the lateral offset `n` ([`lateral_offset`]) and the stage inputs other than the
+/// position, instead of over `x` and `y` separately: one input fewer (4 instead of 5 for both
+/// bicycles).
+///
+/// Exact under conditions checked on [`Trace`] at construction: the API position `(p_0,
+/// p_1)` is affine in the stage inputs (so `n` is, with the constant gradient
+/// `a = J_p^T normal`, and the corridor rows have no curvature at all), and neither the
+/// heading, the speed nor the dynamics' velocity depends on the inputs the position does
+/// (so the speed term is `J(n(s), q)` with `q` the other inputs). Then, with `H` the
+/// Hessian of `J` over `(n, q)`: `d²/ds_i ds_j = a_i a_j H_nn` for position inputs `i, j`,
+/// `a_i H_nq` across, and `H_qq` among the others. A model for which the conditions fail
+/// keeps the direct path.
+#[derive(Clone, Debug)]
+struct OffsetReduction {
+    /// Per stage input `i`: `(dp_0/ds_i, dp_1/ds_i)`, constant.
+    position_grad: Vec<[f64; 2]>,
+    /// The stage inputs the position depends on, ascending.
+    position_inputs: Vec<usize>,
+    /// The other stage inputs with curvature in the speed part, ascending (AD input
+    /// `1 + a` for `active[a]`; `n` is AD input 0).
+    active: Vec<usize>,
+    /// Per stage input: its AD input, or `usize::MAX` (a constant).
+    pos: Vec<usize>,
+}
+
+impl OffsetReduction {
+    /// The reduction for a model whose API position `p` (traced over the stage inputs), heading, speed,
+    /// velocity `vel` and speed part `speed_part` (speed terms and corridor rows) satisfy
+    /// its conditions; `grad` the Jacobian rows of `(p_0, p_1)` at any point.
+    fn new<const NS: usize>(
+        p: &[Trace<NS>; 4],
+        vel: &[Trace<NS>; 2],
+        speed_part: &Trace<NS>,
+        grad: [[f64; NS]; 2],
+    ) -> Option<Self> {
+        let affine = |t: &Trace<NS>| t.hess.iter().all(|&h| h == 0);
+        if !(affine(&p[0]) && affine(&p[1])) {
+            return None;
+        }
+        let position = p[0].dep | p[1].dep;
+        if position & (p[2].dep | p[3].dep | vel[0].dep | vel[1].dep) != 0 {
+            return None;
+        }
+        let active: Vec<usize> = (0..NS)
+            .filter(|&i| position & (1 << i) == 0 && speed_part.hess[i] != 0)
+            .collect();
+        let mut pos = vec![usize::MAX; NS];
+        for (a, &i) in active.iter().enumerate() {
+            pos[i] = a + 1;
+        }
+        Some(Self {
+            position_grad: (0..NS).map(|i| [grad[0][i], grad[1][i]]).collect(),
+            position_inputs: bits(position).collect(),
+            active,
+            pos,
+        })
+    }
 }
 
 /// Reusable evaluation scratch space (sized at construction; no allocation per call).
@@ -302,6 +365,28 @@ fn accuracy_cost<S: Scalar>(p: &[S; 4], st: &StepNumbers) -> S {
 /// velocity is taken along the yaw, `v (cos psi, sin psi)`.
 #[inline(always)]
 fn speed_cost<S: Scalar>(p: &[S; 4], vel: Option<[S; 2]>, st: &StepNumbers, speed: SpeedTerm) -> S {
+    speed_cost_at(lateral_offset(p, st), p, vel, st, speed)
+}
+
+/// The signed lateral offset `n` (m, positive to the left) of the API position `(p[0], p[1])`
+/// from the centre-line sample, along the corridor's left normal.
+#[inline(always)]
+fn lateral_offset<S: Scalar>(p: &[S; 4], st: &StepNumbers) -> S {
+    (p[0] - st.center[0]) * st.normal[0] + (p[1] - st.center[1]) * st.normal[1]
+}
+
+/// [`speed_cost`] with the lateral offset `n` ([`lateral_offset`]) given: the position
+/// `(p[0], p[1])` enters the speed term only through `n` (and is not read here), so the
+/// Hessian can take `n` as one input instead of `x` and `y` (see
+/// [`OffsetReduction`]).
+#[inline(always)]
+fn speed_cost_at<S: Scalar>(
+    n: S,
+    p: &[S; 4],
+    vel: Option<[S; 2]>,
+    st: &StepNumbers,
+    speed: SpeedTerm,
+) -> S {
     match speed {
         SpeedTerm::Paper => {
             let dv = p[3] - st.v_des;
@@ -330,7 +415,6 @@ fn speed_cost<S: Scalar>(p: &[S; 4], vel: Option<[S; 2]>, st: &StepNumbers, spee
             // cost a little more speed term than the centre, never less. Without it a car
             // behind a slower one on a bend keeps more speed on the outside edge (same
             // centre-line progress, smaller deficit) and runs there.
-            let n = (p[0] - st.center[0]) * st.normal[0] + (p[1] - st.center[1]) * st.normal[1];
             let g = (n * st.curvature).exp();
             let e = p[3] * g - st.v_des;
             let [vx, vy] = vel.unwrap_or_else(|| {
@@ -962,6 +1046,46 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         }
     }
 
+    /// Adds the Hessian of the speed part of stage `k >= 1`'s Lagrangian
+    /// ([`Self::speed_lagrangian`]) to `block` by `Dual2Packed<K, T>` over the lateral offset
+    /// and `r.active` (see [`OffsetReduction`]; `K = 1 + r.active.len()`). The corridor rows
+    /// are left out: under the reduction's conditions they are affine in the stage inputs.
+    fn add_speed_curvature_by_offset<const K: usize, const T: usize>(
+        &self,
+        r: &OffsetReduction,
+        w: &[f64],
+        k: usize,
+        sigma: f64,
+        block: &mut [[f64; NS]; NS],
+    ) {
+        type D<const K: usize, const T: usize> = Dual2Packed<K, T>;
+        let st = &self.steps[k - 1];
+        let (z, u) = self.seed(w, k, |v, j| D::<K, T>::variable(v, r.pos[j]));
+        let n = D::<K, T>::variable(lateral_offset(&self.api_f64(w, k), st), 0);
+        let p = self.model.api_array(&z);
+        let vel = self.stage_velocity(k, &z, &u);
+        let lag = speed_cost_at(n, &p, vel, st, self.speed_term) * (self.weights.speed * sigma);
+        for (x, &i) in r.active.iter().enumerate() {
+            for (y, &j) in r.active.iter().enumerate() {
+                block[i][j] += lag.hessian(x + 1, y + 1);
+            }
+        }
+        let a =
+            |i: usize| st.normal[0] * r.position_grad[i][0] + st.normal[1] * r.position_grad[i][1];
+        let h_nn = lag.hessian(0, 0);
+        for &i in &r.position_inputs {
+            let a_i = a(i);
+            for &j in &r.position_inputs {
+                block[i][j] += a_i * a(j) * h_nn;
+            }
+            for (y, &j) in r.active.iter().enumerate() {
+                let h = a_i * lag.hessian(0, y + 1);
+                block[i][j] += h;
+                block[j][i] += h;
+            }
+        }
+    }
+
     /// Adds the Hessian of the dynamics part of stage `k < N`'s Lagrangian to `block`
     /// (indexed by stage input), by `Dual2Packed<K, T>` over only its Hessian-active inputs (see
     /// [`Structure::dyn_active`]; `K` at least their number): the others enter the RK4 step
@@ -1232,7 +1356,10 @@ fn build_structure<M: VehicleModel, const NS: usize>(
     }
     let (dyn_active, dyn_pos) = active_inputs(&dyn_part);
     let (acc_active, acc_pos) = active_inputs(&acc);
-    let (rest_active, rest_pos) = active_inputs(&(paper + vv + dir + row + vv_u + dir_u));
+    let speed_part = paper + vv + dir + row + vv_u + dir_u;
+    let (rest_active, rest_pos) = active_inputs(&speed_part);
+    let pd = model.api_array(&M::vector(|i| Dual::<NS>::variable(0.0, i)));
+    let offset = OffsetReduction::new(&p, &[xdot[0], xdot[1]], &speed_part, [pd[0].eps, pd[1].eps]);
     let (cost_active, cost_pos) = ([acc_active, rest_active], [acc_pos, rest_pos]);
     // Control element over (a_{k-1}, delta_{k-1}, a_k, delta_k).
     let prev = [Trace::<4>::variable(0), Trace::variable(1)];
@@ -1245,6 +1372,7 @@ fn build_structure<M: VehicleModel, const NS: usize>(
         dyn_pos,
         cost_active,
         cost_pos,
+        offset,
         dyn_deps,
         corridor_dep: row.dep,
         lateral_dep,
@@ -1781,7 +1909,42 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
                 }
             }
             if k >= 1 {
+                // The speed part by the lateral offset where the model allows it (4 inputs
+                // for both bicycles instead of 5); the accuracy part and the others directly.
+                let by_offset = match &self.structure.offset {
+                    Some(r) => match r.active.len() {
+                        0 => {
+                            self.add_speed_curvature_by_offset::<1, 1>(r, w, k, sigma, &mut block);
+                            true
+                        }
+                        1 => {
+                            self.add_speed_curvature_by_offset::<2, 3>(r, w, k, sigma, &mut block);
+                            true
+                        }
+                        2 => {
+                            self.add_speed_curvature_by_offset::<3, 6>(r, w, k, sigma, &mut block);
+                            true
+                        }
+                        3 => {
+                            self.add_speed_curvature_by_offset::<4, 10>(r, w, k, sigma, &mut block);
+                            true
+                        }
+                        4 => {
+                            self.add_speed_curvature_by_offset::<5, 15>(r, w, k, sigma, &mut block);
+                            true
+                        }
+                        5 => {
+                            self.add_speed_curvature_by_offset::<6, 21>(r, w, k, sigma, &mut block);
+                            true
+                        }
+                        _ => false,
+                    },
+                    None => false,
+                };
                 for which in 0..2 {
+                    if which == 1 && by_offset {
+                        continue;
+                    }
                     match self.structure.cost_active[which].len() {
                         0 => {}
                         1..=2 => {
@@ -1950,8 +2113,10 @@ mod tests {
     }
 
     /// Compares both paths at random points and multipliers; returns the largest mixed
-    /// error `|a - b| / max(1, |a|, |b|)` and the largest entry.
-    fn compare<M: VehicleModel, const NS: usize>(model: M) -> (f64, f64) {
+    /// error `|a - b| / max(1, |a|, |b|)` and the largest entry. With `direct`, the speed
+    /// part goes over the position inputs even where the model allows the lateral-offset
+    /// reduction; without, as the construction chose.
+    fn compare<M: VehicleModel, const NS: usize>(model: M, direct: bool) -> (f64, f64) {
         let mut rng = Rng(7);
         let (mut worst, mut largest): (f64, f64) = (0.0, 0.0);
         for speed_term in [
@@ -1962,6 +2127,9 @@ mod tests {
             for soft in [false, true] {
                 let data = data(speed_term, soft, 12);
                 let mut nlp = MpcTranscription::<M, NS>::new(model.clone(), &data).unwrap();
+                if direct {
+                    nlp.structure.offset = None;
+                }
                 assert!(!nlp.layout().all_model_rows().is_empty());
                 let mut w = nlp.initial_guess().to_vec();
                 let m = nlp.num_constraints();
@@ -2082,6 +2250,20 @@ mod tests {
             .structure;
         assert_eq!(s.dyn_active, [2, 3, 4, 5, 6, 7]);
         assert_eq!(s.cost_active, [vec![0, 1], vec![0, 1, 2, 3, 4]]);
+        // The speed part by the lateral offset: x and y only through it.
+        let r = s
+            .offset
+            .expect("the dynamic bicycle allows the offset reduction");
+        assert_eq!((r.position_inputs, r.active), (vec![0, 1], vec![2, 3, 4]));
+        assert_eq!(r.position_grad[..3], [[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]]);
+        let kin = KinematicBicycle::new(2.67, 2.10, limits()).unwrap();
+        let r = MpcTranscription::<_, 6>::new(kin, &d)
+            .unwrap()
+            .structure
+            .offset
+            .expect("the kinematic bicycle allows the offset reduction");
+        assert_eq!((r.position_inputs, r.active), (vec![0, 1], vec![2, 3, 5]));
+        assert_eq!(r.pos, [usize::MAX, usize::MAX, 1, 2, usize::MAX, 3]);
     }
 
     fn dynamic() -> DynamicBicycle {
@@ -2101,18 +2283,98 @@ mod tests {
         .unwrap()
     }
 
+    /// How [`Breaking`] breaks the offset reduction's conditions.
+    #[derive(Clone, Copy, Debug)]
+    enum Break {
+        /// A cross wind growing with `x`: the velocity depends on the position.
+        Wind,
+        /// The API `x` is `x + 0.001 y²`: the position is not affine.
+        CurvedPosition,
+    }
+
+    /// The kinematic bicycle with one of the offset reduction's conditions broken.
+    #[derive(Clone, Debug)]
+    struct Breaking {
+        car: KinematicBicycle,
+        breaks: Break,
+    }
+
+    impl VehicleModel for Breaking {
+        const NX: usize = 4;
+        const STATE_NAMES: &'static [&'static str] = KinematicBicycle::STATE_NAMES;
+        type Vector<S: Scalar> = [S; 4];
+        fn vector<S: Scalar>(f: impl FnMut(usize) -> S) -> [S; 4] {
+            std::array::from_fn(f)
+        }
+        fn dynamics<S: Scalar>(&self, z: &[S; 4], u: &[S; NU]) -> [S; 4] {
+            let mut f = self.car.dynamics(z, u);
+            if let Break::Wind = self.breaks {
+                f[1] = f[1] + (z[0] * 0.01).sin() * 0.5;
+            }
+            f
+        }
+        fn state_bounds(&self) -> ([f64; 4], [f64; 4]) {
+            self.car.state_bounds()
+        }
+        fn limits(&self) -> &Limits {
+            self.car.limits()
+        }
+        fn model_state(&self, state: &State) -> [f64; 4] {
+            self.car.model_state(state)
+        }
+        fn api_array<S: Scalar>(&self, z: &[S; 4]) -> [S; 4] {
+            match self.breaks {
+                Break::Wind => *z,
+                Break::CurvedPosition => [z[0] + z[1] * z[1] * 1e-3, z[1], z[2], z[3]],
+            }
+        }
+    }
+
+    #[test]
+    fn without_the_offset_conditions_the_speed_part_goes_over_the_position() {
+        for breaks in [Break::Wind, Break::CurvedPosition] {
+            let model = Breaking {
+                car: KinematicBicycle::new(2.67, 2.10, limits()).unwrap(),
+                breaks,
+            };
+            let d = data(SpeedTerm::Directional, true, 4);
+            let s = MpcTranscription::<_, 6>::new(model.clone(), &d)
+                .unwrap()
+                .structure;
+            assert!(s.offset.is_none(), "offset reduction for {breaks:?}");
+            let (worst, largest) = compare::<_, 6>(model, false);
+            assert!(largest > 1.0, "nothing compared ({largest})");
+            assert!(
+                worst <= 1e-12,
+                "{breaks:?}: largest mixed difference {worst:e}"
+            );
+        }
+    }
+
     #[test]
     fn reduced_hessian_equals_the_full_stage_dual2_for_the_kinematic_bicycle() {
-        let model = KinematicBicycle::new(2.67, 2.10, limits()).unwrap();
-        let (worst, largest) = compare::<_, 6>(model);
-        assert!(largest > 1.0, "nothing compared ({largest})");
-        assert!(worst <= 1e-12, "largest mixed difference {worst:e}");
+        // By the lateral offset (as built: the curvature-inputs test checks it is in use)
+        // and over the position inputs.
+        for direct in [false, true] {
+            let model = KinematicBicycle::new(2.67, 2.10, limits()).unwrap();
+            let (worst, largest) = compare::<_, 6>(model, direct);
+            assert!(largest > 1.0, "nothing compared ({largest})");
+            assert!(
+                worst <= 1e-12,
+                "direct {direct}: largest mixed difference {worst:e}"
+            );
+        }
     }
 
     #[test]
     fn reduced_hessian_equals_the_full_stage_dual2_for_the_dynamic_bicycle() {
-        let (worst, largest) = compare::<_, 8>(dynamic());
-        assert!(largest > 1.0, "nothing compared ({largest})");
-        assert!(worst <= 1e-12, "largest mixed difference {worst:e}");
+        for direct in [false, true] {
+            let (worst, largest) = compare::<_, 8>(dynamic(), direct);
+            assert!(largest > 1.0, "nothing compared ({largest})");
+            assert!(
+                worst <= 1e-12,
+                "direct {direct}: largest mixed difference {worst:e}"
+            );
+        }
     }
 }
