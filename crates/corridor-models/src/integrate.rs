@@ -17,20 +17,10 @@ pub fn rk4_step<M: VehicleModel, S: Scalar>(
     dt: f64,
 ) -> M::Vector<S> {
     let half = 0.5 * dt;
-    // `z + h k` and the final sum in place on a copy of `z` rather than through
-    // `M::vector(|i| ...)`: `std::array::from_fn` did not inline its closure for the
-    // transcription's second-order dual numbers, and every call copied them through `memcpy`.
-    let euler = |k: &M::Vector<S>, h: f64| {
-        let mut out = *z;
-        for (o, &ki) in out.as_mut().iter_mut().zip(k.as_ref()) {
-            *o = *o + ki * h;
-        }
-        out
-    };
     let k1 = model.dynamics(z, u);
-    let k2 = model.dynamics(&euler(&k1, half), u);
-    let k3 = model.dynamics(&euler(&k2, half), u);
-    let k4 = model.dynamics(&euler(&k3, dt), u);
+    let k2 = model.dynamics(&euler::<M, S>(z, &k1, half), u);
+    let k3 = model.dynamics(&euler::<M, S>(z, &k2, half), u);
+    let k4 = model.dynamics(&euler::<M, S>(z, &k3, dt), u);
     let sixth = dt / 6.0;
     let mut out = *z;
     let ks = k1
@@ -41,6 +31,18 @@ pub fn rk4_step<M: VehicleModel, S: Scalar>(
         .zip(k4.as_ref());
     for (o, (((&a, &b), &c), &d)) in out.as_mut().iter_mut().zip(ks) {
         *o = *o + (a + (b + c) * 2.0 + d) * sixth;
+    }
+    out
+}
+
+/// `z + h k`, formed in place on a copy of `z` rather than through `M::vector(|i| ...)`:
+/// `std::array::from_fn` did not inline its closure for the transcription's second-order
+/// dual numbers, and every call copied them through `memcpy` (as did a closure here).
+#[inline(always)]
+fn euler<M: VehicleModel, S: Scalar>(z: &M::Vector<S>, k: &M::Vector<S>, h: f64) -> M::Vector<S> {
+    let mut out = *z;
+    for (o, &ki) in out.as_mut().iter_mut().zip(k.as_ref()) {
+        *o = *o + ki * h;
     }
     out
 }
