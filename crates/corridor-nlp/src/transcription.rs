@@ -440,7 +440,7 @@ fn speed_cost_at<S: Scalar>(
 
 /// The control cost terms `(J_jerk, J_steering, J_accel)` of the element
 /// `(u_{k-1}, u_k)`, unweighted; `prev` is `None` for `k = 0` without a previous control.
-#[inline]
+#[inline(always)]
 fn control_cost<S: Scalar>(prev: Option<[S; NU]>, cur: [S; NU]) -> (S, S, S) {
     let accel = cur[0] * cur[0];
     match prev {
@@ -851,7 +851,7 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
 
     /// The reference point's velocity `(xdot, ydot)` at stage `k` from the dynamics, when the
     /// stage has a control (`k < N`) and the speed term uses it.
-    #[inline]
+    #[inline(always)]
     fn stage_velocity<S: Scalar>(&self, k: usize, z: &M::Vector<S>, u: &[S; NU]) -> Option<[S; 2]> {
         if k >= self.layout.horizon() || self.speed_term == SpeedTerm::Paper {
             return None;
@@ -897,6 +897,7 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         acc * self.weights.accuracy + spd * self.weights.speed
     }
 
+    #[inline(always)]
     fn control_objective<S: Scalar>(&self, prev: Option<[S; NU]>, cur: [S; NU]) -> S {
         let (jerk, steer, accel) = control_cost(prev, cur);
         jerk * self.weights.jerk + steer * self.weights.steering + accel * self.weights.accel
