@@ -202,12 +202,12 @@ impl VehicleModel for DynamicBicycle {
 
     type Vector<S: Scalar> = [S; 6];
 
-    #[inline]
+    #[inline(always)]
     fn vector<S: Scalar>(f: impl FnMut(usize) -> S) -> [S; 6] {
         std::array::from_fn(f)
     }
 
-    #[inline]
+    #[inline(always)]
     fn dynamics<S: Scalar>(&self, z: &[S; 6], u: &[S; NU]) -> [S; 6] {
         let [_, _, psi, vx, vy, r] = *z;
         let [a, delta] = *u;
@@ -249,7 +249,7 @@ impl VehicleModel for DynamicBicycle {
     /// Lateral acceleration of the centre of mass in the body frame, m/s²: `vydot + v_x r`
     /// (with the blended `vydot`, so below the blend speed it tends to the kinematic
     /// bicycle's `v_x r_kin` once the relaxation has settled).
-    #[inline]
+    #[inline(always)]
     fn lateral_accel<S: Scalar>(&self, z: &[S; 6], u: &[S; NU]) -> S {
         let zdot = self.dynamics(z, u);
         zdot[4] + z[3] * z[5]
@@ -276,7 +276,7 @@ impl VehicleModel for DynamicBicycle {
         [state.x, state.y, state.psi, state.v, 0.0, 0.0]
     }
 
-    #[inline]
+    #[inline(always)]
     fn api_array<S: Scalar>(&self, z: &[S; 6]) -> [S; 4] {
         [z[0], z[1], z[2], z[3]]
     }
