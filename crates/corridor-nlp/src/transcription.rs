@@ -198,9 +198,10 @@ struct OffsetReduction {
 }
 
 impl OffsetReduction {
-    /// The reduction for a model whose API position `p` (traced over the stage inputs), heading, speed,
-    /// velocity `vel` and speed part `speed_part` (speed terms and corridor rows) satisfy
-    /// its conditions; `grad` the Jacobian rows of `(p_0, p_1)` at any point.
+    /// The reduction, if the traces (over the stage inputs) of the API state `p`, the
+    /// dynamics' velocity `vel` and the speed part `speed_part` (all speed terms and the
+    /// corridor rows) satisfy its conditions; `grad` are the Jacobian rows of `(p_0, p_1)` at
+    /// any point (constant when they are affine).
     fn new<const NS: usize>(
         p: &[Trace<NS>; 4],
         vel: &[Trace<NS>; 2],
@@ -257,7 +258,11 @@ struct Scratch<const NS: usize> {
 /// (RK4 step and lateral acceleration), the accuracy term, the speed term with the corridor
 /// rows, the user constraints — each over only the stage inputs it has curvature in (known
 /// from [`Trace`]; e.g. `psi, v, a, delta` for the kinematic bicycle's RK4 step), with the
-/// others held as constants: exact, as those enter the part linearly. Sparsity patterns come
+/// others held as constants: exact, as those enter the part linearly. The speed term reads
+/// the position only through the lateral offset from the centre line; where the model's API
+/// position is affine and nothing else in the term depends on it (checked on [`Trace`]), that
+/// part goes over the offset as one input instead of `x` and `y` (4 inputs instead of 5 for
+/// both bicycles) and the position's entries follow by the chain rule. Sparsity patterns come
 /// from one evaluation on [`Trace`] per problem shape.
 ///
 /// # Model-owned constraints
