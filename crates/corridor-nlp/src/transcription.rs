@@ -930,6 +930,7 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
     /// minus the multipliers times the RK4 step `F(z_k, u_k)` (the `z_{k+1}` part of the
     /// dynamics rows is linear), plus the multipliers times the lateral-acceleration rows
     /// (at the end of the interval through `F`). The steering-rate rows are linear.
+    #[inline(always)]
     fn dynamics_lagrangian<S: Scalar>(
         &self,
         z: &M::Vector<S>,
