@@ -9,7 +9,7 @@ use corridor_api::Control;
 /// One classical Runge–Kutta (RK4) step of length `dt` (s) with the control held constant:
 /// `z_{k+1} = F(z_k, u_k)`. Generic over the scalar type like the dynamics, so the planner
 /// differentiates the discrete dynamics exactly.
-#[inline]
+#[inline(always)]
 pub fn rk4_step<M: VehicleModel, S: Scalar>(
     model: &M,
     z: &M::Vector<S>,
@@ -18,22 +18,33 @@ pub fn rk4_step<M: VehicleModel, S: Scalar>(
 ) -> M::Vector<S> {
     let half = 0.5 * dt;
     let k1 = model.dynamics(z, u);
-    let z2 = M::vector(|i| z.as_ref()[i] + k1.as_ref()[i] * half);
-    let k2 = model.dynamics(&z2, u);
-    let z3 = M::vector(|i| z.as_ref()[i] + k2.as_ref()[i] * half);
-    let k3 = model.dynamics(&z3, u);
-    let z4 = M::vector(|i| z.as_ref()[i] + k3.as_ref()[i] * dt);
-    let k4 = model.dynamics(&z4, u);
+    let k2 = model.dynamics(&euler::<M, S>(z, &k1, half), u);
+    let k3 = model.dynamics(&euler::<M, S>(z, &k2, half), u);
+    let k4 = model.dynamics(&euler::<M, S>(z, &k3, dt), u);
     let sixth = dt / 6.0;
-    M::vector(|i| {
-        let (a, b, c, d) = (
-            k1.as_ref()[i],
-            k2.as_ref()[i],
-            k3.as_ref()[i],
-            k4.as_ref()[i],
-        );
-        z.as_ref()[i] + (a + (b + c) * 2.0 + d) * sixth
-    })
+    let mut out = *z;
+    let ks = k1
+        .as_ref()
+        .iter()
+        .zip(k2.as_ref())
+        .zip(k3.as_ref())
+        .zip(k4.as_ref());
+    for (o, (((&a, &b), &c), &d)) in out.as_mut().iter_mut().zip(ks) {
+        *o = *o + (a + (b + c) * 2.0 + d) * sixth;
+    }
+    out
+}
+
+/// `z + h k`, formed in place on a copy of `z` rather than through `M::vector(|i| ...)`:
+/// `std::array::from_fn` did not inline its closure for the transcription's second-order
+/// dual numbers, and every call copied them through `memcpy` (as did a closure here).
+#[inline(always)]
+fn euler<M: VehicleModel, S: Scalar>(z: &M::Vector<S>, k: &M::Vector<S>, h: f64) -> M::Vector<S> {
+    let mut out = *z;
+    for (o, &ki) in out.as_mut().iter_mut().zip(k.as_ref()) {
+        *o = *o + ki * h;
+    }
+    out
 }
 
 /// The simulated vehicle: integrates the model with RK4 over `substeps` equal substeps per
