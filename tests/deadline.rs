@@ -194,14 +194,18 @@ fn finite(plan: &Plan) -> bool {
             .all(|s| s.to_array().iter().all(|v| v.is_finite()))
 }
 
-/// The real double lane change with a 1 ms deadline: every step returns a finite plan, any
-/// fallback says it was the time limit, and the car stays in the corridor.
+/// The real double lane change under a deadline that bites (1 ms for Ipopt; 0.15 ms for
+/// full SQP, whose median step is about 0.3 ms, so that 1 ms no longer bites): every step
+/// returns a finite plan, any fallback says it was the time limit, and the car stays in the
+/// corridor.
 #[test]
-fn the_double_lane_change_under_a_1_ms_deadline_stays_safe() {
+fn the_double_lane_change_under_a_deadline_that_bites_stays_safe() {
     let _serial = one_at_a_time();
     let world = common::world("double-lane-change");
-    let deadline = Duration::from_millis(1);
-    for backend in ["ipopt", "sqp"] {
+    for (backend, deadline) in [
+        ("ipopt", Duration::from_millis(1)),
+        ("sqp", Duration::from_micros(150)),
+    ] {
         let settings = PlannerSettings::default().with_deadline(deadline);
         let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
             KinematicBicycle::paper(),
@@ -240,7 +244,10 @@ fn the_double_lane_change_under_a_1_ms_deadline_stays_safe() {
                 p.lateral
             );
         }
-        assert!(fallbacks > 0, "{backend}: a 1 ms deadline never bit");
+        assert!(
+            fallbacks > 0,
+            "{backend}: a {deadline:?} deadline never bit"
+        );
     }
 }
 
