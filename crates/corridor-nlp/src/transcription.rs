@@ -1919,34 +1919,24 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
                 // The speed part by the lateral offset where the model allows it (4 inputs
                 // for both bicycles instead of 5); the accuracy part and the others directly.
                 let by_offset = match &self.structure.offset {
-                    Some(r) => match r.active.len() {
-                        0 => {
-                            self.add_speed_curvature_by_offset::<1, 1>(r, w, k, sigma, &mut block);
-                            true
+                    Some(r) if r.active.len() <= 5 => {
+                        match r.active.len() {
+                            0 => self
+                                .add_speed_curvature_by_offset::<1, 1>(r, w, k, sigma, &mut block),
+                            1 => self
+                                .add_speed_curvature_by_offset::<2, 3>(r, w, k, sigma, &mut block),
+                            2 => self
+                                .add_speed_curvature_by_offset::<3, 6>(r, w, k, sigma, &mut block),
+                            3 => self
+                                .add_speed_curvature_by_offset::<4, 10>(r, w, k, sigma, &mut block),
+                            4 => self
+                                .add_speed_curvature_by_offset::<5, 15>(r, w, k, sigma, &mut block),
+                            _ => self
+                                .add_speed_curvature_by_offset::<6, 21>(r, w, k, sigma, &mut block),
                         }
-                        1 => {
-                            self.add_speed_curvature_by_offset::<2, 3>(r, w, k, sigma, &mut block);
-                            true
-                        }
-                        2 => {
-                            self.add_speed_curvature_by_offset::<3, 6>(r, w, k, sigma, &mut block);
-                            true
-                        }
-                        3 => {
-                            self.add_speed_curvature_by_offset::<4, 10>(r, w, k, sigma, &mut block);
-                            true
-                        }
-                        4 => {
-                            self.add_speed_curvature_by_offset::<5, 15>(r, w, k, sigma, &mut block);
-                            true
-                        }
-                        5 => {
-                            self.add_speed_curvature_by_offset::<6, 21>(r, w, k, sigma, &mut block);
-                            true
-                        }
-                        _ => false,
-                    },
-                    None => false,
+                        true
+                    }
+                    _ => false,
                 };
                 for which in 0..2 {
                     if which == 1 && by_offset {
