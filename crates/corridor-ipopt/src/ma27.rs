@@ -81,6 +81,21 @@ unsafe fn read_len(p: *const Int) -> Option<usize> {
     usize::try_from(v).ok()
 }
 
+/// MA27's `INFO` array (20 entries), zeroed, or `None` for a null pointer.
+///
+/// # Safety
+/// `p` must be null or point to 20 writable `Int`s not otherwise borrowed during `'a`
+/// (MA27's interface; Ipopt passes `ipfint INFO[20]`).
+unsafe fn zeroed_info<'a>(p: *mut Int) -> Option<&'a mut [Int]> {
+    if p.is_null() {
+        return None;
+    }
+    // SAFETY: non-null, 20 writable entries by the caller's contract.
+    let info = unsafe { std::slice::from_raw_parts_mut(p, 20) };
+    info.fill(0);
+    Some(info)
+}
+
 /// The 1-based pattern as 0-based `u32` (out-of-range entries become an error).
 fn pattern(n: usize, irn: &[Int], icn: &[Int]) -> Result<(Vec<u32>, Vec<u32>), LdlError> {
     let conv = |v: Int, entry: usize, other: Int| -> Result<u32, LdlError> {
@@ -141,12 +156,10 @@ unsafe extern "C" fn ma27ad(
     info: *mut Int,
     ops: *mut f64,
 ) {
-    if info.is_null() {
+    // SAFETY: Ipopt passes its `INFO` array (or null).
+    let Some(info) = (unsafe { zeroed_info(info) }) else {
         return;
-    }
-    // SAFETY: `INFO` has 20 entries (MA27's interface; Ipopt passes `ipfint INFO[20]`).
-    let info = unsafe { std::slice::from_raw_parts_mut(info, 20) };
-    info.fill(0);
+    };
     let body = AssertUnwindSafe(|| -> Result<(usize, usize), Int> {
         // SAFETY: `N`, `NZ` are null or readable.
         let (Some(nn), Some(nzz)) = (unsafe { read_len(n) }, unsafe { read_len(nz) }) else {
@@ -261,12 +274,10 @@ unsafe extern "C" fn ma27bd(
     cntl: *mut f64,
     info: *mut Int,
 ) {
-    if info.is_null() {
+    // SAFETY: Ipopt passes its `INFO` array (or null).
+    let Some(info) = (unsafe { zeroed_info(info) }) else {
         return;
-    }
-    // SAFETY: `INFO` has 20 entries.
-    let info = unsafe { std::slice::from_raw_parts_mut(info, 20) };
-    info.fill(0);
+    };
     let body = AssertUnwindSafe(|| -> Result<(), (Int, Int)> {
         let fail = (FAIL, 0);
         // SAFETY: null or readable (Ipopt's `N`, `NZ`, `LA`, `LIW`).
