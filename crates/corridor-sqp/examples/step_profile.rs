@@ -11,6 +11,10 @@
 //! ```text
 //! cargo run --release -p corridor-sqp --example step_profile [-- STEPS REPEATS]
 //! ```
+//!
+//! Environment switches for comparisons: `QP_TOL`, `QP_FORCING`, `QP_TOL_MAX`, `QP_FLOOR`
+//! (numbers: the settings of those names), `QP_GUESS=0` (no active-set guess),
+//! `PRIMAL_ONLY=1` (warm start without multipliers).
 #[path = "../tests/common/mod.rs"]
 mod common;
 
@@ -33,7 +37,7 @@ fn run(name: &str, settings: SqpSettings, steps: usize, repeats: usize) {
     let mut sol = first.solve(&mut nlp, None).expect("first step");
     let layout = nlp.layout().clone();
     let mut times = Vec::new();
-    let (mut sqp_it, mut qp_it, mut qps) = (0usize, 0u32, 0u32);
+    let (mut sqp_it, mut qp_it, mut qps, mut guesses) = (0usize, 0u32, 0u32, 0u32);
     let (mut prep, mut feed) = (Duration::ZERO, Duration::ZERO);
     let mut objective_sum = 0.0;
     let mut guess = vec![0.0; sol.x.len()];
@@ -73,6 +77,7 @@ fn run(name: &str, settings: SqpSettings, steps: usize, repeats: usize) {
         sqp_it += out.iterations;
         qp_it += r.qp_iterations;
         qps += r.banded_qps + r.clarabel_qps;
+        guesses += r.active_set_guesses;
         prep += best_prep;
         feed += best_feed;
         objective_sum += out.objective;
@@ -82,13 +87,14 @@ fn run(name: &str, settings: SqpSettings, steps: usize, repeats: usize) {
     let med = percentile(&mut times, 0.5);
     let p90 = percentile(&mut times, 0.9);
     println!(
-        "{name:8} median {:7.1} µs  p90 {:7.1} µs | SQP it/step {:.2}  QPs/step {:.2}  IP it/step {:.2} ({:.2} per QP) | prep {:6.1} µs  QP+step {:6.1} µs per step (minima) | sum f = {objective_sum:.12e}",
+        "{name:8} median {:7.1} µs  p90 {:7.1} µs | SQP it/step {:.2}  QPs/step {:.2}  IP it/step {:.2} ({:.2} per QP, {:.0} % by the active-set guess) | prep {:6.1} µs  QP+step {:6.1} µs per step (minima) | sum f = {objective_sum:.12e}",
         med.as_secs_f64() * 1e6,
         p90.as_secs_f64() * 1e6,
         sqp_it as f64 / n,
         qps as f64 / n,
         qp_it as f64 / n,
         qp_it as f64 / qps.max(1) as f64,
+        100.0 * guesses as f64 / qps.max(1) as f64,
         prep.as_secs_f64() * 1e6 / n,
         feed.as_secs_f64() * 1e6 / n,
     );
@@ -119,6 +125,9 @@ fn main() {
         }
         if let Some(t) = std::env::var("QP_FLOOR").ok().and_then(|v| v.parse().ok()) {
             s.qp_warm_start = Some(t);
+        }
+        if std::env::var("QP_GUESS").is_ok_and(|v| v == "0") {
+            s.qp_active_set_guess = false;
         }
         s
     };

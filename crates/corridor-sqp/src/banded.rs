@@ -52,7 +52,18 @@
 //!
 //! Everything is allocated in [`BandedQp::new`]; [`BandedQp::solve`] does not allocate.
 //!
-//! The start point is the one of CVXOPT: the solution of the QP with the inequality rows
+//! A warm-started solve ([`BandedQp::set_start`]) first tries the active set its start
+//! suggests ([`BandedQpSettings::active_set_guess`]): the inequality rows whose start
+//! multiplier exceeds their start slack are held at equality, the others dropped, and the
+//! equality-constrained QP is solved with the same factorisation (the held rows as a large
+//! penalty `W_j`, refined on the exact system). The point is accepted only if, with the
+//! dropped rows' slacks and the held rows' multipliers clipped to be non-negative, it passes
+//! the same convergence test as an interior-point iterate; it then is a KKT point with exact
+//! complementarity. Otherwise the interior point runs from the start as usual. In an SQP or
+//! MPC loop the previous solution's active set is nearly always right, and one factorisation
+//! replaces the 4–5 interior-point iterations.
+//!
+//! Without a start given, the start point is the one of CVXOPT: the solution of the QP with the inequality rows
 //! penalised quadratically, its slacks and multipliers shifted into the interior. A primal
 //! infeasible QP is detected by an approximate Farkas certificate `A^T y ~ 0`, `b^T y < 0`,
 //! `y_I >= 0` among the diverging multipliers.
@@ -125,6 +136,11 @@ pub struct BandedQpSettings {
     pub max_iterations: u32,
     /// Static regularisation `delta = eps` of the KKT matrix (in the units of `P`, `> 0`).
     pub regularisation: f64,
+    /// Before a warm-started solve ([`BandedQp::set_start`]), try the active set the start
+    /// suggests (rows whose start multiplier exceeds their start slack): one equality-
+    /// constrained solve, accepted only when it passes the convergence test (see
+    /// [`BandedQp::solve`]); the interior point runs from the start otherwise.
+    pub active_set_guess: bool,
     /// Looser tolerance accepted when the iteration stops early
     /// ([`BandedQpStatus::AlmostSolved`]; dimensionless, `>= tolerance`).
     pub reduced_tolerance: f64,
@@ -145,6 +161,7 @@ impl Default for BandedQpSettings {
             regularisation: 1e-10,
             refinement_steps: 3,
             max_mean_row_width: 96,
+            active_set_guess: true,
         }
     }
 }
@@ -436,6 +453,37 @@ fn ratio_test(limit: f64, v: &[f64], dv: &[f64]) -> f64 {
     (acc[0].min(acc[1])).min(acc[2].min(acc[3]))
 }
 
+/// What one residual pass of [`BandedQp`] measured (infinity norms unless said otherwise).
+#[derive(Clone, Copy, Debug)]
+struct Pass {
+    rd_norm: f64,
+    rp_norm: f64,
+    /// `s^T y`.
+    gap: f64,
+    /// `1/2 x^T P x + q^T x`.
+    pobj: f64,
+    aty_norm: f64,
+    px_norm: f64,
+    x_norm: f64,
+    y_norm: f64,
+    /// `b^T y`.
+    bty: f64,
+}
+
+impl Pass {
+    fn finite(&self) -> bool {
+        self.rd_norm.is_finite() && self.rp_norm.is_finite() && self.gap.is_finite()
+    }
+
+    /// The convergence test at relative tolerance `tol` (`q_norm`, `b_norm`: the data's
+    /// infinity norms).
+    fn within(&self, tol: f64, q_norm: f64, b_norm: f64) -> bool {
+        self.rp_norm <= tol * (1.0 + b_norm.max(self.x_norm))
+            && self.rd_norm <= tol * (1.0 + q_norm.max(self.px_norm).max(self.aty_norm))
+            && self.gap <= tol * (1.0 + self.pobj.abs())
+    }
+}
+
 /// A banded interior-point QP solver, set up once for a fixed sparsity structure (see the
 /// module docs for the problem and the method).
 #[derive(Clone, Debug)]
@@ -504,6 +552,8 @@ pub struct BandedQp {
     kv: Vec<f64>,
     perm_buf: Vec<f64>,
     iterations: u32,
+    /// Whether the last solve was answered by the active-set guess.
+    guess_accepted: bool,
     /// Pivots replaced by the dynamic regularisation in the last factorisation.
     replaced_pivots: usize,
     /// A start point for the next solve (`set_start`): `x`, `y`, and the floor of the
@@ -737,6 +787,7 @@ impl BandedQp {
             kv: vec![0.0; dim],
             perm_buf: vec![0.0; dim + MAX_STRIDE],
             iterations: 0,
+            guess_accepted: false,
             replaced_pivots: 0,
             start_x: vec![0.0; n],
             start_y: vec![0.0; m],
@@ -812,9 +863,15 @@ impl BandedQp {
         self.settings.tolerance
     }
 
-    /// Interior-point iterations of the last solve.
+    /// Interior-point iterations of the last solve (an active-set guess counts as one).
     pub fn iterations(&self) -> u32 {
         self.iterations
+    }
+
+    /// Whether the last solve was answered by the active-set guess
+    /// ([`BandedQpSettings::active_set_guess`]) without interior-point iterations.
+    pub fn guess_accepted(&self) -> bool {
+        self.guess_accepted
     }
 
     /// `out[r] = (A v)_r` for the rows `r` in `rows` (row-compressed copy of this solve).
@@ -1081,6 +1138,187 @@ impl BandedQp {
         true
     }
 
+    /// Residuals `rd = P x + q + A^T y` and `rp = A x + s - b` at the current iterate, and the
+    /// norms and products of the convergence test, in one pass over the variables and one
+    /// over the rows.
+    fn residual_pass(&mut self, a: &[f64], q: &[f64], b: &[f64]) -> Pass {
+        let (mut aty_norm, mut rd_norm, mut px_norm, mut x_norm) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        let (mut xpx, mut qx) = (0.0, 0.0);
+        for c in 0..self.n {
+            let mut aty = 0.0;
+            for k in self.a_colptr[c]..self.a_colptr[c + 1] {
+                aty += a[k] * self.y[self.a_rowval[k]];
+            }
+            let pxc = row_dot(&self.p_rowptr, &self.p_colidx, &self.p_csr, &self.x, c);
+            let xc = self.x[c];
+            let rd = (q[c] + pxc) + aty;
+            self.rd[c] = rd;
+            aty_norm = aty_norm.max(aty.abs());
+            rd_norm = rd_norm.max(rd.abs());
+            px_norm = px_norm.max(pxc.abs());
+            x_norm = x_norm.max(xc.abs());
+            xpx += xc * pxc;
+            qx += q[c] * xc;
+        }
+        let (mut bty, mut gap, mut y_norm, mut rp_norm) = (0.0, 0.0, 0.0f64, 0.0f64);
+        for j in 0..self.m {
+            let ax = row_dot(&self.a_rowptr, &self.a_colidx, &self.a_csr, &self.x, j);
+            let (sj, yj) = (self.s[j], self.y[j]);
+            let rp = ax + (sj - b[j]);
+            self.rp[j] = rp;
+            bty += b[j] * yj;
+            gap += sj * yj;
+            y_norm = y_norm.max(yj.abs());
+            rp_norm = rp_norm.max(rp.abs());
+        }
+        Pass {
+            rd_norm,
+            rp_norm,
+            gap,
+            pobj: 0.5 * xpx + qx,
+            aty_norm,
+            px_norm,
+            x_norm,
+            y_norm,
+            bty,
+        }
+    }
+
+    /// The active-set guess of a warm-started solve: takes the inequality rows whose start
+    /// multiplier exceeds their start slack as active, solves the equality-constrained QP with
+    /// those rows held at equality (rows `E` and the guessed ones; the others dropped) and
+    /// accepts its solution when it passes the interior point's own convergence test at the
+    /// current tolerance, with the dropped rows' slacks `b - A x` and the held rows'
+    /// multipliers clipped to be non-negative. Then `(x, y, s)` is a KKT point of the QP to
+    /// the same tolerance as an interior-point solution (primal and dual feasible,
+    /// complementarity exact), and `true` is returned; otherwise the iterate is left for the
+    /// caller to overwrite.
+    ///
+    /// The held rows enter the reduced KKT matrix as `W_j a_j a_j^T` with a large
+    /// `W_j = 1e8 (1 + |P|_diag) / |a_j|^2` (a penalty whose error `y_j / W_j` in the row is
+    /// removed by refinement: each correction solves the penalised system for the residuals
+    /// of the exact equality-constrained KKT system, so the error contracts by about
+    /// `1 / W_j` per step). One factorisation and a few solves, about the cost of one
+    /// interior-point iteration; on the closed-loop MPC QPs the active set of the previous
+    /// solution is usually right, and the 4–5 interior-point iterations are saved.
+    fn try_active_set(
+        &mut self,
+        a: &[f64],
+        q: &[f64],
+        b: &[f64],
+        q_norm: f64,
+        b_norm: f64,
+    ) -> bool {
+        let (n, ne, m) = (self.n, self.ne, self.m);
+        let tol = self.settings.tolerance;
+        // The diagonal scale of P, for W.
+        let mut p_diag = 0.0f64;
+        for c in 0..n {
+            for k in self.p_rowptr[c]..self.p_rowptr[c + 1] {
+                if self.p_colidx[k] == c {
+                    p_diag = p_diag.max(self.p_csr[k].abs());
+                }
+            }
+        }
+        let penalty = 1e8 * (1.0 + p_diag);
+        for j in ne..m {
+            let range = self.a_rowptr[j]..self.a_rowptr[j + 1];
+            let ax: f64 = self.a_colidx[range.clone()]
+                .iter()
+                .zip(&self.a_csr[range.clone()])
+                .map(|(&c, &v)| v * self.start_x[c])
+                .sum();
+            let norm2: f64 = self.a_csr[range].iter().map(|v| v * v).sum();
+            let active = self.start_y[j] > b[j] - ax && norm2 > 0.0;
+            self.w[j] = if active { penalty / norm2 } else { 0.0 };
+        }
+        if !self.factor(a) {
+            return false;
+        }
+        // From x = 0, y = 0, s = 0: rd = q, rp = -b.
+        self.x.fill(0.0);
+        self.y.fill(0.0);
+        self.s.fill(0.0);
+        self.rd.copy_from_slice(q);
+        for (rp, &bj) in self.rp.iter_mut().zip(b) {
+            *rp = -bj;
+        }
+        let mut last = f64::INFINITY;
+        // Whether `rp` holds the residuals of the current `x` (a pass after the last
+        // correction).
+        let mut fresh = false;
+        for step in 0..=self.settings.refinement_steps {
+            if step > 0 {
+                let pass = self.residual_pass(a, q, b);
+                if !pass.finite() {
+                    return false;
+                }
+                fresh = true;
+                // Held and equality rows only: the dropped rows' rp is their (negative) slack.
+                let mut err = pass.rd_norm;
+                for j in 0..m {
+                    if j < ne || self.w[j] > 0.0 {
+                        err = err.max(self.rp[j].abs());
+                    }
+                }
+                if err <= 1e-3 * tol * (1.0 + q_norm.max(b_norm)) || err > 0.5 * last {
+                    break;
+                }
+                last = err;
+            }
+            self.guess_correction();
+            fresh = false;
+        }
+        if !fresh && !self.residual_pass(a, q, b).finite() {
+            return false;
+        }
+        // Clip to a point of the interior point's cone and test it as the iteration would.
+        for j in ne..m {
+            let slack = -self.rp[j];
+            self.s[j] = slack.max(0.0);
+            if self.w[j] > 0.0 {
+                self.y[j] = self.y[j].max(0.0);
+            }
+        }
+        let pass = self.residual_pass(a, q, b);
+        pass.finite() && pass.within(tol, q_norm, b_norm)
+    }
+
+    /// One correction of [`BandedQp::try_active_set`] for the residuals in `rd`, `rp` (with
+    /// `s = 0`): the penalised system's step, added to `x` and `y`.
+    fn guess_correction(&mut self) {
+        let (n, ne, m) = (self.n, self.ne, self.m);
+        for j in ne..m {
+            self.t_m[j] = self.w[j] * self.rp[j];
+        }
+        for c in 0..n {
+            let range = self.ai_colptr[c]..self.ai_colptr[c + 1];
+            let acc: f64 = self.ai_rowval[range.clone()]
+                .iter()
+                .zip(&self.ai_val[range])
+                .map(|(&r, &v)| v * self.t_m[r])
+                .sum();
+            self.perm_buf[self.perm[c]] = -self.rd[c] - acc;
+        }
+        for j in 0..ne {
+            self.perm_buf[self.perm[n + j]] = -self.rp[j];
+        }
+        self.kkt.solve(&mut self.perm_buf);
+        for c in 0..n {
+            self.dx[c] = self.perm_buf[self.perm[c]];
+            self.x[c] += self.dx[c];
+        }
+        for j in 0..ne {
+            self.y[j] += self.perm_buf[self.perm[n + j]];
+        }
+        for j in ne..m {
+            if self.w[j] > 0.0 {
+                let adx = row_dot(&self.a_rowptr, &self.a_colidx, &self.a_csr, &self.dx, j);
+                self.y[j] += self.w[j] * adx + self.t_m[j];
+            }
+        }
+    }
+
     /// Solves the QP with values `p` (of the `P` structure), `a` (of the `A` structure), `q`
     /// and `b`. The solution is in [`BandedQp::x`], [`BandedQp::y`], [`BandedQp::s`].
     ///
@@ -1094,13 +1332,23 @@ impl BandedQp {
         b: &[f64],
     ) -> Result<BandedQpStatus, BandedQpError> {
         self.check_inputs(p, a, q, b)?;
-        let (n, ne, m) = (self.n, self.ne, self.m);
+        let (ne, m) = (self.ne, self.m);
         let mi = m - ne;
         let tol = self.settings.tolerance;
         self.iterations = 0;
+        self.guess_accepted = false;
         self.assemble_base(p, a);
 
+        let q_norm = q.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
+        let b_norm = b.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
         if let Some(floor) = self.start_floor.take() {
+            if self.settings.active_set_guess {
+                self.iterations = 1;
+                self.guess_accepted = self.try_active_set(a, q, b, q_norm, b_norm);
+                if self.guess_accepted {
+                    return Ok(BandedQpStatus::Solved);
+                }
+            }
             self.x.copy_from_slice(&self.start_x);
             self.y.copy_from_slice(&self.start_y);
             self.s[..ne].fill(0.0);
@@ -1112,53 +1360,17 @@ impl BandedQp {
         } else if !self.default_start(a, q, b) {
             return Ok(BandedQpStatus::NumericalError);
         }
-        let q_norm = q.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
-        let b_norm = b.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
         loop {
-            // Residuals rd = P x + q + A^T y, rp = A x + s - b, and the norms and products of
-            // the tests, in one pass over the variables and one over the rows.
-            let (mut aty_norm, mut rd_norm, mut px_norm, mut x_norm) =
-                (0.0f64, 0.0f64, 0.0f64, 0.0f64);
-            let (mut xpx, mut qx) = (0.0, 0.0);
-            for c in 0..n {
-                let mut aty = 0.0;
-                for k in self.a_colptr[c]..self.a_colptr[c + 1] {
-                    aty += a[k] * self.y[self.a_rowval[k]];
-                }
-                let pxc = row_dot(&self.p_rowptr, &self.p_colidx, &self.p_csr, &self.x, c);
-                let xc = self.x[c];
-                let rd = (q[c] + pxc) + aty;
-                self.rd[c] = rd;
-                aty_norm = aty_norm.max(aty.abs());
-                rd_norm = rd_norm.max(rd.abs());
-                px_norm = px_norm.max(pxc.abs());
-                x_norm = x_norm.max(xc.abs());
-                xpx += xc * pxc;
-                qx += q[c] * xc;
-            }
-            let (mut bty, mut gap, mut y_norm, mut rp_norm) = (0.0, 0.0, 0.0f64, 0.0f64);
-            for j in 0..m {
-                let ax = row_dot(&self.a_rowptr, &self.a_colidx, &self.a_csr, &self.x, j);
-                let (sj, yj) = (self.s[j], self.y[j]);
-                let rp = ax + (sj - b[j]);
-                self.rp[j] = rp;
-                bty += b[j] * yj;
-                gap += sj * yj;
-                y_norm = y_norm.max(yj.abs());
-                rp_norm = rp_norm.max(rp.abs());
-            }
-            if !(rd_norm.is_finite() && rp_norm.is_finite() && gap.is_finite()) {
+            let pass = self.residual_pass(a, q, b);
+            if !pass.finite() {
                 return Ok(BandedQpStatus::NumericalError);
             }
-            let pobj = 0.5 * xpx + qx;
-            let within = |tol: f64| {
-                rp_norm <= tol * (1.0 + b_norm.max(x_norm))
-                    && rd_norm <= tol * (1.0 + q_norm.max(px_norm).max(aty_norm))
-                    && gap <= tol * (1.0 + pobj.abs())
-            };
+            let within = |tol: f64| pass.within(tol, q_norm, b_norm);
             if within(tol) {
                 return Ok(BandedQpStatus::Solved);
             }
+            let (y_norm, bty, aty_norm, x_norm, gap) =
+                (pass.y_norm, pass.bty, pass.aty_norm, pass.x_norm, pass.gap);
             let failed = if within(self.settings.reduced_tolerance.max(tol)) {
                 BandedQpStatus::AlmostSolved
             } else {

@@ -15,6 +15,7 @@
 
 use crate::banded::{BandedQp, BandedQpSettings, BandedQpStatus};
 use crate::chol::Envelope;
+use crate::settings::{QpSolver, SqpSettings};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
@@ -93,6 +94,8 @@ pub(crate) struct Qp {
     banded: Option<BandedQp>,
     /// Which solver answered the last solve: `true` for the banded one.
     pub(crate) last_banded: bool,
+    /// Whether the last solve was answered by the banded solver's active-set guess.
+    pub(crate) last_guess: bool,
     /// Work buffers of the banded solver's warm start (zero step, multipliers by QP row).
     start_d: Vec<f64>,
     start_y: Vec<f64>,
@@ -170,15 +173,13 @@ impl Shape {
 
 impl Qp {
     /// The QP structure for the problem of `shape` (`n` variables, `m` rows).
-    pub(crate) fn new(
-        shape: &Shape,
-        n: usize,
-        m: usize,
-        tolerance: f64,
-        max_iter: u32,
-        equilibrate: bool,
-        banded: bool,
-    ) -> Self {
+    pub(crate) fn new(shape: &Shape, n: usize, m: usize, sqp: &SqpSettings) -> Self {
+        let (tolerance, max_iter, equilibrate) = (
+            sqp.qp_tolerance,
+            sqp.qp_max_iterations,
+            sqp.qp_equilibration,
+        );
+        let banded = sqp.qp_solver == QpSolver::Banded;
         let (mut eq_rows, mut up_rows, mut lo_rows) = (Vec::new(), Vec::new(), Vec::new());
         let mut row_kind = vec![(usize::MAX, usize::MAX); m]; // (up or eq qp row, lo qp row)
         for (j, &(lf, uf, eq)) in shape.bounds[..m].iter().enumerate() {
@@ -302,6 +303,7 @@ impl Qp {
             let settings = BandedQpSettings {
                 tolerance,
                 max_iterations: max_iter,
+                active_set_guess: sqp.qp_active_set_guess,
                 ..BandedQpSettings::default()
             };
             BandedQp::new(
@@ -345,6 +347,7 @@ impl Qp {
             settings: qp_settings(tolerance, max_iter, equilibrate, None),
             banded,
             last_banded: false,
+            last_guess: false,
             start_d: vec![0.0; n],
             start_y: vec![0.0; m_qp],
             col_scale: vec![0.0; n],
@@ -486,10 +489,12 @@ impl Qp {
     /// interrupted); on success `d` and the multipliers are set.
     pub(crate) fn solve(&mut self, deadline: Option<Instant>) -> QpOutcome {
         self.last_banded = false;
+        self.last_guess = false;
         self.iterations = 0;
         if let Some(bq) = self.banded.as_mut() {
             let status = bq.solve(&self.p_val, &self.a_val, &self.q, &self.b);
             self.iterations = bq.iterations();
+            self.last_guess = bq.guess_accepted();
             match status {
                 Ok(BandedQpStatus::Solved | BandedQpStatus::AlmostSolved) => {
                     self.last_banded = true;

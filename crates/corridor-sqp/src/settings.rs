@@ -99,6 +99,13 @@ pub struct SqpSettings {
     /// floor 1e-2 / 1e-3 / 1e-4 / 1e-6: RTI 7 → 6 / 5 / 5 / 5, full SQP (2 QPs) 15 → 12 / 11 /
     /// 10 / 9. Clarabel ignores it.
     pub qp_warm_start: Option<f64>,
+    /// Before each warm-started banded QP, try the active set its start suggests (the rows
+    /// whose multiplier exceeds their slack: the previous iterate's, or in the first QP of an
+    /// MPC step the planner's shifted ones): one equality-constrained solve, accepted only if
+    /// it passes the interior point's own convergence test, else the interior point runs
+    /// ([`crate::banded::BandedQpSettings::active_set_guess`]). Measured on the DLC closed
+    /// loop (N = 30): see `docs/architecture.md`.
+    pub qp_active_set_guess: bool,
 }
 
 impl Default for SqpSettings {
@@ -122,6 +129,7 @@ impl Default for SqpSettings {
             qp_equilibration: false,
             qp_solver: QpSolver::Banded,
             qp_warm_start: Some(1e-6),
+            qp_active_set_guess: true,
         }
     }
 }

@@ -2,7 +2,7 @@
 //! iteration), over the QP subproblems of [`crate::qp`].
 
 use crate::qp::{Qp, QpOutcome, Shape};
-use crate::settings::{HessianMode, QpSolver, SqpSettings};
+use crate::settings::{HessianMode, SqpSettings};
 use corridor_nlp::{Multipliers, Nlp, NlpSolver, Solution, SolveStatus, SolverError};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::{Duration, Instant};
@@ -45,6 +45,9 @@ pub struct SolveReport {
     pub elastic: bool,
     /// QPs answered by the banded solver ([`crate::banded::BandedQp`]).
     pub banded_qps: u32,
+    /// Banded QPs answered by the active-set guess
+    /// ([`crate::SqpSettings::qp_active_set_guess`]), counted in `banded_qps` too.
+    pub active_set_guesses: u32,
     /// QPs answered by Clarabel (banded solver off, not applicable or not finished; elastic
     /// QPs).
     pub clarabel_qps: u32,
@@ -103,15 +106,7 @@ struct Workspace {
 
 impl Workspace {
     fn new(shape: Shape, n: usize, m: usize, settings: &SqpSettings) -> Self {
-        let qp = Qp::new(
-            &shape,
-            n,
-            m,
-            settings.qp_tolerance,
-            settings.qp_max_iterations,
-            settings.qp_equilibration,
-            settings.qp_solver == QpSolver::Banded,
-        );
+        let qp = Qp::new(&shape, n, m, settings);
         let nj = shape.jacobian.nnz();
         let nh = shape.hessian.nnz();
         Self {
@@ -465,9 +460,10 @@ fn elastic_penalty(w: &Workspace, mu: f64) -> f64 {
     (10.0 * mu).max(1e3 * inf_norm(&w.grad).max(1.0))
 }
 
-fn count_qp(report: &mut SolveReport, banded: bool) {
-    if banded {
+fn count_qp(report: &mut SolveReport, qp: &Qp) {
+    if qp.last_banded {
         report.banded_qps += 1;
+        report.active_set_guesses += u32::from(qp.last_guess);
     } else {
         report.clarabel_qps += 1;
     }
@@ -490,7 +486,7 @@ fn solve_qp(
     let t = Instant::now();
     let outcome = w.qp.solve(limit.map(|l| start + l));
     report.qp_iterations += w.qp.iterations;
-    count_qp(report, w.qp.last_banded);
+    count_qp(report, &w.qp);
     let degenerate = outcome == QpOutcome::Solved
         && inf_norm(&w.qp.lambda) > DEGENERATE_MULTIPLIER * inf_norm(&w.grad).max(1.0);
     let result = match outcome {
@@ -719,7 +715,7 @@ impl SqpSolver {
                     w.set_qp_vectors(true);
                     let outcome = w.qp.solve(limit.map(|l| start + l));
                     report.qp_iterations += w.qp.iterations;
-                    count_qp(report, w.qp.last_banded);
+                    count_qp(report, &w.qp);
                     if outcome == QpOutcome::Solved {
                         std::mem::swap(&mut w.step, &mut w.qp.d);
                         w.trial_point(1.0);

@@ -545,3 +545,128 @@ fn bad_input_is_an_error() {
         Err(BandedQpError::NotBanded { dim: 300, .. })
     ));
 }
+
+/// Solves `qp` warm started from `(x, y)`. When the solve succeeds, checks the answer against
+/// Clarabel's objective `fc` and the KKT conditions and returns the largest complementarity
+/// product `|s_j y_j|`; `None` when the interior point from that start fails (the caller,
+/// `corridor_sqp`'s QP layer, then asks Clarabel). An accepted guess must be a solution.
+fn warm_solve(qp: &RandomQp, solver: &mut BandedQp, x: &[f64], y: &[f64], fc: f64) -> Option<f64> {
+    solver.set_start(x, y, 1e-6).unwrap();
+    let st = solver
+        .solve(&qp.p.nzval, &qp.a.nzval, &qp.q, &qp.b)
+        .unwrap();
+    if solver.guess_accepted() {
+        assert_eq!(st, BandedQpStatus::Solved);
+        assert_eq!(solver.iterations(), 1);
+    }
+    if !matches!(st, BandedQpStatus::Solved | BandedQpStatus::AlmostSolved) {
+        return None;
+    }
+    let f = objective(qp, solver.x());
+    assert!(
+        (f - fc).abs() <= 1e-8 * fc.abs().max(1.0),
+        "f = {f}, Clarabel {fc}"
+    );
+    let (stat, primal, compl, sign) = kkt(qp, solver.x(), solver.y());
+    let scale = inf(&qp.q).max(1.0);
+    assert!(stat <= 1e-8 * scale, "stationarity {stat:e}");
+    assert!(primal <= 1e-9 * inf(&qp.b).max(1.0), "primal {primal:e}");
+    assert!(compl <= 1e-8 * scale, "complementarity {compl:e}");
+    assert!(sign <= 0.0, "negative inequality multiplier {sign:e}");
+    Some(compl)
+}
+
+#[test]
+fn the_active_set_guess_answers_only_at_a_kkt_point() {
+    let (mut right, mut refused_wrong) = (0, 0);
+    let (mut wrong_cases, mut all_held_accepted) = (0, 0);
+    for seed in 1..=20u64 {
+        let (stages, nv, ne_per, ni_per) = match seed % 4 {
+            0 => (10, 3, 2, 1),
+            1 => (25, 4, 3, 2),
+            2 => (40, 6, 4, 2),
+            _ => (5, 2, 1, 3),
+        };
+        let qp = random_qp(seed * 7919, stages, nv, ne_per, ni_per);
+        let (_, _, _, fc) = clarabel(&qp);
+        let mut solver = banded(&qp);
+        solver
+            .solve(&qp.p.nzval, &qp.a.nzval, &qp.q, &qp.b)
+            .unwrap();
+        // A cold solve never guesses.
+        assert!(!solver.guess_accepted());
+        let (x, y) = (solver.x().to_vec(), solver.y().to_vec());
+        // The solution's own active set (multiplier above slack): answered by the guess,
+        // with exact complementarity (active rows at zero slack, the others at zero
+        // multiplier) — unless the QP is degenerate enough that the guess fails its test,
+        // in which case the interior point answers.
+        let compl = warm_solve(&qp, &mut solver, &x, &y, fc)
+            .unwrap_or_else(|| panic!("seed {seed}: warm start from the solution failed"));
+        if solver.guess_accepted() {
+            right += 1;
+            assert!(
+                compl <= 1e-12 * inf(&qp.q).max(1.0),
+                "seed {seed}: {compl:e}"
+            );
+        }
+        // Wrong guesses: nothing active, at a solution where some row carries a clear
+        // multiplier (the guess's point violates that row), and every inequality row active
+        // (more rows than the QP can hold at equality in general). Each must be refused or
+        // be a solution (checked in `warm_solve`); the first must be refused.
+        let active = y[qp.ne..].iter().any(|&v| v > 1e-3);
+        warm_solve(&qp, &mut solver, &x, &vec![0.0; qp.m], fc);
+        if active {
+            wrong_cases += 1;
+            if !solver.guess_accepted() {
+                refused_wrong += 1;
+            }
+        }
+        warm_solve(&qp, &mut solver, &x, &vec![1.0; qp.m], fc);
+        if solver.guess_accepted() {
+            all_held_accepted += 1;
+        }
+    }
+    eprintln!(
+        "guess from the solution accepted on {right} of 20 QPs; empty guess refused on \
+         {refused_wrong} of {wrong_cases}; all rows held accepted on {all_held_accepted}"
+    );
+    assert_eq!(refused_wrong, wrong_cases);
+    assert!(
+        wrong_cases >= 10,
+        "only {wrong_cases} QPs with a clearly active row"
+    );
+    assert!(
+        right >= 15,
+        "guess from the solution accepted on only {right} of 20"
+    );
+}
+
+#[test]
+fn the_active_set_guess_can_be_switched_off() {
+    let qp = random_qp(7919, 25, 4, 3, 2);
+    let settings = BandedQpSettings {
+        active_set_guess: false,
+        ..BandedQpSettings::default()
+    };
+    let mut solver = BandedQp::new(
+        qp.n,
+        qp.m,
+        qp.ne,
+        &qp.p.colptr,
+        &qp.p.rowval,
+        &qp.a.colptr,
+        &qp.a.rowval,
+        settings,
+    )
+    .unwrap();
+    solver
+        .solve(&qp.p.nzval, &qp.a.nzval, &qp.q, &qp.b)
+        .unwrap();
+    let (x, y) = (solver.x().to_vec(), solver.y().to_vec());
+    solver.set_start(&x, &y, 1e-6).unwrap();
+    solver
+        .solve(&qp.p.nzval, &qp.a.nzval, &qp.q, &qp.b)
+        .unwrap();
+    assert!(!solver.guess_accepted());
+    assert!(solver.iterations() > 1);
+}
