@@ -58,13 +58,15 @@
 //! equality-constrained QP is solved with the same factorisation (the held rows as a large
 //! penalty `W_j`, refined on the exact system). The point is accepted only if, with the
 //! dropped rows' slacks and the held rows' multipliers clipped to be non-negative, it passes
-//! the same convergence test as an interior-point iterate; it then is a KKT point with exact
-//! complementarity. Otherwise the interior point runs from the start as usual. In an SQP or
+//! the same convergence test as an interior-point iterate; it then is a KKT point to that
+//! tolerance (zero multipliers on the dropped rows, slacks on the held rows at the level of
+//! the refinement's residual, a tenth of the tolerance). Otherwise the interior point runs from the start as usual. In an SQP or
 //! MPC loop the previous solution's active set is nearly always right, and one factorisation
 //! replaces the 4–5 interior-point iterations.
 //!
-//! Without a start given, the start point is the one of CVXOPT: the solution of the QP with the inequality rows
-//! penalised quadratically, its slacks and multipliers shifted into the interior. A primal
+//! Without a start given, the start point is the one of CVXOPT: the solution of the QP with
+//! the inequality rows penalised quadratically, its slacks and multipliers shifted into the
+//! interior. A primal
 //! infeasible QP is detected by an approximate Farkas certificate `A^T y ~ 0`, `b^T y < 0`,
 //! `y_I >= 0` among the diverging multipliers.
 
@@ -1191,14 +1193,17 @@ impl BandedQp {
     /// current tolerance, with the dropped rows' slacks `b - A x` and the held rows'
     /// multipliers clipped to be non-negative. Then `(x, y, s)` is a KKT point of the QP to
     /// the same tolerance as an interior-point solution (primal and dual feasible,
-    /// complementarity exact), and `true` is returned; otherwise the iterate is left for the
-    /// caller to overwrite.
+    /// complementarity), and `true` is returned; otherwise the iterate is left for the caller
+    /// to overwrite.
     ///
     /// The held rows enter the reduced KKT matrix as `W_j a_j a_j^T` with a large
     /// `W_j = 1e8 (1 + |P|_diag) / |a_j|^2` (a penalty whose error `y_j / W_j` in the row is
     /// removed by refinement: each correction solves the penalised system for the residuals
     /// of the exact equality-constrained KKT system, so the error contracts by about
-    /// `1 / W_j` per step). One factorisation and a few solves, about the cost of one
+    /// `1 / W_j` per step) until the residuals are a tenth of the convergence test's bounds.
+    /// The test's row terms are then updated for the clipped slacks without a new pass
+    /// (unless a multiplier was clipped). One factorisation and two or three solves and
+    /// passes, about the cost of one
     /// interior-point iteration; on the closed-loop MPC QPs the active set of the previous
     /// solution is usually right, and the 4–5 interior-point iterations are saved.
     fn try_active_set(
@@ -1244,43 +1249,72 @@ impl BandedQp {
             *rp = -bj;
         }
         let mut last = f64::INFINITY;
-        // Whether `rp` holds the residuals of the current `x` (a pass after the last
-        // correction).
-        let mut fresh = false;
+        // The pass at the current `x` (none after a correction).
+        let mut pass = None;
         for step in 0..=self.settings.refinement_steps {
             if step > 0 {
-                let pass = self.residual_pass(a, q, b);
-                if !pass.finite() {
+                let p = self.residual_pass(a, q, b);
+                if !p.finite() {
                     return false;
                 }
-                fresh = true;
-                // Held and equality rows only: the dropped rows' rp is their (negative) slack.
-                let mut err = pass.rd_norm;
+                // Refinement error on the held and equality rows (the dropped rows' rp is
+                // their slack), against a tenth of the convergence test's bounds.
+                let mut rp_held = 0.0f64;
                 for j in 0..m {
                     if j < ne || self.w[j] > 0.0 {
-                        err = err.max(self.rp[j].abs());
+                        rp_held = rp_held.max(self.rp[j].abs());
                     }
                 }
-                if err <= 1e-3 * tol * (1.0 + q_norm.max(b_norm)) || err > 0.5 * last {
+                let done = rp_held <= 0.1 * tol * (1.0 + b_norm.max(p.x_norm))
+                    && p.rd_norm <= 0.1 * tol * (1.0 + q_norm.max(p.px_norm).max(p.aty_norm));
+                let err = p.rd_norm.max(rp_held);
+                pass = Some(p);
+                if done || err > 0.5 * last {
                     break;
                 }
                 last = err;
             }
             self.guess_correction();
-            fresh = false;
+            pass = None;
         }
-        if !fresh && !self.residual_pass(a, q, b).finite() {
-            return false;
+        let mut pass = match pass {
+            Some(p) => p,
+            None => {
+                let p = self.residual_pass(a, q, b);
+                if !p.finite() {
+                    return false;
+                }
+                p
+            }
+        };
+        // Clip to a point of the interior point's cone: the dropped rows' slacks `b - A x`
+        // (violations stay in `rp`), the held rows' multipliers non-negative. Unless a
+        // multiplier was clipped, `x` and `A^T y` are unchanged, so only the row terms of the
+        // convergence test change and are updated here; else a new pass.
+        let mut clipped = false;
+        let (mut gap, mut rp_norm) = (0.0, 0.0f64);
+        for j in 0..ne {
+            rp_norm = rp_norm.max(self.rp[j].abs());
         }
-        // Clip to a point of the interior point's cone and test it as the iteration would.
         for j in ne..m {
-            let slack = -self.rp[j];
-            self.s[j] = slack.max(0.0);
+            let sj = (-self.rp[j]).max(0.0);
+            self.s[j] = sj;
+            self.rp[j] += sj;
+            rp_norm = rp_norm.max(self.rp[j].abs());
             if self.w[j] > 0.0 {
-                self.y[j] = self.y[j].max(0.0);
+                if self.y[j] < 0.0 {
+                    self.y[j] = 0.0;
+                    clipped = true;
+                }
+                gap += sj * self.y[j];
             }
         }
-        let pass = self.residual_pass(a, q, b);
+        if clipped {
+            pass = self.residual_pass(a, q, b);
+        } else {
+            pass.rp_norm = rp_norm;
+            pass.gap = gap;
+        }
         pass.finite() && pass.within(tol, q_norm, b_norm)
     }
 

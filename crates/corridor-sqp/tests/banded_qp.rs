@@ -597,15 +597,16 @@ fn the_active_set_guess_answers_only_at_a_kkt_point() {
         assert!(!solver.guess_accepted());
         let (x, y) = (solver.x().to_vec(), solver.y().to_vec());
         // The solution's own active set (multiplier above slack): answered by the guess,
-        // with exact complementarity (active rows at zero slack, the others at zero
-        // multiplier) — unless the QP is degenerate enough that the guess fails its test,
-        // in which case the interior point answers.
+        // with complementarity products at the level of the refinement's residuals (a tenth
+        // of the 1e-10 tolerance on the held rows, zero multipliers on the others) — unless
+        // the QP is degenerate enough that the guess fails its test, in which case the
+        // interior point answers.
         let compl = warm_solve(&qp, &mut solver, &x, &y, fc)
             .unwrap_or_else(|| panic!("seed {seed}: warm start from the solution failed"));
         if solver.guess_accepted() {
             right += 1;
             assert!(
-                compl <= 1e-12 * inf(&qp.q).max(1.0),
+                compl <= 1e-10 * inf(&qp.q).max(1.0),
                 "seed {seed}: {compl:e}"
             );
         }
