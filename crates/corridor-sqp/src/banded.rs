@@ -60,9 +60,10 @@
 //! dropped rows' slacks and the held rows' multipliers clipped to be non-negative, it passes
 //! the same convergence test as an interior-point iterate; it then is a KKT point to that
 //! tolerance (zero multipliers on the dropped rows, slacks on the held rows at the level of
-//! the refinement's residual, a tenth of the tolerance). Otherwise the interior point runs from the start as usual. In an SQP or
-//! MPC loop the previous solution's active set is nearly always right, and one factorisation
-//! replaces the 4–5 interior-point iterations.
+//! the refinement's residual: a tenth of the tolerance relative to those rows' right-hand
+//! sides). Otherwise the interior point runs from the start as usual. In an SQP or MPC loop
+//! the previous solution's active set is nearly always right, and one factorisation and two
+//! or three solves replace the 4–5 interior-point iterations.
 //!
 //! Without a start given, the start point is the one of CVXOPT: the solution of the QP with
 //! the inequality rows penalised quadratically, its slacks and multipliers shifted into the
@@ -1200,8 +1201,8 @@ impl BandedQp {
     /// `W_j = 1e8 (1 + |P|_diag) / |a_j|^2` (a penalty whose error `y_j / W_j` in the row is
     /// removed by refinement: each correction solves the penalised system for the residuals
     /// of the exact equality-constrained KKT system, so the error contracts by about
-    /// `1 / W_j` per step) until the residuals are a tenth of the convergence test's bounds.
-    /// The test's row terms are then updated for the clipped slacks without a new pass
+    /// `1 / W_j` per step) until the residuals are a tenth of the tolerance (see the code for
+    /// the scale). The test's row terms are then updated for the clipped slacks without a new pass
     /// (unless a multiplier was clipped). One factorisation and two or three solves and
     /// passes, about the cost of one
     /// interior-point iteration; on the closed-loop MPC QPs the active set of the previous
@@ -1258,14 +1259,21 @@ impl BandedQp {
                     return false;
                 }
                 // Refinement error on the held and equality rows (the dropped rows' rp is
-                // their slack), against a tenth of the convergence test's bounds.
-                let mut rp_held = 0.0f64;
+                // their slack), against a tenth of the tolerance relative to those rows' own
+                // right-hand sides: the convergence test's bound `1 + max(|b|, |x|)` would
+                // accept the first solve's residual `eps |y_E|` from the static
+                // regularisation (~1e-8 on the dynamics rows of a DLC step, where |x| is a
+                // position of 100 m), which the SQP step then carries as a constraint
+                // violation at its own tolerance; the interior point's answers are far more
+                // accurate than its test demands.
+                let (mut rp_held, mut b_held) = (0.0f64, 0.0f64);
                 for j in 0..m {
                     if j < ne || self.w[j] > 0.0 {
                         rp_held = rp_held.max(self.rp[j].abs());
+                        b_held = b_held.max(b[j].abs());
                     }
                 }
-                let done = rp_held <= 0.1 * tol * (1.0 + b_norm.max(p.x_norm))
+                let done = rp_held <= 0.1 * tol * (1.0 + b_held)
                     && p.rd_norm <= 0.1 * tol * (1.0 + q_norm.max(p.px_norm).max(p.aty_norm));
                 let err = p.rd_norm.max(rp_held);
                 pass = Some(p);

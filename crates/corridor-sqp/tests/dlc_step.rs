@@ -105,3 +105,45 @@ fn clarabel_qp_sqp_matches_ipopt_on_dlc_steps() {
         );
     }
 }
+
+#[test]
+fn the_active_set_guess_leaves_full_sqp_at_the_same_point() {
+    // The guess answers a QP only at a KKT point of that QP; a guess refined only to the
+    // QP's relative tolerance left the dynamics rows violated by ~1e-8 (|x| is a position
+    // of tens of metres there), and full SQP stopped 2.5e-8 away from the interior point's
+    // answer. Both must give the same point to far below the NLP's tolerance.
+    let (mut guesses, mut qps) = (0, 0);
+    for &(x0, dy, dpsi, a, w) in &CASES {
+        let mut nlp = transcribe(&dlc_narrow(x0, dy, dpsi, a, w));
+        let mut solve = |guess: bool| {
+            let settings = SqpSettings {
+                qp_active_set_guess: guess,
+                ..SqpSettings::default()
+            };
+            let mut sqp = SqpSolver::new(settings).unwrap();
+            let s = sqp.solve(&mut nlp, None).unwrap();
+            assert_eq!(s.status, SolveStatus::Solved, "x0 = {x0}, guess {guess}");
+            (s, *sqp.last_report())
+        };
+        let (with, report) = solve(true);
+        let (without, plain) = solve(false);
+        assert_eq!(plain.active_set_guesses, 0);
+        guesses += report.active_set_guesses;
+        qps += report.banded_qps;
+        let scale = 1.0 + without.x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let dx = with
+            .x
+            .iter()
+            .zip(&without.x)
+            .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+        assert!(dx <= 1e-10 * scale, "x0 = {x0}, a = {a}: |dx| = {dx:e}");
+        let rel = relative(with.objective, without.objective);
+        assert!(
+            rel <= 1e-9,
+            "x0 = {x0}, a = {a}: objective relative {rel:e}"
+        );
+    }
+    // Most QPs of these solves (binding corridors among them) are answered by the guess.
+    assert!(2 * guesses > qps, "{guesses} of {qps} QPs by the guess");
+    eprintln!("{guesses} of {qps} QPs answered by the active-set guess");
+}
