@@ -37,7 +37,8 @@ fn run(name: &str, settings: SqpSettings, steps: usize, repeats: usize) {
     let mut sol = first.solve(&mut nlp, None).expect("first step");
     let layout = nlp.layout().clone();
     let mut times = Vec::new();
-    let (mut sqp_it, mut qp_it, mut qps, mut guesses) = (0usize, 0u32, 0u32, 0u32);
+    let (mut sqp_it, mut qp_it, mut qps, mut guesses, mut pd_tests) =
+        (0usize, 0u32, 0u32, 0u32, 0u32);
     let (mut prep, mut feed) = (Duration::ZERO, Duration::ZERO);
     let mut objective_sum = 0.0;
     let mut guess = vec![0.0; sol.x.len()];
@@ -78,6 +79,7 @@ fn run(name: &str, settings: SqpSettings, steps: usize, repeats: usize) {
         qp_it += r.qp_iterations;
         qps += r.banded_qps + r.clarabel_qps;
         guesses += r.active_set_guesses;
+        pd_tests += r.convexification_tests;
         prep += best_prep;
         feed += best_feed;
         objective_sum += out.objective;
@@ -87,7 +89,7 @@ fn run(name: &str, settings: SqpSettings, steps: usize, repeats: usize) {
     let med = percentile(&mut times, 0.5);
     let p90 = percentile(&mut times, 0.9);
     println!(
-        "{name:8} median {:7.1} µs  p90 {:7.1} µs | SQP it/step {:.2}  QPs/step {:.2}  IP it/step {:.2} ({:.2} per QP, {:.0} % by the active-set guess) | prep {:6.1} µs  QP+step {:6.1} µs per step (minima) | sum f = {objective_sum:.12e}",
+        "{name:8} median {:7.1} µs  p90 {:7.1} µs | SQP it/step {:.2}  QPs/step {:.2}  IP it/step {:.2} ({:.2} per QP, {:.0} % by the active-set guess; {:.2} definiteness tests per QP) | prep {:6.1} µs  QP+step {:6.1} µs per step (minima) | sum f = {objective_sum:.12e}",
         med.as_secs_f64() * 1e6,
         p90.as_secs_f64() * 1e6,
         sqp_it as f64 / n,
@@ -95,6 +97,7 @@ fn run(name: &str, settings: SqpSettings, steps: usize, repeats: usize) {
         qp_it as f64 / n,
         qp_it as f64 / qps.max(1) as f64,
         100.0 * guesses as f64 / qps.max(1) as f64,
+        pd_tests as f64 / qps.max(1) as f64,
         prep.as_secs_f64() * 1e6 / n,
         feed.as_secs_f64() * 1e6 / n,
     );

@@ -27,6 +27,8 @@ const S_MAX: f64 = 100.0;
 /// remaining 190 iterations. What such a step brings is the QP's multipliers (compare Ipopt's
 /// `tiny_step_tol`, which takes the full dual step after a tiny primal one).
 const TINY_STEP: f64 = 1e-8;
+/// The convexification probes `rho / 10` once every this many calls (see `convexify`).
+const RHO_PROBE_PERIOD: u32 = 8;
 
 /// Where the time of the last solve went.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -102,6 +104,8 @@ struct Workspace {
     resid: Vec<f64>,
     rho: f64,
     delta: f64,
+    /// Convexifications left until `rho / 10` is probed again.
+    rho_probe_in: u32,
 }
 
 impl Workspace {
@@ -135,6 +139,7 @@ impl Workspace {
             resid: vec![0.0; n],
             rho: 0.0,
             delta: 0.0,
+            rho_probe_in: 0,
         }
     }
 
@@ -225,9 +230,22 @@ impl Workspace {
                 count += 1;
             }
         };
-        if self.rho > 0.0 && has_eq {
+        // `rho / 10` is probed only every `RHO_PROBE_PERIOD` convexifications: `rho` is
+        // kept across the iterations and MPC steps of one shape, where it is usually already
+        // the smallest power-of-ten step that works, so the probe nearly always fails and
+        // costs a factorisation (measured: 14 % of a full-SQP DLC step went to the
+        // definiteness tests, two per iteration). The term is exact (the QP's solution does
+        // not depend on `rho`), so a `rho` larger than needed for a few iterations only
+        // costs some conditioning.
+        let probe_down = self.rho > 0.0 && has_eq && self.rho_probe_in == 0;
+        if probe_down {
             push(self.rho / 10.0);
         }
+        self.rho_probe_in = if probe_down {
+            RHO_PROBE_PERIOD - 1
+        } else {
+            self.rho_probe_in.saturating_sub(1)
+        };
         push(if has_eq { self.rho } else { 0.0 });
         if has_eq {
             let mut r = rho_unit * 1e-2;
@@ -242,6 +260,10 @@ impl Workspace {
             *tests += 1;
             self.qp.set_hessian(&self.hess, &self.jac, rho, 0.0);
             if self.qp.is_positive_definite(threshold) {
+                if rho < self.rho {
+                    // The probe worked: probe further down next time.
+                    self.rho_probe_in = 0;
+                }
                 self.rho = rho;
                 self.delta = 0.0;
                 return Some((rho, 0.0));
