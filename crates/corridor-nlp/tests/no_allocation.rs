@@ -6,33 +6,12 @@ mod common;
 use common::*;
 use corridor_api::{Constraint, Expr, State};
 use corridor_nlp::Nlp;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: every method forwards to the system allocator unchanged; the counter is atomic.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use corridor_test_problems::alloc_count::{
+    thread_allocations as allocations, ThreadCountingAllocator,
+};
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: ThreadCountingAllocator = ThreadCountingAllocator;
 
 #[test]
 fn evaluations_do_not_allocate() {
@@ -52,7 +31,7 @@ fn evaluations_do_not_allocate() {
     let mut jac = vec![0.0; nlp.jacobian_pattern().nnz()];
     let mut hess = vec![0.0; nlp.hessian_pattern().nnz()];
     let lambda = vec![0.3; m];
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     for _ in 0..3 {
         nlp.objective(&w).unwrap();
         nlp.objective_gradient(&w, &mut grad).unwrap();
@@ -62,6 +41,6 @@ fn evaluations_do_not_allocate() {
         nlp.cost_terms(&w).unwrap();
         nlp.max_violation(&w).unwrap();
     }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = allocations();
     assert_eq!(after - before, 0, "allocations in the evaluation path");
 }

@@ -2,9 +2,10 @@
 //! solve, inside the three callables of higher-level software, and in the planner itself
 //! (problem building, transcription update, the plan written by `step_into` into one `Plan`
 //! reused from step to step). The double lane change
-//! (a = 1, default formulation, N = 30) in closed loop; counted by this binary's own global
-//! allocator on the planner's thread. A measurement for the documentation; the test of the
-//! zero is the root `tests/planner_step_alloc.rs`.
+//! (a = 1, default formulation, N = 30) in closed loop; counted on the planner's thread by
+//! the shared per-thread counting allocator (`corridor_test_problems::alloc_count`). A
+//! measurement for the documentation; the test of the zero is the root
+//! `tests/planner_step_alloc.rs`.
 //!
 //! ```text
 //! cargo run --release -p corridor-sim --features corridor-planner/sqp --example step_allocations [-- BACKEND [PERIODS]]
@@ -16,41 +17,14 @@ use corridor_models::{KinematicBicycle, Plant, VehicleModel};
 use corridor_nlp::{Multipliers, Nlp, NlpSolver, Solution, SolverError, PAPER_DT};
 use corridor_planner::{backend_from_name, Plan, PlannerSettings, TrajectoryPlanner};
 use corridor_sim::Scenario;
-use std::alloc::{GlobalAlloc, Layout, System};
+use corridor_test_problems::alloc_count::{
+    thread_allocations as allocations, ThreadCountingAllocator,
+};
 use std::cell::Cell;
 use std::time::Duration;
 
-thread_local! {
-    /// Allocations made by this thread (`const`, no destructor: usable from the allocator).
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(Cell::get)
-}
-
-struct Counting;
-
-// SAFETY: every call is forwarded unchanged to the system allocator; only a counter is added.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        // SAFETY: the caller's contract for `alloc` is passed on as is.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: `ptr` was allocated by `System` with `layout` (see `alloc`).
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        // SAFETY: the caller's contract for `realloc` is passed on as is.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: ThreadCountingAllocator = ThreadCountingAllocator;
 
 thread_local! {
     static IN_SOLVER: Cell<usize> = const { Cell::new(0) };

@@ -1,35 +1,14 @@
-//! The banded QP solver does not allocate after setup: a counting global allocator (this
-//! test binary's own) sees zero allocations during repeated solves of a stage-structured QP
-//! with new data (same structure).
+//! The banded QP solver does not allocate after setup: the shared per-thread counting
+//! allocator (`corridor_test_problems::alloc_count`) sees zero allocations on the test's
+//! thread during repeated solves of a stage-structured QP with new data (same structure).
 
 use corridor_sqp::banded::{BandedQp, BandedQpSettings, BandedQpStatus};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: every call is forwarded unchanged to the system allocator; only a counter is added.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        // SAFETY: the caller's contract for `alloc` is passed on as is.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: `ptr` was allocated by `System` with `layout` (see `alloc`).
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        // SAFETY: the caller's contract for `realloc` is passed on as is.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use corridor_test_problems::alloc_count::{
+    thread_allocations as allocations, ThreadCountingAllocator,
+};
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: ThreadCountingAllocator = ThreadCountingAllocator;
 
 /// A chain QP: `stages` blocks `(x_k, u_k)`, `x_{k+1} = x_k + h u_k`, `|u_k| <= 1`,
 /// `x_k <= cap`, cost `sum (x_k - target)^2 + r u_k^2 + (u_k - u_{k-1})^2`.
@@ -149,20 +128,20 @@ fn solves_after_setup_do_not_allocate() {
     let mut solver =
         BandedQp::new(n, m, ne, &pc, &pr, &ac, &ar, BandedQpSettings::default()).expect("banded");
     // The counter sees the setup's allocations (it is installed).
-    assert!(ALLOCATIONS.load(Ordering::SeqCst) > 0);
+    assert!(allocations() > 0);
     let data: Vec<_> = (0..3)
         .map(|i| values(stages, 0.3 * i as f64, &pc, &pr, &ac, &ar))
         .collect();
     let (p, a, q, b) = &data[0];
     assert_eq!(solver.solve(p, a, q, b), Ok(BandedQpStatus::Solved));
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     let mut statuses = [BandedQpStatus::NumericalError; 3];
     for (st, (p, a, q, b)) in statuses.iter_mut().zip(&data) {
         *st = solver
             .solve(p, a, q, b)
             .unwrap_or(BandedQpStatus::NumericalError);
     }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = allocations();
     assert_eq!(statuses, [BandedQpStatus::Solved; 3]);
     assert!(
         solver.iterations() > 0,
