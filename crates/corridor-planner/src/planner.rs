@@ -55,8 +55,19 @@ const RTI_SAFETY_TOLERANCE: f64 = 1e-3;
 /// formulation's following run (Ipopt fails there 32 times in a row; measured), which this
 /// keeps unchanged. A replay that ignores new information — a lead car braking hard, an
 /// obstacle or a stop line that came into view — misses it by metres and is refused. A replay
-/// violating less than braking would is applied anyway.
+/// violating less than braking would is applied anyway — unless it leaves the corridor
+/// further than braking does ([`REPLAY_CORRIDOR_MARGIN_M`]).
 const PREVIOUS_PLAN_TOLERANCE: f64 = 1.0;
+
+/// Fallback: a replay of the previous plan is refused, whatever [`PREVIOUS_PLAN_TOLERANCE`]
+/// allows, when its rollout leaves this step's corridor by more than the braking rollout
+/// does plus this margin (m, the campaign's 1 cm violation threshold). The corridor is the
+/// road's edge, and a failed solve near it usually means the car can no longer stay inside
+/// (campaign run 1:95: the measured state heading out at 0.29 rad, 0.29 m from the edge, was
+/// infeasible for the planner's own model); replaying the stale plan there kept accelerating
+/// at up to 2.5 m/s² for two periods and took the car 0.123 m outside, where braking from the
+/// first failed step peaks at 0.074 m (re-simulated on the campaign's plant).
+const REPLAY_CORRIDOR_MARGIN_M: f64 = 0.01;
 
 /// Whether a backend runs one real-time iteration per step (its name ends in `-rti`).
 fn is_real_time_iteration(backend: &str) -> bool {
@@ -1022,7 +1033,8 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
     /// The safe plan when no solve was usable: the previous optimal plan's remaining controls
     /// re-simulated from the measured state, if that rollout still satisfies this step's
     /// constraints (corridor, user constraints, bounds) to [`PREVIOUS_PLAN_TOLERANCE`] or at least
-    /// violates them less than braking does; otherwise braking as hard as the limits allow
+    /// violates them less than braking does, and does not leave the corridor further than
+    /// braking would ([`REPLAY_CORRIDOR_MARGIN_M`]); otherwise braking as hard as the limits allow
     /// (down to standstill, never reversing) while steering, within the steering limit, towards
     /// the corridor's centre line ahead. The corridor callable is guarded: if it panics or
     /// returns an unusable sample the wheels are held straight. Either way the controls are
@@ -1057,7 +1069,10 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             Some(c) => {
                 let previous = self.rollout(z0, corridor, Some(&c));
                 let v = self.rollout_violation(z0, &previous);
-                if v <= PREVIOUS_PLAN_TOLERANCE || v <= braking_violation {
+                // (NaN, no corridor samples: not counted as leaving.)
+                let leaves_further = self.rollout_corridor_excess(&previous.states)
+                    > self.rollout_corridor_excess(&braking.states) + REPLAY_CORRIDOR_MARGIN_M;
+                if !leaves_further && (v <= PREVIOUS_PLAN_TOLERANCE || v <= braking_violation) {
                     (FallbackKind::PreviousPlan, previous)
                 } else {
                     (FallbackKind::Braking, braking)
@@ -1395,8 +1410,7 @@ mod tests {
             nlp: &mut dyn Nlp,
             _warm: Option<&Multipliers>,
         ) -> Result<Solution, SolverError> {
-            let (n, m) = (nlp.num_variables(), nlp.num_constraints());
-            let mut x = vec![0.0; n];
+            let mut x = vec![0.0; nlp.num_variables()];
             nlp.initial_point(&mut x);
             let layout = Layout::new(PLANNER_TEST_N, 4, NU, &[0; PLANNER_TEST_N]);
             match self.0 {
@@ -1408,18 +1422,29 @@ mod tests {
                     }
                 }
             }
-            let mut g = vec![0.0; m];
-            nlp.constraints(&x, &mut g)?;
-            Ok(Solution {
-                status: SolveStatus::Acceptable,
-                objective: nlp.objective(&x)?,
-                x,
-                g,
-                multipliers: Multipliers::zeros(n, m),
-                iterations: 1,
-                solve_time: Duration::ZERO,
-            })
+            solution_at(nlp, x, SolveStatus::Acceptable)
         }
+    }
+
+    /// A fake backend's one-iteration answer `x` with `status`: its objective and
+    /// constraints evaluated, zero multipliers.
+    fn solution_at(
+        nlp: &mut dyn Nlp,
+        x: Vec<f64>,
+        status: SolveStatus,
+    ) -> Result<Solution, SolverError> {
+        let (n, m) = (nlp.num_variables(), nlp.num_constraints());
+        let mut g = vec![0.0; m];
+        nlp.constraints(&x, &mut g)?;
+        Ok(Solution {
+            status,
+            objective: nlp.objective(&x)?,
+            x,
+            g,
+            multipliers: Multipliers::zeros(n, m),
+            iterations: 1,
+            solve_time: Duration::ZERO,
+        })
     }
 
     const PLANNER_TEST_N: usize = 20;
@@ -1562,6 +1587,106 @@ mod tests {
         // The limit binds (the car still steers towards the centre as hard as allowed).
         assert!(peak > limit - 1e-3, "peak lateral acceleration {peak}");
         assert!(plan.controls[0].steer > 0.0);
+    }
+
+    /// A backend whose first solve "succeeds" with `control` held over the horizon (its point
+    /// the model's rollout of it, so every dynamics row holds) and whose later solves fail.
+    struct OnceThenFail {
+        model: KinematicBicycle,
+        control: Control,
+        solves: usize,
+    }
+
+    impl NlpSolver for OnceThenFail {
+        fn name(&self) -> &str {
+            "once-then-fail"
+        }
+        fn set_time_limit(&mut self, _: Option<Duration>) {
+            // Returns at once: nothing to cut short.
+        }
+        fn solve(
+            &mut self,
+            nlp: &mut dyn Nlp,
+            _warm: Option<&Multipliers>,
+        ) -> Result<Solution, SolverError> {
+            self.solves += 1;
+            if self.solves > 1 {
+                return Err(SolverError::InvalidProblem("test: no solve".into()));
+            }
+            let mut x = vec![0.0; nlp.num_variables()];
+            nlp.initial_point(&mut x);
+            let layout = Layout::new(PLANNER_TEST_N, 4, NU, &[0; PLANNER_TEST_N]);
+            let u = [self.control.accel, self.control.steer];
+            for k in 0..PLANNER_TEST_N {
+                let s = layout.state_index(k);
+                let z = [x[s], x[s + 1], x[s + 2], x[s + 3]];
+                x[layout.control_range(k)].copy_from_slice(&u);
+                let next = rk4_step(&self.model, &z, &u, 0.075);
+                x[layout.state_range(k + 1)].copy_from_slice(&next);
+            }
+            solution_at(nlp, x, SolveStatus::Solved)
+        }
+    }
+
+    /// Campaign run 1:95's failure, rebuilt: a plan is applied, then the measured state is
+    /// 0.29 m from the corridor's left edge heading out at 0.29 rad (the plant's mismatch and
+    /// the noise), no solve succeeds, and the previous plan's replay (too little steering
+    /// towards the centre) leaves the corridor further than braking does, though by less than
+    /// `PREVIOUS_PLAN_TOLERANCE`: the fallback must brake, not replay.
+    #[test]
+    fn a_replay_that_leaves_the_corridor_further_than_braking_is_refused() {
+        let limits = corridor_models::Limits {
+            lateral_accel_max_mps2: Some(4.0),
+            steer_rate_max_radps: Some(0.5),
+            ..corridor_models::Limits::PAPER
+        };
+        let car = KinematicBicycle::new(2.67, 2.10, limits).unwrap();
+        let held = Control::new(2.5, -0.12);
+        let settings = PlannerSettings::default().with_horizon(PLANNER_TEST_N, 0.075);
+        let solver = OnceThenFail {
+            model: car.clone(),
+            control: held,
+            solves: 0,
+        };
+        let mut planner =
+            TrajectoryPlanner::<KinematicBicycle>::new(car, settings, Box::new(solver)).unwrap();
+        let speed = |_x: f64, _y: f64, _k: usize| 10.8;
+        // 1. A wide road: the held control is a feasible plan, applied.
+        let wide = |x: f64, _y: f64, s: f64| CorridorSample::new(x + s, 0.0, 0.0, 10.0, 10.0);
+        let first = planner
+            .step(
+                &State::new(0.0, 0.0, 0.0, 5.3),
+                &speed,
+                &wide,
+                &NoConstraints,
+            )
+            .unwrap();
+        assert_eq!(
+            first.diagnostics.status,
+            PlanStatus::Optimal(SolveStatus::Solved)
+        );
+        // 2. The 3.05 m corridor of run 1:95 (1.25 m left, 1.80 m right of the centre line).
+        let narrow = |x: f64, _y: f64, s: f64| CorridorSample::new(x + s, 0.0, 0.0, 1.25, 1.80);
+        let state = State::new(0.4, 0.96, 0.29, 5.3);
+        let z0 = planner.model().model_state(&state);
+        let excess = |states: &[State]| states.iter().fold(0.0f64, |m, z| m.max(z.y - 1.25));
+        let replay = planner.rollout(&z0, &narrow, Some(&[held; PLANNER_TEST_N]));
+        let braking = planner.rollout(&z0, &narrow, None);
+        let (replay_excess, braking_excess) = (excess(&replay.states), excess(&braking.states));
+        // The situation: both leave, the replay by more, but within the 1 m tolerance.
+        assert!(
+            replay_excess > braking_excess + REPLAY_CORRIDOR_MARGIN_M
+                && replay_excess < PREVIOUS_PLAN_TOLERANCE,
+            "replay {replay_excess}, braking {braking_excess}"
+        );
+        let plan = planner
+            .step(&state, &speed, &narrow, &NoConstraints)
+            .unwrap();
+        match plan.diagnostics.status {
+            PlanStatus::Fallback { kind, .. } => assert_eq!(kind, FallbackKind::Braking),
+            other => panic!("{other:?}"),
+        }
+        assert!((plan.diagnostics.corridor_excess_m - braking_excess).abs() < 1e-9);
     }
 
     #[test]
