@@ -1644,7 +1644,7 @@ mod tests {
         let held = Control::new(2.5, -0.12);
         let settings = PlannerSettings::default().with_horizon(PLANNER_TEST_N, 0.075);
         let solver = OnceThenFail {
-            model: car.clone(),
+            model: car,
             control: held,
             solves: 0,
         };
