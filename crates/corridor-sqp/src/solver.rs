@@ -27,6 +27,224 @@ const S_MAX: f64 = 100.0;
 /// remaining 190 iterations. What such a step brings is the QP's multipliers (compare Ipopt's
 /// `tiny_step_tol`, which takes the full dual step after a tiny primal one).
 const TINY_STEP: f64 = 1e-8;
+/// An inequality row belongs to the estimated active set of [`ActiveRows`] when its
+/// multiplier points at a finite bound and `|lambda_j| > ACTIVE_MULTIPLIER max(1, |lambda|_inf)`.
+/// The interior-point QP solvers leave the multipliers of inactive rows at about `1e-14`
+/// relative, those of active rows are `O(1)` relative: the test separates them by orders of
+/// magnitude on either side.
+const ACTIVE_MULTIPLIER: f64 = 1e-6;
+
+/// The inequality rows that the convexification may treat like equality rows (stage 2 of
+/// [`Workspace::convexify`]), set up once per problem shape.
+///
+/// Why: the equality-row term `rho J_E^T J_E` makes `B` positive definite when the Hessian of
+/// the Lagrangian is so on the null space of `J_E`. At a solution where inequality rows bind,
+/// second-order sufficiency only asks for that on the null space of the equality rows *and*
+/// the (strongly) active inequality rows, and the MPC has such solutions: behind a lead car
+/// the gap row binds with a multiplier of ~2e4, the dynamics multipliers grow with it, and
+/// their curvature makes `H` indefinite on the dynamics' null space for every `rho` (measured
+/// on campaign run 1:95), while `H + rho (J_E^T J_E + J_A^T J_A)` with the binding gap,
+/// steering-rate and corridor rows in `A` is positive definite from `rho` ≈ 10–100 units on.
+/// The identity shift `delta I` the convexification fell back to there changes the QP step
+/// away from Newton's, and full SQP converged linearly (the KKT error halving per iteration)
+/// and stopped at the iteration limit on 108 of the run's 173 steps. The term added for
+/// row `j` is `rho / 2 (J_j d + r_j)^2` with `r_j = g_j - bound_j`, the same exact
+/// augmented-Lagrangian term as for the equality rows: where the QP's solution has row `j`
+/// at its bound (the estimate is right, as it is near a strictly complementary solution),
+/// the term and its gradient vanish and the QP's primal and dual solution are exactly those of
+/// the unmodified QP, so the step is the exact-Hessian SQP step again. Where the estimate is
+/// wrong the QP is still a convex model whose step the line search checks; the row's
+/// multiplier from that QP is then 0 and the row leaves the estimate at the next iteration.
+///
+/// Only rows whose `J_j^T J_j` lies inside the Hessian's pattern can be added (the QP
+/// matrix's pattern is fixed per shape); on the multiple-shooting MPC every user, corridor,
+/// lateral-acceleration and steering-rate row does, since each couples variables that the
+/// objective or the dynamics' curvature already couple.
+struct ActiveRows {
+    /// Jacobian entries of row `j`: `entries[row_start[j]..row_start[j + 1]]`.
+    row_start: Vec<usize>,
+    entries: Vec<usize>,
+    /// `J_j^T J_j` of row `j` as `(Hessian entry, Jacobian entry a, Jacobian entry b)`:
+    /// `terms[term_start[j]..term_start[j + 1]]`, one per pair of row entries with
+    /// `col(a) >= col(b)`.
+    term_start: Vec<usize>,
+    terms: Vec<(usize, usize, usize)>,
+    /// Whether row `j` may enter the estimate: an inequality row with a finite bound whose
+    /// `J_j^T J_j` fits the Hessian's pattern.
+    fits: Vec<bool>,
+    /// The active bound of row `j` in the current estimate (NaN: not in it).
+    bound: Vec<f64>,
+    /// Whether that bound is the row's upper one.
+    upper: Vec<bool>,
+    /// Rows in the current estimate.
+    count: usize,
+    /// `J_A^T J_A` in the Hessian's entries.
+    hess_unit: Vec<f64>,
+    /// `H + rho J_A^T J_A` in the Hessian's entries.
+    hess_aug: Vec<f64>,
+    /// `grad f + rho J_A^T r_A` (the QP's linear term before the equality rows' part).
+    grad_aug: Vec<f64>,
+}
+
+impl ActiveRows {
+    fn new(shape: &Shape, n: usize, m: usize, eq_rows: &[usize], gl: &[f64], gu: &[f64]) -> Self {
+        let jp = &shape.jacobian;
+        let mut row_start = vec![0usize; m + 1];
+        for (r, _) in jp.iter() {
+            row_start[r + 1] += 1;
+        }
+        for j in 0..m {
+            row_start[j + 1] += row_start[j];
+        }
+        let mut fill = row_start.clone();
+        let mut entries = vec![0usize; jp.nnz()];
+        for (e, (r, _)) in jp.iter().enumerate() {
+            entries[fill[r]] = e;
+            fill[r] += 1;
+        }
+        let hess_index: std::collections::HashMap<(usize, usize), usize> = shape
+            .hessian
+            .iter()
+            .enumerate()
+            .map(|(e, rc)| (rc, e))
+            .collect();
+        let cols = jp.cols();
+        let mut is_eq = vec![false; m];
+        for &j in eq_rows {
+            is_eq[j] = true;
+        }
+        let mut fits = vec![false; m];
+        let mut term_start = vec![0usize; m + 1];
+        let mut terms = Vec::new();
+        for j in 0..m {
+            let row = &entries[row_start[j]..row_start[j + 1]];
+            let start = terms.len();
+            let mut ok = !is_eq[j] && (gl[j].is_finite() || gu[j].is_finite()) && !row.is_empty();
+            if ok {
+                'pairs: for &a in row {
+                    for &b in row {
+                        if cols[a] < cols[b] {
+                            continue;
+                        }
+                        match hess_index.get(&(cols[a], cols[b])) {
+                            Some(&e) => terms.push((e, a, b)),
+                            None => {
+                                ok = false;
+                                break 'pairs;
+                            }
+                        }
+                    }
+                }
+            }
+            if !ok {
+                terms.truncate(start);
+            }
+            fits[j] = ok;
+            term_start[j + 1] = terms.len();
+        }
+        let nh = shape.hessian.nnz();
+        Self {
+            row_start,
+            entries,
+            term_start,
+            terms,
+            fits,
+            bound: vec![f64::NAN; m],
+            upper: vec![false; m],
+            count: 0,
+            hess_unit: vec![0.0; nh],
+            hess_aug: vec![0.0; nh],
+            grad_aug: vec![0.0; n],
+        }
+    }
+
+    /// Estimates the active set from the multipliers `lambda` (Ipopt's signs: positive at an
+    /// upper bound) and writes `J_A^T J_A` into `hess_unit`.
+    fn estimate(&mut self, lambda: &[f64], jac: &[f64], gl: &[f64], gu: &[f64]) {
+        let threshold = ACTIVE_MULTIPLIER * inf_norm(lambda).max(1.0);
+        self.hess_unit.fill(0.0);
+        self.count = 0;
+        for j in 0..lambda.len() {
+            self.bound[j] = f64::NAN;
+            if !self.fits[j] {
+                continue;
+            }
+            let bound = if lambda[j] > threshold && gu[j].is_finite() {
+                gu[j]
+            } else if lambda[j] < -threshold && gl[j].is_finite() {
+                gl[j]
+            } else {
+                continue;
+            };
+            self.bound[j] = bound;
+            self.upper[j] = lambda[j] > 0.0;
+            self.count += 1;
+            for &(e, a, b) in &self.terms[self.term_start[j]..self.term_start[j + 1]] {
+                self.hess_unit[e] += jac[a] * jac[b];
+            }
+        }
+    }
+
+    /// `hess_aug = hess + rho J_A^T J_A`.
+    fn augment_hessian(&mut self, hess: &[f64], rho: f64) {
+        for ((h, &v), &u) in self.hess_aug.iter_mut().zip(hess).zip(&self.hess_unit) {
+            *h = v + rho * u;
+        }
+    }
+
+    /// The offset `r_j` of row `j`'s term: its violation of the active bound, signed
+    /// (`g_j - bound_j` beyond the bound, 0 inside it).
+    ///
+    /// At or beyond the bound this is the exact augmented-Lagrangian term. Inside it the
+    /// exact offset `g_j - bound_j` would pull the step towards the bound with a force
+    /// `rho |g_j - bound_j|`, and with a large `rho` that pull keeps the row at its bound in
+    /// the QP's solution, so the row keeps its multiplier and stays in the estimate even where
+    /// the problem's solution leaves it (measured on a keep-out step of
+    /// `tests/sqp_closed_loop.rs`, cold started: the line search failed after 28
+    /// iterations). With the offset 0 the term only penalises `J_j d`, in either direction;
+    /// it vanishes as the row's slack does.
+    fn offset(&self, j: usize, g: f64) -> f64 {
+        let r = g - self.bound[j];
+        if self.upper[j] {
+            r.max(0.0)
+        } else {
+            r.min(0.0)
+        }
+    }
+
+    /// `grad_aug = grad + rho J_A^T r_A` ([`ActiveRows::offset`]), with `g` the
+    /// linearisation offset the QP uses (the constraint values, or the second-order
+    /// correction's).
+    fn augment_gradient(&mut self, grad: &[f64], jac: &[f64], g: &[f64], rho: f64, cols: &[usize]) {
+        self.grad_aug.copy_from_slice(grad);
+        for (j, &bound) in self.bound.iter().enumerate() {
+            if bound.is_nan() {
+                continue;
+            }
+            let r = rho * self.offset(j, g[j]);
+            for &e in &self.entries[self.row_start[j]..self.row_start[j + 1]] {
+                self.grad_aug[cols[e]] += r * jac[e];
+            }
+        }
+    }
+
+    /// `max_{j in A} |J_j d + r_j|`: the size of the augmented rows' extra multiplier
+    /// `rho (J_j d + r_j)` after the step `d` (0 where the QP kept a row at its bound).
+    fn residual_after(&self, jac: &[f64], g: &[f64], d: &[f64], cols: &[usize]) -> f64 {
+        let mut worst: f64 = 0.0;
+        for (j, &bound) in self.bound.iter().enumerate() {
+            if bound.is_nan() {
+                continue;
+            }
+            let mut v = self.offset(j, g[j]);
+            for &e in &self.entries[self.row_start[j]..self.row_start[j + 1]] {
+                v += jac[e] * d[cols[e]];
+            }
+            worst = worst.max(v.abs());
+        }
+        worst
+    }
+}
 
 /// Where the time of the last solve went.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -99,10 +317,21 @@ struct Workspace {
     resid: Vec<f64>,
     rho: f64,
     delta: f64,
+    /// The inequality rows the convexification may add (see [`ActiveRows`]).
+    active: ActiveRows,
+    /// Whether the current QP's `B` and linear term include the active rows' term.
+    augmented: bool,
 }
 
 impl Workspace {
-    fn new(shape: Shape, n: usize, m: usize, settings: &SqpSettings) -> Self {
+    fn new(
+        shape: Shape,
+        n: usize,
+        m: usize,
+        gl: &[f64],
+        gu: &[f64],
+        settings: &SqpSettings,
+    ) -> Self {
         let qp = Qp::new(
             &shape,
             n,
@@ -114,6 +343,7 @@ impl Workspace {
         );
         let nj = shape.jacobian.nnz();
         let nh = shape.hessian.nnz();
+        let active = ActiveRows::new(&shape, n, m, &qp.eq_rows, gl, gu);
         Self {
             shape,
             qp,
@@ -140,6 +370,8 @@ impl Workspace {
             resid: vec![0.0; n],
             rho: 0.0,
             delta: 0.0,
+            active,
+            augmented: false,
         }
     }
 
@@ -160,12 +392,13 @@ impl Workspace {
             .fold(0.0f64, |acc, ((&v, &l), &u)| acc.max(l - v).max(v - u))
     }
 
-    /// Largest |g - g_L| over the equality rows.
-    fn equality_violation(&self) -> f64 {
+    /// `||c_E||_2^2`: the sum of `(g - g_L)^2` over the equality rows.
+    fn equality_violation_sq(&self) -> f64 {
         self.qp
             .eq_rows
             .iter()
-            .fold(0.0f64, |acc, &j| acc.max((self.g[j] - self.gl[j]).abs()))
+            .map(|&j| (self.g[j] - self.gl[j]).powi(2))
+            .sum()
     }
 
     /// The scaled KKT error of `(x, lambda, z)` (Ipopt's formula) and the primal infeasibility.
@@ -212,9 +445,17 @@ impl Workspace {
         (err, primal)
     }
 
-    /// Chooses `rho` (the exact augmented-Lagrangian term on the equality rows) and `delta`
-    /// (an identity shift, the last resort) so that the QP Hessian is positive definite, and
-    /// writes it into the QP. `None` if no shift up to a huge one works.
+    /// Chooses `rho` (the exact augmented-Lagrangian term on the equality rows, and in
+    /// stage 2 on the estimated active inequality rows too) and `delta` (an identity shift,
+    /// the last resort) so that the QP Hessian is positive definite, and writes it into the
+    /// QP. `None` if no shift up to a huge one works.
+    ///
+    /// Stage 1 adds `rho J_E^T J_E`; stage 2, tried when no `rho` of stage 1 works, adds
+    /// `rho (J_E^T J_E + J_A^T J_A)` with `A` the inequality rows whose multipliers mark them
+    /// active ([`ActiveRows`]); stage 3 adds `delta I` to stage 2's largest candidate. Within
+    /// one solve, once stage 2 was needed the next iterations start there (the active set
+    /// behind a binding lead does not change between iterations; this saves the failing
+    /// stage-1 factorisations), and each solve starts again at stage 1.
     fn convexify(&mut self, tests: &mut u32) -> Option<(f64, f64)> {
         let (h_scale, j_scale) = self.qp.diagonal_scales(&self.hess, &self.jac);
         let scale = h_scale.max(1.0);
@@ -243,16 +484,46 @@ impl Workspace {
                 r *= 10.0;
             }
         }
-        for &rho in &rhos[..count] {
-            *tests += 1;
-            self.qp.set_hessian(&self.hess, &self.jac, rho, 0.0);
-            if self.qp.is_positive_definite(threshold) {
-                self.rho = rho;
-                self.delta = 0.0;
-                return Some((rho, 0.0));
+        // Stage 2 needs a positive `rho` on the scale of the equality rows, and rows to add.
+        let use_active = has_eq && {
+            self.active
+                .estimate(&self.lambda, &self.jac, &self.gl, &self.gu);
+            self.active.count > 0
+        };
+        if !(self.augmented && use_active) {
+            for &rho in &rhos[..count] {
+                *tests += 1;
+                self.qp.set_hessian(&self.hess, &self.jac, rho, 0.0);
+                if self.qp.is_positive_definite(threshold) {
+                    self.rho = rho;
+                    self.delta = 0.0;
+                    self.augmented = false;
+                    return Some((rho, 0.0));
+                }
+            }
+        }
+        if use_active {
+            for &rho in rhos[..count].iter().filter(|&&r| r > 0.0) {
+                *tests += 1;
+                self.active.augment_hessian(&self.hess, rho);
+                self.qp
+                    .set_hessian(&self.active.hess_aug, &self.jac, rho, 0.0);
+                if self.qp.is_positive_definite(threshold) {
+                    self.rho = rho;
+                    self.delta = 0.0;
+                    self.augmented = true;
+                    return Some((rho, 0.0));
+                }
             }
         }
         let rho = if has_eq { rho_unit * 1e2 } else { 0.0 };
+        self.augmented = use_active;
+        let hess: &[f64] = if use_active {
+            self.active.augment_hessian(&self.hess, rho);
+            &self.active.hess_aug
+        } else {
+            &self.hess
+        };
         let mut delta = if self.delta > 0.0 {
             self.delta / 4.0
         } else {
@@ -260,7 +531,7 @@ impl Workspace {
         };
         while delta < 1e12 * scale {
             *tests += 1;
-            self.qp.set_hessian(&self.hess, &self.jac, rho, delta);
+            self.qp.set_hessian(hess, &self.jac, rho, delta);
             if self.qp.is_positive_definite(threshold) {
                 self.rho = rho;
                 self.delta = delta;
@@ -273,8 +544,20 @@ impl Workspace {
 
     fn set_qp_vectors(&mut self, use_soc: bool) {
         let g = if use_soc { &self.g_soc } else { &self.g };
+        let grad = if self.augmented {
+            self.active.augment_gradient(
+                &self.grad,
+                &self.jac,
+                g,
+                self.rho,
+                self.shape.jacobian.cols(),
+            );
+            &self.active.grad_aug
+        } else {
+            &self.grad
+        };
         self.qp.set_vectors(
-            &self.grad, &self.jac, self.rho, g, &self.gl, &self.gu, &self.x, &self.xl, &self.xu,
+            grad, &self.jac, self.rho, g, &self.gl, &self.gu, &self.x, &self.xl, &self.xu,
         );
     }
 
@@ -422,7 +705,7 @@ impl SqpSolver {
             .is_some_and(|w| w.shape.matches(jp, hp, &gl, &gu, &xl, &xu));
         if !reuse {
             let shape = Shape::new(jp, hp, &gl, &gu, &xl, &xu);
-            self.work = Some(Workspace::new(shape, n, m, &self.settings));
+            self.work = Some(Workspace::new(shape, n, m, &gl, &gu, &self.settings));
         }
         let Some(w) = self.work.as_mut() else {
             return Err(SolverError::Backend("workspace missing".into()));
@@ -456,7 +739,31 @@ impl SqpSolver {
         // MPC step's Hessian needs about the same, so the convexification usually tests
         // `rho / 10` and `rho` only, instead of climbing from 0 every step.
         w.delta = 0.0;
+        w.augmented = false;
         Ok(())
+    }
+}
+
+/// The l1 merit penalty for the next line search, from the last one `mu` and the lower
+/// bound `need` that makes the QP step a descent direction.
+///
+/// Below `1.1 need` it is raised to `2 need`, as always; above `2 need` it is halved towards
+/// `2 need` (Powell's safeguarded update, `mu_k = max(need_k, (mu_{k-1} + need_k) / 2)`,
+/// with `2 need` as the target) instead of being kept. A penalty that only grows stays at
+/// the largest `need` of the whole solve, and one early iterate can make that huge (a warm
+/// start that violates the dynamics while `rho` is large, a nearly degenerate QP answered
+/// with large multipliers). Measured on campaign run 1:95: `mu` = 3.4e8 against a `need` of
+/// 2.8e5 for the rest of the solve; the merit function was then the violation alone, the
+/// second-order increase of a 1e-7 violation along the step rejected every full step (the
+/// second-order correction did not restore it), and the solve crept on at `alpha` ≈ 5e-4
+/// to the iteration limit.
+fn penalty_update(mu: f64, need: f64) -> f64 {
+    if mu < 1.1 * need + 1e-8 {
+        (2.0 * need).max(1e-6)
+    } else if mu > 2.0 * need {
+        (0.5 * (mu + 2.0 * need)).max(1e-6)
+    } else {
+        mu
     }
 }
 
@@ -671,13 +978,29 @@ impl SqpSolver {
                 });
             }
 
-            // Merit penalty: mu >= ||lambda_QP||_inf + rho ||c_E||_inf keeps d a descent
-            // direction of f + mu * violation (the rho part comes from the equality term).
+            // Merit penalty. With the QP's stationarity, grad f^T d = -d^T B d
+            // + rho ||c_E||_2^2 - lambda_QP^T J d (the rho part comes from the equality
+            // term), and -lambda_QP^T J d <= ||lambda_QP||_inf theta, so
+            // mu > ||lambda_QP||_inf + rho ||c_E||_2^2 / theta keeps d a descent direction of
+            // f + mu * violation. (The earlier bound `rho ||c_E||_inf` is never smaller and
+            // with a large `rho` was far too large: see `penalty_update`.)
             let theta = w.violation(&w.g);
-            let need = inf_norm(&w.step_lambda) + w.rho * w.equality_violation();
-            if mu < 1.1 * need + 1e-8 {
-                mu = (2.0 * need).max(1e-6);
-            }
+            // With the active rows' term (stage 2 of the convexification) a row the QP left
+            // off its bound carries the extra multiplier `rho (J_j d + r_j)`.
+            let active_term = if w.augmented {
+                w.rho
+                    * w.active
+                        .residual_after(&w.jac, &w.g, &w.step, w.shape.jacobian.cols())
+            } else {
+                0.0
+            };
+            let eq_term = if theta > 0.0 {
+                w.rho * w.equality_violation_sq() / theta
+            } else {
+                0.0
+            };
+            let need = inf_norm(&w.step_lambda) + eq_term + active_term;
+            mu = penalty_update(mu, need);
             if theta_lin > 0.0 {
                 mu = mu.max(elastic_penalty(w, 0.0).min(1e12));
             }
