@@ -31,11 +31,19 @@
 //!      `rho` is tried from the last value / 10 upwards by factors of 10 (0 on the first
 //!      solve of a problem shape; the value is kept between solves of the same shape, so an
 //!      MPC step starts where the previous one ended).
-//!   2. only if that fails (negative curvature along the equality-feasible directions, e.g. a
-//!      keep-out circle's multiplier), add `delta I`, increased by factors of 8 from the last
+//!   2. only if that fails, add the same term for the inequality rows whose multipliers
+//!      mark them active, `rho (J_E^T J_E + J_A^T J_A)` (the offset of a row inside its bound
+//!      taken as 0): second-order sufficiency asks for positive curvature only on the null
+//!      space of the equality *and* active rows, and behind a binding lead gap the Hessian is
+//!      indefinite on the dynamics' null space for every `rho`. Where the estimate is right
+//!      the QP's solution is again exactly the unmodified QP's.
+//!   3. only if that fails too (negative curvature along the active-set-feasible directions),
+//!      add `delta I`, increased by factors of 8 from the last
 //!      value / 4 (Ipopt-style). This changes the step but keeps it a descent direction.
 //! - **Globalisation.** Backtracking (Armijo) line search on `f + mu ||violation||_1`, `mu`
-//!   kept above `1.1 (||lambda_QP||_inf + rho ||c_E||_inf)`, with one second-order correction
+//!   kept above `1.1 need`, `need = ||lambda_QP||_inf + rho ||c_E||_2^2 / ||violation||_1`
+//!   (plus the active rows' term of stage 2), raised to `2 need` when below and halved towards
+//!   `2 need` when above (Powell's update), with one second-order correction
 //!   when the full step is rejected. Multipliers move with the step length.
 //! - **Infeasible QPs.** When the QP solver certifies the QP infeasible (or its multipliers blow up,
 //!   a nearly inconsistent linearisation), the elastic QP is solved instead: every constraint

@@ -1198,3 +1198,88 @@ impl NlpSolver for SqpSolver {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use corridor_nlp::SparsityPattern;
+
+    /// Four rows over three variables: an equality (x0, x1), an upper-bounded row (x0, x2),
+    /// a lower-bounded row (x1), and an upper-bounded row (x0, x1) whose cross term the
+    /// Hessian's pattern lacks.
+    fn rows() -> (ActiveRows, Vec<f64>, Vec<f64>, Vec<f64>) {
+        let jp =
+            SparsityPattern::try_new(4, 3, vec![0, 0, 1, 1, 2, 3, 3], vec![0, 1, 0, 2, 1, 0, 1])
+                .expect("pattern");
+        // Lower triangle without (1, 0).
+        let hp = SparsityPattern::try_new_lower(3, vec![0, 1, 2, 2, 2], vec![0, 1, 0, 1, 2])
+            .expect("pattern");
+        let gl = vec![0.0, f64::NEG_INFINITY, -1.0, f64::NEG_INFINITY];
+        let gu = vec![0.0, 1.0, f64::INFINITY, 2.0];
+        let xl = vec![f64::NEG_INFINITY; 3];
+        let xu = vec![f64::INFINITY; 3];
+        let shape = Shape::new(&jp, &hp, &gl, &gu, &xl, &xu);
+        let jac = vec![1.0, 2.0, 3.0, -4.0, 5.0, 0.5, 0.25];
+        (ActiveRows::new(&shape, 3, 4, &[0], &gl, &gu), jac, gl, gu)
+    }
+
+    #[test]
+    fn active_rows_add_exactly_the_active_rows_gram_matrix_and_offset() {
+        let (mut a, jac, gl, gu) = rows();
+        // Row 0 is an equality, row 3's product (1, 0) is outside the pattern.
+        assert_eq!(a.fits, vec![false, true, true, false]);
+        // Multipliers: row 1 at its upper bound, row 2 at its lower one, row 3 would be.
+        let lambda = [7.0, 2.0, -3.0, 5.0];
+        a.estimate(&lambda, &jac, &gl, &gu);
+        assert_eq!(a.count, 2);
+        // J_A^T J_A, dense: row 1 = (3, 0, -4), row 2 = (0, 5, 0).
+        let j1 = [3.0, 0.0, -4.0];
+        let j2 = [0.0, 5.0, 0.0];
+        let hp = [(0, 0), (1, 1), (2, 0), (2, 1), (2, 2)];
+        for (e, &(r, c)) in hp.iter().enumerate() {
+            let want = j1[r] * j1[c] + j2[r] * j2[c];
+            assert!((a.hess_unit[e] - want).abs() < 1e-15, "entry ({r}, {c})");
+        }
+        let rho = 10.0;
+        let hess = [1.0, 2.0, 3.0, 4.0, 5.0];
+        a.augment_hessian(&hess, rho);
+        for e in 0..hess.len() {
+            assert!((a.hess_aug[e] - (hess[e] + rho * a.hess_unit[e])).abs() < 1e-12);
+        }
+        // Offsets: row 1 violated by 0.5 (g = 1.5 > 1), row 2 inside its bound (g = 0 > -1):
+        // only the violation enters the linear term.
+        let grad = [0.1, 0.2, 0.3];
+        let cols = [0, 1, 0, 2, 1, 0, 1];
+        let g = [0.0, 1.5, 0.0, 9.0];
+        a.augment_gradient(&grad, &jac, &g, rho, &cols);
+        for i in 0..3 {
+            let want = grad[i] + rho * 0.5 * j1[i];
+            assert!((a.grad_aug[i] - want).abs() < 1e-12, "component {i}");
+        }
+        // Extra multiplier after a step d: |J_1 d + 0.5| and |J_2 d + 0|.
+        let d = [0.1, -0.2, 0.3];
+        let r1: f64 = (0..3).map(|i| j1[i] * d[i]).sum::<f64>() + 0.5;
+        let r2: f64 = (0..3).map(|i| j2[i] * d[i]).sum::<f64>();
+        let got = a.residual_after(&jac, &g, &d, &cols);
+        assert!((got - r1.abs().max(r2.abs())).abs() < 1e-12);
+        // Multipliers below the threshold or pointing at an infinite bound: no rows.
+        a.estimate(&[1e9, 1e-6, 3.0, 0.0], &jac, &gl, &gu);
+        assert_eq!(a.count, 0);
+    }
+
+    #[test]
+    fn penalty_rises_to_twice_its_bound_and_falls_back_halfway() {
+        assert_eq!(penalty_update(0.0, 10.0), 20.0);
+        // Between 1.1 and 2 times the bound: kept.
+        assert_eq!(penalty_update(15.0, 10.0), 15.0);
+        // Far above: halfway to 2 need, so a huge early penalty decays geometrically.
+        assert_eq!(penalty_update(1020.0, 10.0), 520.0);
+        let mut mu = 3.4e8;
+        for _ in 0..20 {
+            mu = penalty_update(mu, 2.8e5);
+        }
+        assert!(mu < 1.1 * 5.6e5, "{mu}");
+        assert!(mu >= 5.6e5);
+        assert_eq!(penalty_update(0.0, 0.0), 1e-6);
+    }
+}
