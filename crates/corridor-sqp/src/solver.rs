@@ -1243,8 +1243,8 @@ mod tests {
         let rho = 10.0;
         let hess = [1.0, 2.0, 3.0, 4.0, 5.0];
         a.augment_hessian(&hess, rho);
-        for e in 0..hess.len() {
-            assert!((a.hess_aug[e] - (hess[e] + rho * a.hess_unit[e])).abs() < 1e-12);
+        for ((&aug, &h), &unit) in a.hess_aug.iter().zip(&hess).zip(&a.hess_unit) {
+            assert!((aug - (h + rho * unit)).abs() < 1e-12);
         }
         // Offsets: row 1 violated by 0.5 (g = 1.5 > 1), row 2 inside its bound (g = 0 > -1):
         // only the violation enters the linear term.
