@@ -47,8 +47,9 @@ const ACTIVE_MULTIPLIER: f64 = 1e-6;
 /// steering-rate and corridor rows in `A` is positive definite from `rho` ≈ 10–100 units on.
 /// The identity shift `delta I` the convexification fell back to there changes the QP step
 /// away from Newton's, and full SQP converged linearly (the KKT error halving per iteration)
-/// and stopped at the iteration limit on 108 of the run's 173 steps. The term added for
-/// row `j` is `rho / 2 (J_j d + r_j)^2` with `r_j = g_j - bound_j`, the same exact
+/// and stopped at the iteration limit on 103 of the run's 173 steps. The term added for
+/// row `j` is `rho / 2 (J_j d + r_j)^2` with `r_j` the row's violation of that bound (0
+/// inside it, see [`ActiveRows::offset`]), the same exact
 /// augmented-Lagrangian term as for the equality rows: where the QP's solution has row `j`
 /// at its bound (the estimate is right, as it is near a strictly complementary solution),
 /// the term and its gradient vanish and the QP's primal and dual solution are exactly those of
