@@ -638,10 +638,17 @@ impl Qp {
             cones.push(SupportedConeT::ZeroConeT(ne));
         }
         cones.push(SupportedConeT::NonnegativeConeT(m_tot - ne));
+        // Always equilibrated, whatever `qp_equilibration` says for the ordinary QPs: the
+        // elastic QP is needed exactly where the linearisation is bad, and its slack costs
+        // (the penalty, 1e5–1e6 behind a binding lead) sit next to O(1) data and a `rho` of
+        // up to 1e6–1e8. Unscaled, Clarabel called these QPs dual infeasible after one
+        // iteration (campaign run 1:95 with full SQP: 128 of 130 fallback steps
+        // `numericalerror`); equilibrated they solve (64 fallback steps, 24 of them
+        // `numericalerror`; campaign seed 1: 1040 → 632 fallback steps).
         let settings = qp_settings(
             self.settings.tol_feas,
             self.settings.max_iter,
-            self.settings.equilibrate_enable,
+            true,
             time_left,
         );
         let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings).ok()?;

@@ -85,7 +85,8 @@ pub struct SqpSettings {
     pub qp_tolerance_max: f64,
     /// Iteration limit of one QP solve, per QP solver (count, `>= 1`).
     pub qp_max_iterations: u32,
-    /// Let Clarabel equilibrate (rescale) each QP before solving it. Off by default: on the
+    /// Let Clarabel equilibrate (rescale) each QP before solving it (the elastic QPs always
+    /// are, see `Qp::solve_elastic`). Off by default: on the
     /// MPC QPs (already scaled by the equality penalty of the convexification) it cost
     /// interior-point iterations (one DLC step, N = 30: 11 → 7 per RTI QP, 22 → 15 per full
     /// SQP solve, same solution; `benches/qp_tuning.rs`).
