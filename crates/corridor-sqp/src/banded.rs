@@ -884,6 +884,17 @@ impl BandedQp {
         }
     }
 
+    /// `(A_I^T t)_c` for the inequality rows' `t` in `t_m` (column-compressed copy of `A_I`).
+    #[inline(always)]
+    fn ai_t_dot(&self, c: usize) -> f64 {
+        let range = self.ai_colptr[c]..self.ai_colptr[c + 1];
+        self.ai_rowval[range.clone()]
+            .iter()
+            .zip(&self.ai_val[range])
+            .map(|(&r, &v)| v * self.t_m[r])
+            .sum()
+    }
+
     /// `out = P v` (both triangles, row-compressed copy of this solve).
     fn p_mul(&self, v: &[f64], out: &mut [f64]) {
         for (r, o) in out.iter_mut().enumerate() {
@@ -1022,13 +1033,7 @@ impl BandedQp {
         }
         // rhs_x = -rd - A_I^T t
         for c in 0..n {
-            let range = self.ai_colptr[c]..self.ai_colptr[c + 1];
-            let acc: f64 = self.ai_rowval[range.clone()]
-                .iter()
-                .zip(&self.ai_val[range])
-                .map(|(&r, &v)| v * self.t_m[r])
-                .sum();
-            let r = -self.rd[c] - acc;
+            let r = -self.rd[c] - self.ai_t_dot(c);
             self.rhs[c] = r;
             self.perm_buf[self.perm[c]] = r;
         }
@@ -1334,13 +1339,7 @@ impl BandedQp {
             self.t_m[j] = self.w[j] * self.rp[j];
         }
         for c in 0..n {
-            let range = self.ai_colptr[c]..self.ai_colptr[c + 1];
-            let acc: f64 = self.ai_rowval[range.clone()]
-                .iter()
-                .zip(&self.ai_val[range])
-                .map(|(&r, &v)| v * self.t_m[r])
-                .sum();
-            self.perm_buf[self.perm[c]] = -self.rd[c] - acc;
+            self.perm_buf[self.perm[c]] = -self.rd[c] - self.ai_t_dot(c);
         }
         for j in 0..ne {
             self.perm_buf[self.perm[n + j]] = -self.rp[j];

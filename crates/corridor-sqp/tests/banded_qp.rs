@@ -136,6 +136,17 @@ fn random_qp(seed: u64, stages: usize, nv: usize, ne_per: usize, ni_per: usize) 
     }
 }
 
+/// The random QP of `seed` (1..=20 in the tests), in one of four sizes by `seed % 4`.
+fn sized_random_qp(seed: u64) -> RandomQp {
+    let (stages, nv, ne_per, ni_per) = match seed % 4 {
+        0 => (10, 3, 2, 1),
+        1 => (25, 4, 3, 2),
+        2 => (40, 6, 4, 2),
+        _ => (5, 2, 1, 3),
+    };
+    random_qp(seed * 7919, stages, nv, ne_per, ni_per)
+}
+
 fn banded(qp: &RandomQp) -> BandedQp {
     BandedQp::new(
         qp.n,
@@ -228,13 +239,7 @@ fn random_banded_qps_match_clarabel() {
     let mut almost = 0;
     let (mut warm_iterations, mut cold_iterations) = (0, 0);
     for seed in 1..=20u64 {
-        let (stages, nv, ne_per, ni_per) = match seed % 4 {
-            0 => (10, 3, 2, 1),
-            1 => (25, 4, 3, 2),
-            2 => (40, 6, 4, 2),
-            _ => (5, 2, 1, 3),
-        };
-        let qp = random_qp(seed * 7919, stages, nv, ne_per, ni_per);
+        let qp = sized_random_qp(seed);
         let (status, xc, _, fc) = clarabel(&qp);
         assert_eq!(
             status,
@@ -581,13 +586,7 @@ fn the_active_set_guess_answers_only_at_a_kkt_point() {
     let (mut right, mut refused_wrong) = (0, 0);
     let (mut wrong_cases, mut all_held_accepted) = (0, 0);
     for seed in 1..=20u64 {
-        let (stages, nv, ne_per, ni_per) = match seed % 4 {
-            0 => (10, 3, 2, 1),
-            1 => (25, 4, 3, 2),
-            2 => (40, 6, 4, 2),
-            _ => (5, 2, 1, 3),
-        };
-        let qp = random_qp(seed * 7919, stages, nv, ne_per, ni_per);
+        let qp = sized_random_qp(seed);
         let (_, _, _, fc) = clarabel(&qp);
         let mut solver = banded(&qp);
         solver
