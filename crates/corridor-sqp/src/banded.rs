@@ -1232,16 +1232,23 @@ impl BandedQp {
             }
         }
         let penalty = 1e8 * (1.0 + p_diag);
+        // The held and equality rows' right-hand sides, the scale of the refinement's test.
+        let mut b_held = b[..ne].iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
         for j in ne..m {
+            let ax = row_dot(
+                &self.a_rowptr,
+                &self.a_colidx,
+                &self.a_csr,
+                &self.start_x,
+                j,
+            );
             let range = self.a_rowptr[j]..self.a_rowptr[j + 1];
-            let ax: f64 = self.a_colidx[range.clone()]
-                .iter()
-                .zip(&self.a_csr[range.clone()])
-                .map(|(&c, &v)| v * self.start_x[c])
-                .sum();
             let norm2: f64 = self.a_csr[range].iter().map(|v| v * v).sum();
             let active = self.start_y[j] > b[j] - ax && norm2 > 0.0;
             self.w[j] = if active { penalty / norm2 } else { 0.0 };
+            if active {
+                b_held = b_held.max(b[j].abs());
+            }
         }
         if !self.factor(a) {
             return false;
@@ -1271,11 +1278,10 @@ impl BandedQp {
                 // position of 100 m), which the SQP step then carries as a constraint
                 // violation at its own tolerance; the interior point's answers are far more
                 // accurate than its test demands.
-                let (mut rp_held, mut b_held) = (0.0f64, 0.0f64);
+                let mut rp_held = 0.0f64;
                 for j in 0..m {
                     if j < ne || self.w[j] > 0.0 {
                         rp_held = rp_held.max(self.rp[j].abs());
-                        b_held = b_held.max(b[j].abs());
                     }
                 }
                 let done = rp_held <= 0.1 * tol * (1.0 + b_held)

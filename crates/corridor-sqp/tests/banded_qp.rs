@@ -148,6 +148,10 @@ fn sized_random_qp(seed: u64) -> RandomQp {
 }
 
 fn banded(qp: &RandomQp) -> BandedQp {
+    banded_with(qp, BandedQpSettings::default())
+}
+
+fn banded_with(qp: &RandomQp, settings: BandedQpSettings) -> BandedQp {
     BandedQp::new(
         qp.n,
         qp.m,
@@ -156,7 +160,7 @@ fn banded(qp: &RandomQp) -> BandedQp {
         &qp.p.rowval,
         &qp.a.colptr,
         &qp.a.rowval,
-        BandedQpSettings::default(),
+        settings,
     )
     .expect("banded structure")
 }
@@ -643,22 +647,12 @@ fn the_active_set_guess_answers_only_at_a_kkt_point() {
 
 #[test]
 fn the_active_set_guess_can_be_switched_off() {
-    let qp = random_qp(7919, 25, 4, 3, 2);
+    let qp = sized_random_qp(1);
     let settings = BandedQpSettings {
         active_set_guess: false,
         ..BandedQpSettings::default()
     };
-    let mut solver = BandedQp::new(
-        qp.n,
-        qp.m,
-        qp.ne,
-        &qp.p.colptr,
-        &qp.p.rowval,
-        &qp.a.colptr,
-        &qp.a.rowval,
-        settings,
-    )
-    .unwrap();
+    let mut solver = banded_with(&qp, settings);
     solver
         .solve(&qp.p.nzval, &qp.a.nzval, &qp.q, &qp.b)
         .unwrap();
