@@ -499,27 +499,26 @@ impl Workspace {
             }
         }
         // Stage 2 needs a positive `rho` on the scale of the equality rows, and rows to add.
-        let use_active = has_eq && {
-            self.active
-                .estimate(&self.lambda, &self.jac, &self.gl, &self.gu);
-            self.active.count > 0
+        // The estimate is only made where it decides something: before stage 1 when the last
+        // QP was augmented (stage 2 then goes first), else only after stage 1 failed — on the
+        // DLC path stage 1 always works and the estimate (a pass over every row) is skipped.
+        let estimate = |w: &mut Self| {
+            has_eq && {
+                w.active.estimate(&w.lambda, &w.jac, &w.gl, &w.gu);
+                w.active.count > 0
+            }
         };
-        if !(self.augmented && use_active) {
+        let first = self.augmented.then(|| estimate(self));
+        if first != Some(true) {
             for &rho in &rhos[..count] {
                 *tests += 1;
                 self.qp.set_hessian(&self.hess, &self.jac, rho, 0.0);
                 if self.qp.is_positive_definite(threshold) {
-                    if rho < self.rho {
-                        // The probe worked: probe further down next time.
-                        self.rho_probe_in = 0;
-                    }
-                    self.rho = rho;
-                    self.delta = 0.0;
-                    self.augmented = false;
-                    return Some((rho, 0.0));
+                    return Some(self.accept_rho(rho, false));
                 }
             }
         }
+        let use_active = first.unwrap_or_else(|| estimate(self));
         if use_active {
             for &rho in rhos[..count].iter().filter(|&&r| r > 0.0) {
                 *tests += 1;
@@ -527,13 +526,7 @@ impl Workspace {
                 self.qp
                     .set_hessian(&self.active.hess_aug, &self.jac, rho, 0.0);
                 if self.qp.is_positive_definite(threshold) {
-                    if rho < self.rho {
-                        self.rho_probe_in = 0;
-                    }
-                    self.rho = rho;
-                    self.delta = 0.0;
-                    self.augmented = true;
-                    return Some((rho, 0.0));
+                    return Some(self.accept_rho(rho, true));
                 }
             }
         }
@@ -561,6 +554,19 @@ impl Workspace {
             delta *= 8.0;
         }
         None
+    }
+
+    /// Keeps `rho` (with `delta = 0`) as the convexification's choice, stage 2 if
+    /// `augmented`; a `rho` below the last one was the `rho / 10` probe, which then is tried
+    /// again next time.
+    fn accept_rho(&mut self, rho: f64, augmented: bool) -> (f64, f64) {
+        if rho < self.rho {
+            self.rho_probe_in = 0;
+        }
+        self.rho = rho;
+        self.delta = 0.0;
+        self.augmented = augmented;
+        (rho, 0.0)
     }
 
     fn set_qp_vectors(&mut self, use_soc: bool) {
