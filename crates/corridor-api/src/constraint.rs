@@ -2,34 +2,101 @@
 
 use crate::error::{ApiError, ExprError};
 use crate::expr::{Expr, PostfixOp};
+use crate::types::{Circle, HalfPlane};
 use crate::State;
 
-/// What a constraint is for; the planner uses it for diagnostics and for choosing start points
-/// (a [`ConstraintKind::KeepOutCircle`] is nonconvex).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+/// What a constraint is, with its geometry where the planner can use it: the planner reads a
+/// keep-out circle's centre and radius (to start guesses on either side of it) and a
+/// half-plane's coefficients (to find where it blocks the corridor) from here, never by
+/// evaluating the expression. Set by [`Constraint`]'s constructors, consistent with its `g`.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ConstraintKind {
     /// A linear inequality on the position.
-    HalfPlane,
+    HalfPlane(HalfPlane),
     /// Stay out of a circle (nonconvex).
-    KeepOutCircle,
-    /// Stay behind a stop line.
-    StopLine,
-    /// Keep a minimum distance behind a moving vehicle.
-    MinGapBehind,
-    /// Anything else a user wrote.
+    KeepOutCircle(Circle),
+    /// Stay behind a stop line through `(line_x, line_y)` (m), perpendicular to `heading` (rad).
+    StopLine {
+        /// A point of the line, m.
+        line_x: f64,
+        /// A point of the line, m.
+        line_y: f64,
+        /// Direction of travel the line is perpendicular to, rad.
+        heading: f64,
+    },
+    /// Keep at least `gap` (m) behind a vehicle at `(lead_x, lead_y)` (m) travelling along
+    /// `heading` (rad).
+    MinGapBehind {
+        /// The lead vehicle's position, m.
+        lead_x: f64,
+        /// The lead vehicle's position, m.
+        lead_y: f64,
+        /// The lead vehicle's direction of travel, rad.
+        heading: f64,
+        /// Minimum distance, m.
+        gap: f64,
+    },
+    /// Anything else a user wrote: the planner knows only its expression.
     Custom,
 }
 
+impl ConstraintKind {
+    /// The half-plane `ax x + ay y <= b` on the position that the constraint is, for
+    /// [`HalfPlane`](ConstraintKind::HalfPlane), [`StopLine`](ConstraintKind::StopLine) and
+    /// [`MinGapBehind`](ConstraintKind::MinGapBehind); `None` otherwise.
+    pub fn half_plane(&self) -> Option<HalfPlane> {
+        match *self {
+            ConstraintKind::HalfPlane(h) => Some(h),
+            ConstraintKind::StopLine {
+                line_x,
+                line_y,
+                heading,
+            } => Some(HalfPlane::ahead_of(line_x, line_y, heading, 0.0)),
+            ConstraintKind::MinGapBehind {
+                lead_x,
+                lead_y,
+                heading,
+                gap,
+            } => Some(HalfPlane::ahead_of(lead_x, lead_y, heading, gap)),
+            ConstraintKind::KeepOutCircle(_) | ConstraintKind::Custom => None,
+        }
+    }
+
+    /// The keep-out circle, for [`KeepOutCircle`](ConstraintKind::KeepOutCircle).
+    pub fn circle(&self) -> Option<Circle> {
+        match *self {
+            ConstraintKind::KeepOutCircle(c) => Some(c),
+            _ => None,
+        }
+    }
+
+    /// A short name: `half_plane`, `keep_out_circle`, `stop_line`, `min_gap_behind`, `custom`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ConstraintKind::HalfPlane(_) => "half_plane",
+            ConstraintKind::KeepOutCircle(_) => "keep_out_circle",
+            ConstraintKind::StopLine { .. } => "stop_line",
+            ConstraintKind::MinGapBehind { .. } => "min_gap_behind",
+            ConstraintKind::Custom => "custom",
+        }
+    }
+}
+
 /// One inequality `g(x, y, psi, v) <= 0` on the state at one horizon step.
+///
+/// Built by its constructors, which keep the expression and the [`ConstraintKind`]'s geometry
+/// consistent. As JSON (feature `serde`) it is the kind and its numbers, e.g.
+/// `{"kind": "stop_line", "line_x": 40, "line_y": 0, "heading": 0}`, or
+/// `{"kind": "custom", "g": ...}` with the expression.
 #[derive(Clone, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(from = "repr::ConstraintRepr", into = "repr::ConstraintRepr")
+)]
 pub struct Constraint {
-    /// The function `g`; the constraint holds where `g <= 0`.
-    pub g: Expr,
-    /// What the constraint is for.
-    pub kind: ConstraintKind,
+    g: Expr,
+    kind: ConstraintKind,
 }
 
 impl Constraint {
@@ -45,7 +112,7 @@ impl Constraint {
     pub fn half_plane(ax: f64, ay: f64, b: f64) -> Self {
         Self {
             g: ax * Expr::x() + ay * Expr::y() - b,
-            kind: ConstraintKind::HalfPlane,
+            kind: ConstraintKind::HalfPlane(HalfPlane { ax, ay, b }),
         }
     }
 
@@ -56,7 +123,11 @@ impl Constraint {
         let g = radius * radius - (Expr::x() - center_x).powi(2) - (Expr::y() - center_y).powi(2);
         Self {
             g,
-            kind: ConstraintKind::KeepOutCircle,
+            kind: ConstraintKind::KeepOutCircle(Circle {
+                center_x,
+                center_y,
+                radius,
+            }),
         }
     }
 
@@ -66,7 +137,11 @@ impl Constraint {
         let (s, c) = heading.sin_cos();
         Self {
             g: c * (Expr::x() - line_x) + s * (Expr::y() - line_y),
-            kind: ConstraintKind::StopLine,
+            kind: ConstraintKind::StopLine {
+                line_x,
+                line_y,
+                heading,
+            },
         }
     }
 
@@ -78,8 +153,23 @@ impl Constraint {
         let g = c * (Expr::x() - lead_x) + s * (Expr::y() - lead_y) + gap;
         Self {
             g,
-            kind: ConstraintKind::MinGapBehind,
+            kind: ConstraintKind::MinGapBehind {
+                lead_x,
+                lead_y,
+                heading,
+                gap,
+            },
         }
+    }
+
+    /// The function `g`; the constraint holds where `g <= 0`.
+    pub fn g(&self) -> &Expr {
+        &self.g
+    }
+
+    /// What the constraint is, with its geometry.
+    pub fn kind(&self) -> &ConstraintKind {
+        &self.kind
     }
 
     /// `g(z)`: non-positive when the constraint holds. NaN for an invalid expression.
@@ -124,6 +214,109 @@ impl Constraint {
     }
 }
 
+#[cfg(feature = "serde")]
+mod repr {
+    use super::{Constraint, ConstraintKind};
+    use crate::expr::Expr;
+    use crate::types::{Circle, HalfPlane};
+
+    /// The JSON form of a [`Constraint`]: its kind and numbers, the expression only for a
+    /// custom one (the others' expressions follow from their numbers).
+    #[derive(serde::Serialize, serde::Deserialize)]
+    #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+    pub(super) enum ConstraintRepr {
+        HalfPlane {
+            ax: f64,
+            ay: f64,
+            b: f64,
+        },
+        KeepOutCircle {
+            center_x: f64,
+            center_y: f64,
+            radius: f64,
+        },
+        StopLine {
+            line_x: f64,
+            line_y: f64,
+            heading: f64,
+        },
+        MinGapBehind {
+            lead_x: f64,
+            lead_y: f64,
+            heading: f64,
+            gap: f64,
+        },
+        Custom {
+            g: Expr,
+        },
+    }
+
+    impl From<ConstraintRepr> for Constraint {
+        fn from(r: ConstraintRepr) -> Self {
+            match r {
+                ConstraintRepr::HalfPlane { ax, ay, b } => Constraint::half_plane(ax, ay, b),
+                ConstraintRepr::KeepOutCircle {
+                    center_x,
+                    center_y,
+                    radius,
+                } => Constraint::keep_out_circle(center_x, center_y, radius),
+                ConstraintRepr::StopLine {
+                    line_x,
+                    line_y,
+                    heading,
+                } => Constraint::stop_line(line_x, line_y, heading),
+                ConstraintRepr::MinGapBehind {
+                    lead_x,
+                    lead_y,
+                    heading,
+                    gap,
+                } => Constraint::min_gap_behind(lead_x, lead_y, heading, gap),
+                ConstraintRepr::Custom { g } => Constraint::custom(g),
+            }
+        }
+    }
+
+    impl From<Constraint> for ConstraintRepr {
+        fn from(c: Constraint) -> Self {
+            match c.kind {
+                ConstraintKind::HalfPlane(HalfPlane { ax, ay, b }) => {
+                    ConstraintRepr::HalfPlane { ax, ay, b }
+                }
+                ConstraintKind::KeepOutCircle(Circle {
+                    center_x,
+                    center_y,
+                    radius,
+                }) => ConstraintRepr::KeepOutCircle {
+                    center_x,
+                    center_y,
+                    radius,
+                },
+                ConstraintKind::StopLine {
+                    line_x,
+                    line_y,
+                    heading,
+                } => ConstraintRepr::StopLine {
+                    line_x,
+                    line_y,
+                    heading,
+                },
+                ConstraintKind::MinGapBehind {
+                    lead_x,
+                    lead_y,
+                    heading,
+                    gap,
+                } => ConstraintRepr::MinGapBehind {
+                    lead_x,
+                    lead_y,
+                    heading,
+                    gap,
+                },
+                ConstraintKind::Custom => ConstraintRepr::Custom { g: c.g },
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -143,6 +336,32 @@ mod tests {
         assert!(gap.evaluate(&State::new(0.0, 15.1, 0.0, 0.0)) > 0.0);
         let hp = Constraint::half_plane(0.0, 1.0, 2.0);
         assert!(hp.evaluate(&State::new(0.0, 1.0, 0.0, 0.0)) < 0.0);
+    }
+
+    #[test]
+    fn the_kinds_geometry_is_the_expressions() {
+        // At random points, the half-plane of each linear kind has the expression's value
+        // (its coefficients are unit normals here, so the residual is g itself).
+        let cases = [
+            Constraint::stop_line(40.0, -3.0, 0.7),
+            Constraint::min_gap_behind(12.0, 5.0, -2.1, 8.0),
+            Constraint::half_plane(0.6, -0.8, 1.5),
+        ];
+        for c in &cases {
+            let h = c.kind().half_plane().expect("linear kind");
+            for (x, y) in [(0.0, 0.0), (41.0, -2.0), (-7.5, 13.0)] {
+                let z = State::new(x, y, 0.3, 4.0);
+                assert!((h.residual(x, y) - c.evaluate(&z)).abs() < 1e-12);
+            }
+        }
+        let circle = Constraint::keep_out_circle(10.0, 1.0, 2.0);
+        let g = circle.kind().circle().expect("a circle");
+        assert_eq!((g.center_x, g.center_y, g.radius), (10.0, 1.0, 2.0));
+        assert!(circle.kind().half_plane().is_none());
+        assert_eq!(
+            Constraint::custom(Expr::v()).kind(),
+            &ConstraintKind::Custom
+        );
     }
 
     #[test]

@@ -61,4 +61,4 @@ pub use error::{ApiError, ExprError};
 pub use expr::{
     evaluate_postfix, BinaryOp, Expr, PostfixOp, StateVar, UnaryOp, MAX_EXPR_DEPTH, MAX_EXPR_NODES,
 };
-pub use types::{wrap_angle, Control, CorridorSample, HalfPlane, State};
+pub use types::{wrap_angle, Circle, Control, CorridorSample, HalfPlane, State};

@@ -117,10 +117,33 @@ pub struct HalfPlane {
 }
 
 impl HalfPlane {
+    /// The half-plane "at least `gap` (m) behind the point `(x, y)` (m) along `heading`
+    /// (rad)": `cos(h) (x' - x) + sin(h) (y' - y) + gap <= 0`.
+    pub fn ahead_of(x: f64, y: f64, heading: f64, gap: f64) -> Self {
+        let (s, c) = heading.sin_cos();
+        Self {
+            ax: c,
+            ay: s,
+            b: c * x + s * y - gap,
+        }
+    }
+
     /// `ax * x + ay * y - b`: non-positive inside the half-plane.
     pub fn residual(&self, x: f64, y: f64) -> f64 {
         self.ax * x + self.ay * y - self.b
     }
+}
+
+/// A circle on the plane: centre `(center_x, center_y)` and radius, m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Circle {
+    /// Centre, m.
+    pub center_x: f64,
+    /// Centre, m.
+    pub center_y: f64,
+    /// Radius, m.
+    pub radius: f64,
 }
 
 /// Wraps an angle to `(-pi, pi]`.

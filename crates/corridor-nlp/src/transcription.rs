@@ -1276,7 +1276,8 @@ fn compile_user<M: VehicleModel, const NS: usize>(
         let p = model.api_array(&z);
         for (index, c) in step.constraints.iter().enumerate() {
             let start = out.ops.len();
-            c.g.postfix_into(&mut out.ops)
+            c.g()
+                .postfix_into(&mut out.ops)
                 .map_err(|source| ApiError::Constraint { k, index, source })?;
             let ops = &out.ops[start..];
             let value = program::evaluate(ops, &p, &mut stack).unwrap_or(f64::NAN);
