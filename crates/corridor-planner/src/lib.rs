@@ -91,6 +91,7 @@
 #![forbid(unsafe_code)]
 
 mod backend;
+pub mod longitudinal;
 mod plan;
 mod planner;
 mod settings;

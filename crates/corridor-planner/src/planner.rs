@@ -1,13 +1,14 @@
 //! The trajectory planner of the paper's Listing 1.
 
+use crate::longitudinal::{ProfileInput, ProfileLimits, ProfileStep, SpeedProfile};
 use crate::plan::{
     Diagnostics, FallbackKind, FallbackReason, Plan, PlanError, PlanStatus, SpeedClamp, StartKind,
     CORRIDOR_SOFTENED_FLAG_M,
 };
 use crate::settings::{Formulation, PlannerSettings};
 use corridor_api::{
-    wrap_angle, ApiError, Constraint, ConstraintGenerator, ConstraintKind, Control, CorridorSample,
-    DesiredSpeed, DriveableCorridor, State,
+    wrap_angle, ApiError, ConstraintGenerator, Control, CorridorSample, DesiredSpeed,
+    DriveableCorridor, State,
 };
 use corridor_models::{rk4_step, KinematicBicycle, Limits, VehicleModel, NU};
 use corridor_nlp::{
@@ -23,6 +24,9 @@ const RETURN_LOOKAHEAD_MIN_M: f64 = 5.0;
 /// Below this spacing of two corridor samples (m) the planner does not divide their heading
 /// change by it to estimate the centre line's curvature, but keeps the previous estimate.
 const CURVATURE_MIN_SPACING_M: f64 = 0.05;
+/// How far below the desired speed (m/s) a step's reference must be for the longitudinal
+/// stage to count as slowing the vehicle there (see `apply_reference_speed`).
+const REFERENCE_BELOW_DESIRED_MPS: f64 = 1e-3;
 
 /// Real-time iteration: the largest nonlinear residual of the initial-state and dynamics rows
 /// (m, rad, m/s) after the one QP step for the step to be used at all.
@@ -161,6 +165,35 @@ struct Scratch {
     lower: Vec<f64>,
     upper: Vec<f64>,
     g: Vec<f64>,
+    /// Arc length of each step's corridor sample (index `k - 1`), m.
+    arc_lengths: Vec<f64>,
+    /// The default formulation's longitudinal stage.
+    profile: SpeedProfile,
+}
+
+/// The sampled horizon as the longitudinal stage reads it.
+struct SampledHorizon<'a> {
+    steps: &'a [StepData],
+    arc_lengths: &'a [f64],
+    dt: f64,
+}
+
+impl ProfileInput for SampledHorizon<'_> {
+    fn len(&self) -> usize {
+        self.steps.len()
+    }
+
+    fn step(&self, i: usize) -> ProfileStep<'_> {
+        let st = &self.steps[i];
+        ProfileStep {
+            s_m: self.arc_lengths[i],
+            corridor: &st.corridor,
+            curvature: st.curvature,
+            desired_speed_mps: st.desired_speed,
+            constraints: &st.constraints,
+            dt_s: self.dt,
+        }
+    }
 }
 
 impl<M: VehicleModel, const NS: usize> std::fmt::Debug for TrajectoryPlanner<M, NS> {
@@ -486,6 +519,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         let mut s = 0.0;
         let mut last = (state.x, state.y);
         let (mut prev_s, mut prev_curvature) = (0.0, 0.0);
+        self.scratch.arc_lengths.clear();
         for k in 1..=n_steps {
             let zk = self.guess_state(k);
             s += ((zk.x - last.0).powi(2) + (zk.y - last.1).powi(2)).sqrt();
@@ -529,6 +563,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                 }
             }
             prev_s = s;
+            self.scratch.arc_lengths.push(s);
             self.data.steps.push(StepData {
                 corridor: sample,
                 desired_speed: v_des,
@@ -537,6 +572,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                 curvature: prev_curvature,
             });
         }
+        self.apply_reference_speed(state.v, &limits);
         // (Into the last step's vector: no allocation once the size is set.)
         match self.data.initial_guess.as_mut() {
             Some(g) => g.clone_from(&self.guess),
@@ -788,6 +824,54 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             deadline.is_some_and(|budget| timed_out || skipped_starts > 0 || d.step_time > budget);
         self.last_applied = Some(plan.control);
         Ok(())
+    }
+
+    /// Default formulation with [`PlannerSettings::reference_speed`]: replaces each step's
+    /// desired speed by the longitudinal stage's reference, the fastest speed the vehicle can
+    /// drive along the centre line within the constraints and its limits
+    /// ([`crate::longitudinal`]), and drops the curvature from the speed term (below).
+    /// `v0`: the measured speed, m/s.
+    fn apply_reference_speed(&mut self, v0: f64, limits: &Limits) {
+        let Some(settings) = self.settings.reference_speed else {
+            return;
+        };
+        if self.settings.formulation != Formulation::Default {
+            return;
+        }
+        let horizon = SampledHorizon {
+            steps: &self.data.steps,
+            arc_lengths: &self.scratch.arc_lengths,
+            dt: self.settings.dt,
+        };
+        let profile_limits = ProfileLimits {
+            speed_max_mps: limits.speed_max_mps,
+            accel_max_mps2: limits.accel_max_mps2,
+            accel_min_mps2: limits.accel_min_mps2,
+            lateral_accel_max_mps2: limits.lateral_accel_limit(),
+        };
+        self.scratch
+            .profile
+            .compute(v0, &horizon, &profile_limits, &settings);
+        // Where the reference is below the desired speed anywhere in the horizon (a cap, a
+        // bend or the vehicle's limit slows it), the speed term's centre-line factor
+        // (`exp(kappa n)`) would only turn the tracking error into a pull to one side of a
+        // bend (braking in a bend, the car drifted 0.3 m to the outside, and 0.19 m to the
+        // inside when only the slowed steps dropped it): it is dropped for the whole problem.
+        // Where the reference is the desired speed throughout, it stays: it stiffens the line
+        // through bends.
+        let speeds = self.scratch.profile.speeds();
+        let slowed = self
+            .data
+            .steps
+            .iter()
+            .zip(speeds)
+            .any(|(step, &v)| v < step.desired_speed - REFERENCE_BELOW_DESIRED_MPS);
+        for (step, &v) in self.data.steps.iter_mut().zip(speeds) {
+            step.desired_speed = v;
+            if slowed {
+                step.curvature = 0.0;
+            }
+        }
     }
 
     /// The soft corridor is there so that a car outside the corridor can plan its way back,
@@ -1285,38 +1369,22 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
     }
 }
 
-/// The keep-out circles `(k, x, y, r)` among the steps' constraints, recognised by kind and
-/// read from the expression `r² - (x - x_o)² - (y - y_o)²` at three points.
+/// The keep-out circles `(k, x, y, r)` among the steps' constraints, from their kinds' geometry
+/// (each circle once, with the first step that has it).
 fn keep_out_circles(steps: &[StepData]) -> Vec<(usize, f64, f64, f64)> {
     let mut out: Vec<(usize, f64, f64, f64)> = Vec::new();
     for (i, s) in steps.iter().enumerate() {
-        for c in s
-            .constraints
-            .iter()
-            .filter(|c| c.kind == ConstraintKind::KeepOutCircle)
-        {
-            if let Some((x, y, r)) = circle_of(c) {
-                if !out.iter().any(|o| {
-                    (o.1 - x).abs() < 1e-9 && (o.2 - y).abs() < 1e-9 && (o.3 - r).abs() < 1e-9
-                }) {
-                    out.push((i + 1, x, y, r));
-                }
+        for c in s.constraints.iter().filter_map(|c| c.kind().circle()) {
+            let (x, y, r) = (c.center_x, c.center_y, c.radius);
+            if !out
+                .iter()
+                .any(|o| (o.1 - x).abs() < 1e-9 && (o.2 - y).abs() < 1e-9 && (o.3 - r).abs() < 1e-9)
+            {
+                out.push((i + 1, x, y, r));
             }
         }
     }
     out
-}
-
-/// Centre and radius of a keep-out circle constraint, from `g` at the origin and two unit offsets:
-/// `g(p) = r² - |p - o|²` gives `g(e_x) - g(0) = 2 x_o - 1`, `g(e_y) - g(0) = 2 y_o - 1`.
-fn circle_of(c: &Constraint) -> Option<(f64, f64, f64)> {
-    let g0 = c.evaluate(&State::default());
-    let gx = c.evaluate(&State::new(1.0, 0.0, 0.0, 0.0));
-    let gy = c.evaluate(&State::new(0.0, 1.0, 0.0, 0.0));
-    let xo = (gx - g0 + 1.0) / 2.0;
-    let yo = (gy - g0 + 1.0) / 2.0;
-    let r2 = g0 + xo * xo + yo * yo;
-    (r2 > 0.0 && r2.is_finite()).then(|| (xo, yo, r2.sqrt()))
 }
 
 /// Writes into `out` the previous multipliers shifted by one step, like the primal guess
@@ -1763,12 +1831,5 @@ mod tests {
                 assert!(controls.iter().all(|u| u.steer == 0.0), "{name}");
             }
         }
-    }
-
-    #[test]
-    fn circles_are_recovered_from_their_expressions() {
-        let c = Constraint::keep_out_circle(12.5, -1.25, 2.0);
-        let (x, y, r) = circle_of(&c).unwrap();
-        assert!((x - 12.5).abs() < 1e-9 && (y + 1.25).abs() < 1e-9 && (r - 2.0).abs() < 1e-9);
     }
 }

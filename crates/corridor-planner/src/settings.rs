@@ -1,5 +1,6 @@
 //! Planner settings, formulations and driving modes.
 
+use crate::longitudinal::ReferenceSpeedSettings;
 use corridor_nlp::{CorridorConstraint, CostWeights, SpeedTerm, PAPER_DT, PAPER_HORIZON};
 use std::time::Duration;
 
@@ -177,6 +178,11 @@ pub struct PlannerSettings {
     /// Ipopt+MUMPS then find different local optima; and the 8-behind-5 cure holds with
     /// MUMPS, not with corridor-ldl (which weaves there with 0.5: the loop is on a knife-edge).
     pub directional_deficit_weight: f64,
+    /// Default formulation only: the longitudinal stage ([`crate::longitudinal`]). With it
+    /// (the default), the NLP's speed term tracks the fastest speed the vehicle can drive along
+    /// the corridor within the constraints and its limits, instead of the raw desired speed;
+    /// `None` tracks the desired speed as the paper does.
+    pub reference_speed: Option<ReferenceSpeedSettings>,
 }
 
 impl Default for PlannerSettings {
@@ -195,6 +201,7 @@ impl Default for PlannerSettings {
             directional_margin_mps: 0.0,
             rolled_out_warm_start: true,
             directional_deficit_weight: 0.0,
+            reference_speed: Some(ReferenceSpeedSettings::default()),
         }
     }
 }
@@ -310,6 +317,25 @@ impl PlannerSettings {
             if !(penalty.is_finite() && penalty > 0.0) {
                 return Err(format!(
                     "corridor penalty must be finite and positive, got {penalty}"
+                ));
+            }
+        }
+        if let Some(r) = self.reference_speed {
+            if !(r.comfort_decel_mps2.is_finite() && r.comfort_decel_mps2 > 0.0) {
+                return Err(format!(
+                    "reference_speed.comfort_decel_mps2 must be finite and positive, got {}",
+                    r.comfort_decel_mps2
+                ));
+            }
+            if let Some(d) = r.lead_decel_mps2.filter(|d| !(d.is_finite() && *d > 0.0)) {
+                return Err(format!(
+                    "reference_speed.lead_decel_mps2 must be finite and positive, got {d}"
+                ));
+            }
+            if !(r.cap_margin_m.is_finite() && r.cap_margin_m >= 0.0) {
+                return Err(format!(
+                    "reference_speed.cap_margin_m must be finite and non-negative, got {}",
+                    r.cap_margin_m
                 ));
             }
         }
