@@ -33,3 +33,15 @@ pub fn run(world: &World, formulation: Formulation, a: f64) -> RunRecord {
     )
     .expect("closed loop runs")
 }
+
+/// Runs `world` in closed loop with the paper's car, backend `backend` (a name
+/// `backend_from_name` knows), the default settings and comfort weight 1.
+pub fn run_backend(world: &World, backend: &str) -> RunRecord {
+    let settings = PlannerSettings::default();
+    let solver = backend_from_name(backend).expect("known backend");
+    let mut planner =
+        TrajectoryPlanner::<KinematicBicycle>::new(KinematicBicycle::paper(), settings, solver)
+            .expect("valid settings");
+    let plant = Plant::new(KinematicBicycle::paper(), 10).expect("valid plant");
+    simulate(world, &mut planner, &plant, "default", 1.0, &mut |_, _| {}).expect("closed loop runs")
+}
