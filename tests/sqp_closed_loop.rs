@@ -7,13 +7,13 @@ mod common;
 use corridor::models::KinematicBicycle;
 use corridor::nlp::{KinematicTranscription, Nlp, NlpSolver, ProblemData};
 use corridor::planner::{backend_from_name, Formulation};
-use corridor::sim::compare::{closed_loop, compare_problem, planner, sample_steps, ClosedLoop};
+use corridor::sim::compare::{closed_loop, compare_problem, planner, sample_steps, SampledRun};
 use corridor::sim::World;
 use std::sync::OnceLock;
 
 const SCENARIOS: [&str; 4] = ["double-lane-change", "stop-sign", "following", "obstacle"];
 
-fn run(world: &World, backend: &str, samples: &[usize]) -> ClosedLoop {
+fn run(world: &World, backend: &str, samples: &[usize]) -> SampledRun {
     let mut p = planner(backend, Formulation::Default, 1.0).expect("backend");
     closed_loop(world, &mut p, 1.0, samples, &mut |_, _| {}).expect("closed loop runs")
 }
@@ -24,8 +24,8 @@ fn periods(world: &World) -> usize {
 
 /// Ipopt's closed loop of every scenario, with the problems of 20 sampled steps (shared by
 /// the tests of this file).
-fn ipopt_runs() -> &'static Vec<(World, ClosedLoop)> {
-    static RUNS: OnceLock<Vec<(World, ClosedLoop)>> = OnceLock::new();
+fn ipopt_runs() -> &'static Vec<(World, SampledRun)> {
+    static RUNS: OnceLock<Vec<(World, SampledRun)>> = OnceLock::new();
     RUNS.get_or_init(|| {
         SCENARIOS
             .iter()

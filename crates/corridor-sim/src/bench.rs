@@ -18,11 +18,12 @@
 //! # Ok::<(), corridor_sim::bench::BenchError>(())
 //! ```
 
+use crate::closed_loop::{ClosedLoop, Observer, Period, PLANT_SUBSTEPS};
 use crate::metrics::TimeStats;
-use crate::reproduce::PLANT_SUBSTEPS;
 use crate::run::SimError;
 use crate::scenario::{Scenario, World};
-use corridor_models::{KinematicBicycle, Plant, VehicleModel};
+use corridor_api::Control;
+use corridor_models::{KinematicBicycle, Plant};
 use corridor_nlp::{
     EvalHook, Evaluation, Hooked, Multipliers, Nlp, NlpSolver, Solution, SolverError, PAPER_DT,
 };
@@ -571,6 +572,36 @@ fn bench_world() -> Result<World, BenchError> {
     })
 }
 
+/// Watches a benchmark loop: each step's times, iterations and fallback, and in
+/// [`StartMode::Cold`] makes the planner forget its previous solution before every step
+/// (but not the control it applied).
+struct StepSampler {
+    mode: StartMode,
+    /// The control applied in the last period.
+    applied: Option<Control>,
+    steps: Vec<StepSample>,
+}
+
+impl Observer<KinematicBicycle, 6, KinematicBicycle> for StepSampler {
+    fn before_step(&mut self, _: usize, planner: &mut TrajectoryPlanner<KinematicBicycle>) {
+        if let (StartMode::Cold, Some(control)) = (self.mode, self.applied) {
+            planner.reset();
+            planner.set_applied_control(control);
+        }
+    }
+
+    fn period(&mut self, period: &Period<'_>, _: &TrajectoryPlanner<KinematicBicycle>) {
+        let d = &period.plan.diagnostics;
+        self.steps.push(StepSample {
+            solve_ms: d.solve_time.as_secs_f64() * 1e3,
+            step_ms: d.step_time.as_secs_f64() * 1e3,
+            iterations: d.iterations,
+            fallback: d.status.is_fallback(),
+        });
+        self.applied = Some(period.plan.control);
+    }
+}
+
 /// Runs one closed loop of `periods` control periods on `world` and adds its steps to
 /// `samples` (the measurements of a warm-up loop are thrown away by passing `None`).
 fn closed_loop(
@@ -601,36 +632,19 @@ fn closed_loop(
             run: label.clone(),
             source: SimError::Plant(e.to_string()),
         })?;
-    let model = *plant.model();
-    let speed = world.desired_speed();
-    let mut z = model.model_state(&world.initial_state());
-    let mut steps = Vec::with_capacity(periods);
-    let mut applied = None;
-    for i in 0..periods {
-        let t = i as f64 * PAPER_DT;
-        if let (StartMode::Cold, Some(control)) = (mode, applied) {
-            planner.reset();
-            planner.set_applied_control(control);
-        }
-        let state = model.api_state(&z);
-        let constraints = world.constraint_generator(t, PAPER_DT);
-        let plan = planner
-            .step(&state, &speed, &world.road, &constraints)
-            .map_err(|source| BenchError::Run {
-                run: label.clone(),
-                source: SimError::Plan { t, source },
-            })?;
-        let d = &plan.diagnostics;
-        steps.push(StepSample {
-            solve_ms: d.solve_time.as_secs_f64() * 1e3,
-            step_ms: d.step_time.as_secs_f64() * 1e3,
-            iterations: d.iterations,
-            fallback: d.status.is_fallback(),
-        });
-        applied = Some(plan.control);
-        z = plant.step(&z, &plan.control, PAPER_DT);
-        progress();
-    }
+    let mut sampler = StepSampler {
+        mode,
+        applied: None,
+        steps: Vec::with_capacity(periods),
+    };
+    ClosedLoop::new(world, &mut planner, &plant)
+        .with_periods(periods)
+        .run(&mut sampler, &mut |_, _| progress())
+        .map_err(|source| BenchError::Run {
+            run: label.clone(),
+            source,
+        })?;
+    let steps = sampler.steps;
     if let Some(samples) = samples {
         let times = timer.take();
         samples.times.solves += times.solves;

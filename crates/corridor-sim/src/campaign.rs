@@ -128,13 +128,12 @@
 //! planner wall time exceeded the control period `dt` — the steps a deadline of `dt` would
 //! have cut short — without changing the run.
 
+use crate::closed_loop::{ClosedLoop, Observer, Period, Sensor, PLANT_SUBSTEPS};
 use crate::output::RunRecord;
 use crate::plot::{Chart, PlotError, Series};
-use crate::reproduce::PLANT_SUBSTEPS;
-use crate::run::simulate_measured;
 use crate::scenario::{
-    lead_motion, ConstraintSpec, InitialState, LeadSpeedChange, RoadSpec, Scenario, ScenarioError,
-    SpeedSpec, World,
+    lead_motion, Circle, ConstraintSpec, InitialState, LeadSpeedChange, RoadSpec, Scenario,
+    ScenarioError, SpeedSpec, World,
 };
 use corridor_api::State;
 use corridor_models::{ConfigError, KinematicBicycle, Limits, Plant};
@@ -1299,8 +1298,8 @@ impl RunResult {
         }
     }
 
-    /// Fills the measurements from a finished run in `world`.
-    fn measure(&mut self, case: &CampaignCase, world: &World, record: &RunRecord) {
+    /// Fills the measurements from a finished run and the contacts seen during it.
+    fn measure(&mut self, record: &RunRecord, contacts: &Contacts) {
         let m = &record.metrics;
         self.steps = record.steps.len();
         self.status_counts = m.status_counts.clone();
@@ -1309,35 +1308,11 @@ impl RunResult {
         self.stop_overshoot_m = m.stop_overshoot_m.unwrap_or(0.0);
         self.max_lateral_error_m = m.max_lateral_error_m;
         self.final_speed_mps = m.final_speed_mps;
-        let obstacles = world.obstacles();
-        let states = record
-            .steps
-            .iter()
-            .map(|r| (r.t, r.state))
-            .chain(std::iter::once((
-                record.steps.last().map_or(0.0, |r| r.t + record.dt),
-                record.final_state,
-            )));
-        for (t, z) in states {
-            for (o, r) in obstacles.iter().zip(&case.obstacle_radii_m) {
-                let d = ((z.x - o.x).powi(2) + (z.y - o.y).powi(2)).sqrt();
-                self.max_keep_out_intrusion_m = self.max_keep_out_intrusion_m.max(o.radius - d);
-                let depth = r + CAR_RADIUS_M - d;
-                if depth > 0.0 {
-                    self.obstacle_collision = true;
-                    self.max_collision_depth_m = self.max_collision_depth_m.max(depth);
-                }
-            }
-            if let Some((lead, min_gap)) = world.lead_s(t) {
-                let gap = lead - world.road.project(z.x, z.y).s;
-                self.max_gap_shortfall_m = self.max_gap_shortfall_m.max(min_gap - gap);
-                let depth = CAR_LENGTH_M - gap;
-                if depth > 0.0 {
-                    self.lead_collision = true;
-                    self.max_collision_depth_m = self.max_collision_depth_m.max(depth);
-                }
-            }
-        }
+        self.max_keep_out_intrusion_m = contacts.max_keep_out_intrusion_m;
+        self.max_collision_depth_m = contacts.max_collision_depth_m;
+        self.obstacle_collision = contacts.obstacle_collision;
+        self.lead_collision = contacts.lead_collision;
+        self.max_gap_shortfall_m = contacts.max_gap_shortfall_m;
         let times: Vec<f64> = record.steps.iter().map(|r| r.solve_time_ms).collect();
         self.timing.step_ms_median = m.solve_time_ms.median;
         self.timing.step_ms_max = m.solve_time_ms.max;
@@ -1435,6 +1410,83 @@ impl RunResult {
     }
 }
 
+/// The contacts of one run with the case's obstacles and lead car, at every control instant
+/// (the end of the run included). Every field starts at 0 / `false`.
+#[derive(Clone, Debug, Default)]
+struct Contacts {
+    /// Largest intrusion into any keep-out circle, m.
+    max_keep_out_intrusion_m: f64,
+    /// Largest overlap of the car's footprint with an obstacle or of the car with the lead,
+    /// m.
+    max_collision_depth_m: f64,
+    /// Whether the car touched an obstacle.
+    obstacle_collision: bool,
+    /// Whether the car touched the lead car.
+    lead_collision: bool,
+    /// Largest shortfall below the lead's minimum gap, m.
+    max_gap_shortfall_m: f64,
+}
+
+/// Watches a campaign run for [`Contacts`], period by period.
+struct ContactWatch<'a> {
+    case: &'a CampaignCase,
+    world: &'a World,
+    obstacles: Vec<Circle>,
+    contacts: Contacts,
+    /// Time (s) and true state at the end of the last period seen.
+    end: Option<(f64, State)>,
+}
+
+impl<'a> ContactWatch<'a> {
+    fn new(case: &'a CampaignCase, world: &'a World) -> Self {
+        Self {
+            case,
+            world,
+            obstacles: world.obstacles(),
+            contacts: Contacts::default(),
+            end: None,
+        }
+    }
+
+    /// Checks the car at `z` at time `t` (s).
+    fn check(&mut self, t: f64, z: &State) {
+        let c = &mut self.contacts;
+        for (o, r) in self.obstacles.iter().zip(&self.case.obstacle_radii_m) {
+            let d = ((z.x - o.x).powi(2) + (z.y - o.y).powi(2)).sqrt();
+            c.max_keep_out_intrusion_m = c.max_keep_out_intrusion_m.max(o.radius - d);
+            let depth = r + CAR_RADIUS_M - d;
+            if depth > 0.0 {
+                c.obstacle_collision = true;
+                c.max_collision_depth_m = c.max_collision_depth_m.max(depth);
+            }
+        }
+        if let Some((lead, min_gap)) = self.world.lead_s(t) {
+            let gap = lead - self.world.road.project(z.x, z.y).s;
+            c.max_gap_shortfall_m = c.max_gap_shortfall_m.max(min_gap - gap);
+            let depth = CAR_LENGTH_M - gap;
+            if depth > 0.0 {
+                c.lead_collision = true;
+                c.max_collision_depth_m = c.max_collision_depth_m.max(depth);
+            }
+        }
+    }
+
+    /// The contacts, after checking the run's end (`final_state` at time 0 for a run
+    /// without periods).
+    fn finish(mut self, final_state: &State) -> Contacts {
+        let (t, z) = self.end.unwrap_or((0.0, *final_state));
+        self.check(t, &z);
+        self.contacts
+    }
+}
+
+impl<const NS: usize> Observer<KinematicBicycle, NS, KinematicBicycle> for ContactWatch<'_> {
+    fn period(&mut self, period: &Period<'_>, _: &TrajectoryPlanner<KinematicBicycle, NS>) {
+        self.check(period.t, period.state);
+        self.end = Some((period.t + period.dt, *period.next_state));
+    }
+}
+
 fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
     payload
         .downcast_ref::<&str>()
@@ -1471,7 +1523,7 @@ pub fn run_case_with(
     let started = Instant::now();
     let mut result = RunResult::blank(case);
     let attempt = catch_unwind(AssertUnwindSafe(
-        || -> Result<(World, RunRecord), String> {
+        || -> Result<(RunRecord, Contacts), String> {
             let world = case.scenario.world().map_err(|e| e.to_string())?;
             let solver = solver()?;
             let mut settings = PlannerSettings::default();
@@ -1501,22 +1553,19 @@ pub fn run_case_with(
                     (z.v + noise.speed_mps * noise_rng.normal_clipped()).max(0.0),
                 )
             };
-            let record = simulate_measured(
-                &world,
-                &mut planner,
-                &plant,
-                "default",
-                1.0,
-                &mut measure,
-                &mut |_, _| {},
-            )
-            .map_err(|e| e.to_string())?;
-            Ok((world, record))
+            let mut watch = ContactWatch::new(case, &world);
+            let record = ClosedLoop::new(&world, &mut planner, &plant)
+                .with_sensor(Sensor::Measured(&mut measure))
+                .recorded_as("default", 1.0)
+                .run(&mut watch, &mut |_, _| {})
+                .map_err(|e| e.to_string())?;
+            let contacts = watch.finish(&record.final_state);
+            Ok((record, contacts))
         },
     ));
     let record = match attempt {
-        Ok(Ok((world, record))) => {
-            result.measure(case, &world, &record);
+        Ok(Ok((record, contacts))) => {
+            result.measure(&record, &contacts);
             Some(record)
         }
         Ok(Err(message)) => {

@@ -20,14 +20,14 @@
 //! directory that replaces the output directory only once every file is written, and only a
 //! directory that is absent, empty or a previous `compare` output is replaced.
 
+use crate::closed_loop::{ClosedLoop, Observer, Period, PLANT_SUBSTEPS};
 use crate::metrics::{Metrics, StepRecord, TimeStats};
 use crate::output::{write_atomic, RunRecord};
 use crate::plot::{write_chart, Chart, PlotError, Series};
-use crate::reproduce::PLANT_SUBSTEPS;
 use crate::run::SimError;
 use crate::scenario::{Scenario, ScenarioError, World};
 use crate::staged::OutputTarget;
-use corridor_models::{KinematicBicycle, Plant, VehicleModel};
+use corridor_models::{KinematicBicycle, Plant};
 use corridor_nlp::{KinematicTranscription, NlpSolver, ProblemData};
 use corridor_planner::{
     backend_from_name, backend_names, Formulation, PlanError, PlannerSettings, TrajectoryPlanner,
@@ -336,7 +336,7 @@ pub enum CompareProgress<'a> {
 /// One closed loop of [`closed_loop`]: the record, the backend's own time per step, and the
 /// stored problems of the requested steps.
 #[derive(Clone, Debug)]
-pub struct ClosedLoop {
+pub struct SampledRun {
     /// What the run recorded (as [`crate::simulate`]).
     pub record: RunRecord,
     /// Time inside the backend per step (every start), ms.
@@ -365,6 +365,25 @@ pub fn planner(
     })
 }
 
+/// Watches a comparison run: the backend's own time per step and the stored problems of
+/// the requested steps.
+struct Sampler<'a> {
+    sample_steps: &'a [usize],
+    solver_time_ms: Vec<f64>,
+    problems: Vec<(usize, ProblemData)>,
+}
+
+impl<const NS: usize> Observer<KinematicBicycle, NS, KinematicBicycle> for Sampler<'_> {
+    fn period(&mut self, period: &Period<'_>, planner: &TrajectoryPlanner<KinematicBicycle, NS>) {
+        if self.sample_steps.contains(&period.index) {
+            self.problems
+                .push((period.index, planner.last_problem().clone()));
+        }
+        let d = &period.plan.diagnostics;
+        self.solver_time_ms.push(d.solve_time.as_secs_f64() * 1e3);
+    }
+}
+
 /// Runs `world` in closed loop with `planner` (plant: the paper's car, [`PLANT_SUBSTEPS`] RK4
 /// substeps per period), like [`crate::simulate`], and keeps the stored MPC problem of every
 /// step in `sample_steps`. `comfort_weight` is only recorded.
@@ -377,48 +396,22 @@ pub fn closed_loop(
     comfort_weight: f64,
     sample_steps: &[usize],
     progress: &mut dyn FnMut(usize, usize),
-) -> Result<ClosedLoop, SimError> {
+) -> Result<SampledRun, SimError> {
     let plant = Plant::new(KinematicBicycle::paper(), PLANT_SUBSTEPS)
         .map_err(|e| SimError::Plant(e.to_string()))?;
-    let dt = planner.settings().dt;
-    let periods = (world.scenario.duration_s / dt).round() as usize;
-    let model = *plant.model();
-    let mut z = model.model_state(&world.initial_state());
-    let mut steps = Vec::with_capacity(periods);
-    let mut solver_time_ms = Vec::with_capacity(periods);
-    let mut problems = Vec::new();
-    let speed = world.desired_speed();
-    for i in 0..periods {
-        let t = i as f64 * dt;
-        let state = model.api_state(&z);
-        let constraints = world.constraint_generator(t, dt);
-        let plan = planner
-            .step(&state, &speed, &world.road, &constraints)
-            .map_err(|source| SimError::Plan { t, source })?;
-        if sample_steps.contains(&i) {
-            problems.push((i, planner.last_problem().clone()));
-        }
-        let d = &plan.diagnostics;
-        solver_time_ms.push(d.solve_time.as_secs_f64() * 1e3);
-        steps.push(StepRecord::of_plan(world, t, state, &plan));
-        z = plant.step(&z, &plan.control, dt);
-        progress(i + 1, periods);
-    }
-    let final_state = model.api_state(&z);
-    let metrics = Metrics::compute(world, dt, &steps, &final_state);
-    Ok(ClosedLoop {
-        record: RunRecord {
-            scenario: world.scenario.name.clone(),
-            formulation: planner.settings().formulation.name().to_string(),
-            comfort_weight,
-            backend: planner.backend_name().to_string(),
-            dt,
-            steps,
-            final_state,
-            metrics,
-        },
-        solver_time_ms,
-        problems,
+    let formulation = planner.settings().formulation.name();
+    let mut sampler = Sampler {
+        sample_steps,
+        solver_time_ms: Vec::new(),
+        problems: Vec::new(),
+    };
+    let record = ClosedLoop::new(world, planner, &plant)
+        .recorded_as(formulation, comfort_weight)
+        .run(&mut sampler, progress)?;
+    Ok(SampledRun {
+        record,
+        solver_time_ms: sampler.solver_time_ms,
+        problems: sampler.problems,
     })
 }
 

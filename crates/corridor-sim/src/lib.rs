@@ -17,9 +17,11 @@ pub mod output;
 pub mod plot;
 
 pub use output::{RunRecord, RunSummary};
+pub mod closed_loop;
 pub mod run;
 mod staged;
 
+pub use closed_loop::{ClosedLoop, Observer, Period, Sensor, PLANT_SUBSTEPS};
 pub use run::{simulate, simulate_measured, SimError};
 pub mod bench;
 pub mod campaign;

@@ -35,6 +35,7 @@
 //! # Ok::<(), corridor_sim::reproduce::ReproduceError>(())
 //! ```
 
+use crate::closed_loop::PLANT_SUBSTEPS;
 use crate::figures::{self, FigureRun};
 use crate::output::{summary_markdown, write_atomic, RunRecord, RunSummary};
 use crate::plot::PlotError;
@@ -56,9 +57,6 @@ pub const COMFORT_SWEEP: [f64; 5] = [0.01, 0.1, 1.0, 10.0, 100.0];
 
 /// Both formulations, in the order they are run and tabulated.
 pub const FORMULATIONS: [Formulation; 2] = [Formulation::Paper, Formulation::Default];
-
-/// RK4 substeps per control period of the simulated plant.
-pub const PLANT_SUBSTEPS: usize = 10;
 
 /// The file that marks a directory as a `reproduce` output (and lists what was written).
 pub const MARKER_FILE: &str = ".corridor-reproduce";

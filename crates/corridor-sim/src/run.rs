@@ -1,6 +1,6 @@
-//! The closed loop: the planner drives a simulated plant through a scenario.
+//! Closed-loop runs of a scenario with the plant's model for the planner, and why one failed.
 
-use crate::metrics::{Metrics, StepRecord};
+use crate::closed_loop::{ClosedLoop, Sensor};
 use crate::output::RunRecord;
 use crate::scenario::{ScenarioError, World};
 use corridor_api::State;
@@ -31,7 +31,8 @@ pub enum SimError {
 
 /// Runs `planner` in closed loop with `plant` through `world` for its duration, one control
 /// period (`planner.settings().dt`) at a time, and records every period. `progress` is called
-/// after each period with `(done, total)`.
+/// after each period with `(done, total)`. The run is recorded as `formulation` with
+/// `comfort_weight`. (The [`ClosedLoop`] driver with the exact sensor and no observer.)
 ///
 /// # Errors
 /// [`SimError`] when the planner refuses its input (a fallback plan is not an error: it is
@@ -44,22 +45,16 @@ pub fn simulate<M: VehicleModel, const NS: usize>(
     comfort_weight: f64,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<RunRecord, SimError> {
-    simulate_measured(
-        world,
-        planner,
-        plant,
-        formulation,
-        comfort_weight,
-        &mut |_, state| *state,
-        progress,
-    )
+    ClosedLoop::new(world, planner, plant)
+        .recorded_as(formulation, comfort_weight)
+        .run(&mut (), progress)
 }
 
 /// As [`simulate`], with a measurement in between: in period `i` the planner is given
 /// `measure(i, &true_state)` (e.g. the true state plus sensor noise) instead of the plant's
-/// state. The plant may have another model of the same type (model mismatch). Everything
-/// recorded and every metric is about the *true* plant state ([`StepRecord::state`],
-/// lateral error, desired speed at the true position).
+/// state ([`Sensor::Measured`]). The plant may have another model of the same type (model
+/// mismatch). Everything recorded and every metric is about the *true* plant state
+/// ([`crate::StepRecord::state`], lateral error, desired speed at the true position).
 ///
 /// # Errors
 /// As [`simulate`].
@@ -72,34 +67,8 @@ pub fn simulate_measured<M: VehicleModel, const NS: usize>(
     measure: &mut dyn FnMut(usize, &State) -> State,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<RunRecord, SimError> {
-    let dt = planner.settings().dt;
-    let periods = (world.scenario.duration_s / dt).round() as usize;
-    let model = plant.model().clone();
-    let mut z = model.model_state(&world.initial_state());
-    let mut steps = Vec::with_capacity(periods);
-    let speed = world.desired_speed();
-    for i in 0..periods {
-        let t = i as f64 * dt;
-        let state = model.api_state(&z);
-        let measured = measure(i, &state);
-        let constraints = world.constraint_generator(t, dt);
-        let plan = planner
-            .step(&measured, &speed, &world.road, &constraints)
-            .map_err(|source| SimError::Plan { t, source })?;
-        steps.push(StepRecord::of_plan(world, t, state, &plan));
-        z = plant.step(&z, &plan.control, dt);
-        progress(i + 1, periods);
-    }
-    let final_state = model.api_state(&z);
-    let metrics = Metrics::compute(world, dt, &steps, &final_state);
-    Ok(RunRecord {
-        scenario: world.scenario.name.clone(),
-        formulation: formulation.to_string(),
-        comfort_weight,
-        backend: planner.backend_name().to_string(),
-        dt,
-        steps,
-        final_state,
-        metrics,
-    })
+    ClosedLoop::new(world, planner, plant)
+        .with_sensor(Sensor::Measured(measure))
+        .recorded_as(formulation, comfort_weight)
+        .run(&mut (), progress)
 }

@@ -16,12 +16,13 @@
 //! constraints of the planner's problem (model-owned rows of the transcription, see
 //! `corridor_nlp::MpcTranscription`); nothing on the scenario side changes with the vehicle.
 
-use crate::metrics::{Metrics, StepRecord};
+use crate::closed_loop::{ClosedLoop, Observer, Period, Sensor, PLANT_SUBSTEPS};
 use crate::output::RunRecord;
 use crate::plot::{Chart, PlotError, Series};
-use crate::reproduce::{ReproduceError, PLANT_SUBSTEPS};
+use crate::reproduce::ReproduceError;
 use crate::run::SimError;
 use crate::scenario::World;
+use corridor_api::Control;
 use corridor_models::{
     ConfigError, DynamicBicycle, KinematicBicycle, ModelKind, Plant, VehicleConfig, VehicleModel,
 };
@@ -146,12 +147,45 @@ fn rms(v: &[f64]) -> f64 {
     (v.iter().map(|e| e * e).sum::<f64>() / v.len() as f64).sqrt()
 }
 
+/// Watches a vehicle run: the planned and the plant model's lateral acceleration, and how
+/// far the plant ends up from the plan's prediction.
+#[derive(Default)]
+struct Measurer {
+    out: LoopMeasurements,
+    /// The plant's lateral acceleration of largest magnitude so far in this period, m/s².
+    peak: f64,
+}
+
+impl<M: VehicleModel, const NS: usize, P: VehicleModel> Observer<M, NS, P> for Measurer {
+    fn substep(&mut self, plant: &P, z: &P::Vector<f64>, u: &Control) {
+        let a = plant.lateral_accel(z, &u.to_array());
+        if a.abs() > self.peak.abs() {
+            self.peak = a;
+        }
+    }
+
+    fn period(&mut self, period: &Period<'_>, _: &TrajectoryPlanner<M, NS>) {
+        let plan = period.plan;
+        self.out
+            .planned_lateral_accel_mps2
+            .push(max_abs(&plan.lateral_accel));
+        self.out.plant_lateral_accel_mps2.push(self.peak);
+        self.peak = 0.0;
+        let next = period.next_state;
+        if let Some(p) = plan.states.first() {
+            self.out
+                .prediction_error_m
+                .push(((p.x - next.x).powi(2) + (p.y - next.y).powi(2)).sqrt());
+        }
+    }
+}
+
 /// Runs `planner` (model `M`) in closed loop with `plant` (model `P`, possibly another one)
 /// through `world`. Each period the planner gets the plant's full state through `full_state`
 /// when given ([`TrajectoryPlanner::step_model`]; planner and plant share the model), else
-/// its API state ([`TrajectoryPlanner::step`]). The plant is integrated substep by substep so
-/// that its lateral acceleration is sampled between control instants too. `progress` gets
-/// `(done, total)` periods.
+/// its API state ([`TrajectoryPlanner::step`]). The plant's lateral acceleration is sampled
+/// at every RK4 substep, between control instants too. `progress` gets `(done, total)`
+/// periods.
 ///
 /// # Errors
 /// [`SimError::Plan`] when the planner refuses its input; [`SimError::Plant`] for a plant
@@ -166,61 +200,16 @@ pub fn closed_loop<M: VehicleModel, const NS: usize, P: VehicleModel>(
     comfort_weight: f64,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<(RunRecord, LoopMeasurements), SimError> {
-    let dt = planner.settings().dt;
-    let periods = (world.scenario.duration_s / dt).round() as usize;
-    let model = plant.model().clone();
-    let substep = Plant::new(model.clone(), 1).map_err(|e| SimError::Plant(e.to_string()))?;
-    let h = dt / plant.substeps() as f64;
-    let mut z = model.model_state(&world.initial_state());
-    let mut steps = Vec::with_capacity(periods);
-    let mut out = LoopMeasurements::default();
-    let speed = world.desired_speed();
-    for i in 0..periods {
-        let t = i as f64 * dt;
-        let state = model.api_state(&z);
-        let constraints = world.constraint_generator(t, dt);
-        let plan = match full_state {
-            Some(f) => planner.step_model(&f(&z), &speed, &world.road, &constraints),
-            None => planner.step(&state, &speed, &world.road, &constraints),
-        }
-        .map_err(|source| SimError::Plan { t, source })?;
-        steps.push(StepRecord::of_plan(world, t, state, &plan));
-        out.planned_lateral_accel_mps2
-            .push(max_abs(&plan.lateral_accel));
-        // The plant, substep by substep (as `plant.step` integrates), with the control as the
-        // actuators saturate it.
-        let u = model.limits().clamp_control(&plan.control);
-        let mut peak = 0.0f64;
-        for _ in 0..plant.substeps() {
-            let a = model.lateral_accel(&z, &u.to_array());
-            if a.abs() > peak.abs() {
-                peak = a;
-            }
-            z = substep.step(&z, &u, h);
-        }
-        out.plant_lateral_accel_mps2.push(peak);
-        let next = model.api_state(&z);
-        if let Some(p) = plan.states.first() {
-            out.prediction_error_m
-                .push(((p.x - next.x).powi(2) + (p.y - next.y).powi(2)).sqrt());
-        }
-        progress(i + 1, periods);
-    }
-    let final_state = model.api_state(&z);
-    let metrics = Metrics::compute(world, dt, &steps, &final_state);
-    Ok((
-        RunRecord {
-            scenario: world.scenario.name.clone(),
-            formulation: formulation.to_string(),
-            comfort_weight,
-            backend: planner.backend_name().to_string(),
-            dt,
-            steps,
-            final_state,
-            metrics,
-        },
-        out,
-    ))
+    let sensor = match full_state {
+        Some(f) => Sensor::FullState(f),
+        None => Sensor::Exact,
+    };
+    let mut measurer = Measurer::default();
+    let record = ClosedLoop::new(world, planner, plant)
+        .with_sensor(sensor)
+        .recorded_as(formulation, comfort_weight)
+        .run(&mut measurer, progress)?;
+    Ok((record, measurer.out))
 }
 
 /// Lateral acceleration of a recorded path, m/s², per period (central differences of the
