@@ -12,11 +12,11 @@
 //!
 //! Prints a Markdown table (speeds in m/s, accelerations in m/s², distances in m).
 
-use corridor::models::VehicleConfig;
-use corridor::planner::Formulation;
-use corridor::sim::vehicles::{
+use corridor::experiments::vehicles::{
     comparison_markdown, dlc_at, run_mismatch, run_vehicle, COMPARED_VEHICLES,
 };
+use corridor::models::VehicleConfig;
+use corridor::planner::Formulation;
 use corridor::sim::Scenario;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

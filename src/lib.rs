@@ -8,13 +8,18 @@
 //! - [`models`]: vehicle models (kinematic bicycle), RK4, vehicle parameters from TOML.
 //! - [`nlp`]: the NLP interface every backend implements, and the MPC transcription.
 //! - [`planner`]: the trajectory planner of the paper's Listing 1.
-//! - [`sim`]: the paper's scenarios, closed-loop simulation, metrics, figures.
+//! - [`sim`]: the paper's scenarios, roads, the closed loop, metrics, output; charts with
+//!   the cargo feature `plots` (default).
+//! - `experiments` (cargo feature `plots`, default): reproduce, figures, vehicle and backend
+//!   comparisons, benchmark, campaign, `corridor_experiments`.
 //! - [`sqp`]: the pure-Rust SQP backend (full SQP and real-time iteration), `corridor_sqp`.
 //! - `ipopt` (cargo feature `ipopt`, default): the Ipopt backend, `corridor_ipopt`.
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
 pub use corridor_api as api;
+#[cfg(feature = "plots")]
+pub use corridor_experiments as experiments;
 #[cfg(feature = "ipopt")]
 pub use corridor_ipopt as ipopt;
 pub use corridor_models as models;

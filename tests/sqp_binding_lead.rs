@@ -12,8 +12,8 @@
 //! creep at `alpha` ~ 5e-4. On this run's 173 steps SQP then failed on 147 of the 155 steps
 //! Ipopt solved (in the SQP closed loop: 108 fallback steps, 103 of them `maxiterations`).
 
+use corridor::experiments::campaign::{generate, run_case_with, Outcome, PlannerCar};
 use corridor::nlp::{Multipliers, Nlp, NlpSolver, Solution, SolveStatus, SolverError};
-use corridor::sim::campaign::{generate, run_case_with, Outcome, PlannerCar};
 use corridor::sqp::{SqpSettings, SqpSolver};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;

@@ -4,10 +4,12 @@
 
 mod common;
 
+use corridor::experiments::compare::{
+    closed_loop, compare_problem, planner, sample_steps, SampledRun,
+};
 use corridor::models::KinematicBicycle;
 use corridor::nlp::{KinematicTranscription, Nlp, NlpSolver, ProblemData};
 use corridor::planner::{backend_from_name, Formulation};
-use corridor::sim::compare::{closed_loop, compare_problem, planner, sample_steps, SampledRun};
 use corridor::sim::World;
 use std::sync::OnceLock;
 

@@ -16,11 +16,11 @@
 #![allow(clippy::needless_range_loop)]
 
 use corridor::api::{CorridorSample, State};
+use corridor::experiments::vehicles::{dlc_at, run_mismatch, run_vehicle, VehicleRun};
 use corridor::models::{rk4_step, DynamicBicycle, VehicleConfig, VehicleModel};
 use corridor::nlp::ad::{Dual, Dual2};
 use corridor::nlp::{kkt, MpcTranscription, Nlp, NlpSolver, ProblemData, SpeedTerm, PAPER_DT};
 use corridor::planner::Formulation;
-use corridor::sim::vehicles::{dlc_at, run_mismatch, run_vehicle, VehicleRun};
 use corridor::sim::Scenario;
 
 /// xorshift64*: deterministic test points.

@@ -1,8 +1,8 @@
 //! `corridor bench`.
 
 use crate::{emit, progress_bar, CliError};
+use corridor_experiments::bench::{run_bench, BenchConfig, BenchError};
 use corridor_planner::Formulation;
-use corridor_sim::bench::{run_bench, BenchConfig, BenchError};
 use corridor_sim::output::write_atomic;
 use std::path::Path;
 use std::process::ExitCode;

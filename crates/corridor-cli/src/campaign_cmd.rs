@@ -1,7 +1,7 @@
 //! `corridor campaign`: run, shard, spread over local processes, merge, replay.
 
 use crate::{emit, progress_bar, CliError};
-use corridor_sim::campaign::{
+use corridor_experiments::campaign::{
     merge, parse_replay, run_campaign, run_case, write_replay_chart, CampaignConfig, CampaignError,
     CampaignReport, Outcome, PlannerCar, Shard,
 };
@@ -294,7 +294,7 @@ fn replay(reference: &str, config: &CampaignConfig, out: &Path) -> Result<ExitCo
 
 /// The case's scenario as a scenario file (for `corridor run`; without the plant mismatch
 /// and the noise, which only the campaign applies).
-fn toml_of(case: &corridor_sim::campaign::CampaignCase) -> Result<String, String> {
+fn toml_of(case: &corridor_experiments::campaign::CampaignCase) -> Result<String, String> {
     let body = toml::to_string(&case.scenario).map_err(|e| e.to_string())?;
     Ok(format!(
         "# Campaign run {}:{} as a scenario file. `corridor run` drives it without the\n\

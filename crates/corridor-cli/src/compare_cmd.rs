@@ -1,7 +1,7 @@
 //! `corridor compare`.
 
 use crate::{emit, progress_bar, CliError};
-use corridor_sim::compare::{compare, CompareError, ComparePlan, CompareProgress};
+use corridor_experiments::compare::{compare, CompareError, ComparePlan, CompareProgress};
 use std::io::IsTerminal as _;
 use std::path::Path;
 use std::process::ExitCode;

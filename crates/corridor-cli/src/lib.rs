@@ -38,7 +38,7 @@
 //!   `sqp-rti`, re-solves 20 sampled MPC steps per scenario with every backend against Ipopt's
 //!   objective, writes `compare.json`, `compare.md` and path/speed overlay plots (PNG and SVG)
 //!   into DIR (default `compare/`, replaced as a whole like `reproduce`'s) and prints the table.
-//! - `campaign` runs a robustness campaign (see `corridor_sim::campaign`): N random scenarios
+//! - `campaign` runs a robustness campaign (see `corridor_experiments::campaign`): N random scenarios
 //!   generated feasible by construction from `(seed, run index)` (roads, corridor widths
 //!   3–8 m, speeds 2–20 m/s, obstacles, lead cars, stop signs, ±30 % plant `l_f`/`l_r`
 //!   mismatch, measurement noise; lead cars that brake, stop, go again or accelerate), driven
@@ -96,8 +96,8 @@ mod run_cmd;
 mod solve_cmd;
 
 use clap::{Parser, Subcommand, ValueEnum};
+use corridor_experiments::ReproduceError;
 use corridor_planner::{backend_names, Formulation};
-use corridor_sim::ReproduceError;
 use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -290,11 +290,11 @@ struct CampaignArgs {
 }
 
 fn parse_planner_car(text: &str) -> Result<String, String> {
-    match corridor_sim::campaign::PlannerCar::named(text.trim()) {
+    match corridor_experiments::campaign::PlannerCar::named(text.trim()) {
         Some(_) => Ok(text.trim().to_string()),
         None => Err(format!(
             "unknown planner car `{text}`; known: {}",
-            corridor_sim::campaign::PlannerCar::NAMES.join(", ")
+            corridor_experiments::campaign::PlannerCar::NAMES.join(", ")
         )),
     }
 }
@@ -393,7 +393,7 @@ fn parse_duration(text: &str) -> Result<f64, String> {
 
 /// The vehicle `--vehicle` names (a preset or a file); a bad one is an input error.
 fn load_vehicle(arg: &str) -> Result<corridor_models::VehicleConfig, CliError> {
-    corridor_sim::vehicles::load_vehicle(arg)
+    corridor_experiments::vehicles::load_vehicle(arg)
         .map_err(|e| CliError::Input(format!("--vehicle {arg}: {e}")))
 }
 

@@ -1,7 +1,7 @@
 //! `corridor reproduce`.
 
 use crate::{emit, progress_bar, CliError};
-use corridor_sim::reproduce::{
+use corridor_experiments::reproduce::{
     reproduce_with_vehicles, ReproducePlan, ReproduceProgress, VehicleOptions,
 };
 use std::io::IsTerminal as _;

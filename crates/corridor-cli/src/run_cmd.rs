@@ -1,9 +1,9 @@
 //! `corridor run`.
 
 use crate::{emit, progress_bar, CliError};
+use corridor_experiments::reproduce::run_scenario;
 use corridor_planner::Formulation;
 use corridor_sim::output::write_atomic;
-use corridor_sim::reproduce::run_scenario;
 use corridor_sim::{Metrics, RunSummary, Scenario};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -38,7 +38,7 @@ pub(crate) fn run(
     };
     let result = match &vehicle {
         None => run_scenario(&world, formulation, comfort_weight, backend, &mut on_period),
-        Some(v) => corridor_sim::vehicles::run_vehicle(
+        Some(v) => corridor_experiments::vehicles::run_vehicle(
             &world,
             v,
             formulation,

@@ -1,4 +1,8 @@
-//! The paper's scenarios as data, closed-loop simulation, metrics, output and figures.
+//! The paper's scenarios as data, roads, the closed loop of planner and plant
+//! ([`ClosedLoop`]), metrics, CSV/JSON output and (cargo feature `plots`, default) charts.
+//!
+//! The experiments built on it (reproduce, figures, vehicle and backend comparisons,
+//! benchmark, campaign) are the `corridor-experiments` crate.
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
@@ -14,22 +18,12 @@ pub mod metrics;
 
 pub use metrics::{Metrics, StepRecord, TimeStats};
 pub mod output;
+#[cfg(feature = "plots")]
 pub mod plot;
 
 pub use output::{RunRecord, RunSummary};
 pub mod closed_loop;
 pub mod run;
-mod staged;
 
 pub use closed_loop::{ClosedLoop, Observer, Period, Sensor, PLANT_SUBSTEPS};
 pub use run::{simulate, simulate_measured, SimError};
-pub mod bench;
-pub mod campaign;
-pub mod compare;
-pub mod figures;
-pub mod reproduce;
-pub mod vehicles;
-
-pub use reproduce::{
-    reproduce, reproduce_with_vehicles, ReproduceError, ReproducePlan, RunSpec, VehicleOptions,
-};

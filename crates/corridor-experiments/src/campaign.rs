@@ -26,10 +26,10 @@
 //!   accelerating back to 0.8–1.2 of it (at most `v_des`) (15 %); accelerating to up to
 //!   1.2 `v_des` (10 %). Changes start at 1 s to 0.6 of the run's duration; the lead brakes at
 //!   1 to [`LEAD_DECEL_MAX_MPS2`] and accelerates at 0.5–2 m/s²
-//!   ([`crate::scenario::LeadSpeedChange`]). The planner's constraint predicts the lead at
+//!   ([`corridor_sim::scenario::LeadSpeedChange`]). The planner's constraint predicts the lead at
 //!   constant speed from its position and speed at the start of each period, so a speed
 //!   change reaches the plan one period late (see
-//!   [`crate::scenario::ConstraintSpec::LeadVehicle`]).
+//!   [`corridor_sim::scenario::ConstraintSpec::LeadVehicle`]).
 //! - **Planner car** ([`CampaignConfig::planner_car`], default [`PlannerCar::default`]): the
 //!   paper car's geometry (`l_f = 2.67`, `l_r = 2.10` m) and bounds with the limits of a real
 //!   car on a dry road, 4 m/s² of lateral acceleration and 0.5 rad/s of steering rate (the dry
@@ -128,17 +128,17 @@
 //! planner wall time exceeded the control period `dt` — the steps a deadline of `dt` would
 //! have cut short — without changing the run.
 
-use crate::closed_loop::{ClosedLoop, Observer, Period, Sensor, PLANT_SUBSTEPS};
-use crate::output::RunRecord;
-use crate::plot::{Chart, PlotError, Series};
-use crate::scenario::{
-    lead_motion, Circle, ConstraintSpec, InitialState, LeadSpeedChange, RoadSpec, Scenario,
-    ScenarioError, SpeedSpec, World,
-};
 use corridor_api::State;
 use corridor_models::{ConfigError, KinematicBicycle, Limits, Plant};
 use corridor_nlp::NlpSolver;
 use corridor_planner::{backend_from_name, PlannerSettings, TrajectoryPlanner};
+use corridor_sim::closed_loop::{ClosedLoop, Observer, Period, Sensor, PLANT_SUBSTEPS};
+use corridor_sim::output::RunRecord;
+use corridor_sim::plot::{Chart, PlotError, Series};
+use corridor_sim::scenario::{
+    lead_motion, Circle, ConstraintSpec, InitialState, LeadSpeedChange, RoadSpec, Scenario,
+    ScenarioError, SpeedSpec, World,
+};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
@@ -1678,7 +1678,7 @@ impl Totals {
                 medians.push(r.timing.step_ms_median);
             }
         }
-        t.timing.step_ms_median_of_medians = crate::metrics::TimeStats::of(&medians).median;
+        t.timing.step_ms_median_of_medians = corridor_sim::metrics::TimeStats::of(&medians).median;
         t
     }
 }
@@ -1776,7 +1776,7 @@ impl CampaignReport {
         }
         let _ = writeln!(
             s,
-            "Generator v{}: feasible by construction (see `corridor_sim::campaign`). Counts are runs unless they say steps.\n",
+            "Generator v{}: feasible by construction (see `corridor_experiments::campaign`). Counts are runs unless they say steps.\n",
             c.generator_version
         );
         let car = &c.planner_car;
@@ -2163,7 +2163,7 @@ pub fn write_replay_chart(
     record: &RunRecord,
     base: &std::path::Path,
 ) -> Result<(), PlotError> {
-    crate::plot::write_chart(&replay_chart(case, world, record), base)
+    corridor_sim::plot::write_chart(&replay_chart(case, world, record), base)
 }
 
 #[cfg(test)]

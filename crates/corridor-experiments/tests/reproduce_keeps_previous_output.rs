@@ -2,8 +2,9 @@
 //! failed run leaves the previous output as it was and no temporary directory behind, and a
 //! directory that is not a `reproduce` output is never replaced.
 
+use corridor_experiments::reproduce::{reproduce, ReproducePlan, ReproduceProgress};
+use corridor_experiments::ReproduceError;
 use corridor_planner::Formulation;
-use corridor_sim::reproduce::{reproduce, ReproduceError, ReproducePlan, ReproduceProgress};
 use corridor_sim::Scenario;
 use std::collections::BTreeMap;
 use std::ops::ControlFlow;
@@ -160,7 +161,7 @@ kind = "constant"
 speed_mps = 8.0
 "#;
     let plan = ReproducePlan {
-        runs: vec![corridor_sim::RunSpec {
+        runs: vec![corridor_experiments::RunSpec {
             scenario: Scenario::from_toml_str(text).unwrap(),
             formulation: Formulation::Default,
             comfort_weight: 1.0,

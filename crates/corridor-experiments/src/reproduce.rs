@@ -24,7 +24,7 @@
 //! carries [`MARKER_FILE`], so a mistyped `--out` cannot delete unrelated files.
 //!
 //! ```no_run
-//! use corridor_sim::reproduce::{reproduce, ReproducePlan};
+//! use corridor_experiments::reproduce::{reproduce, ReproducePlan};
 //! use std::ops::ControlFlow;
 //!
 //! // The paper's set, every run cut to 2 s (a quick look); drop `with_max_duration` for the
@@ -32,25 +32,25 @@
 //! let plan = ReproducePlan::paper("ipopt")?.with_max_duration(2.0);
 //! let output = reproduce(&plan, "out".as_ref(), &mut |_| ControlFlow::Continue(()))?;
 //! println!("{}", output.table);
-//! # Ok::<(), corridor_sim::reproduce::ReproduceError>(())
+//! # Ok::<(), corridor_experiments::ReproduceError>(())
 //! ```
 
-use crate::closed_loop::PLANT_SUBSTEPS;
+use crate::error::ReproduceError;
 use crate::figures::{self, FigureRun};
-use crate::output::{summary_markdown, write_atomic, RunRecord, RunSummary};
-use crate::plot::PlotError;
-use crate::run::{simulate, SimError};
-use crate::scenario::{RoadSpec, Scenario, ScenarioError, World};
+use crate::scenario_kind::ScenarioKind;
 use crate::staged::OutputTarget;
 use corridor_models::{KinematicBicycle, Plant};
 use corridor_planner::{
     backend_from_name, backend_names, Formulation, PlanError, PlannerSettings, TrajectoryPlanner,
 };
+use corridor_sim::closed_loop::PLANT_SUBSTEPS;
+use corridor_sim::output::{summary_markdown, write_atomic, RunRecord, RunSummary};
+use corridor_sim::run::{simulate, SimError};
+use corridor_sim::scenario::{RoadSpec, Scenario, World};
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
-use thiserror::Error;
 
 /// The comfort weights `a` of the paper's double-lane-change sweep (Figs. 9–10).
 pub const COMFORT_SWEEP: [f64; 5] = [0.01, 0.1, 1.0, 10.0, 100.0];
@@ -60,65 +60,6 @@ pub const FORMULATIONS: [Formulation; 2] = [Formulation::Paper, Formulation::Def
 
 /// The file that marks a directory as a `reproduce` output (and lists what was written).
 pub const MARKER_FILE: &str = ".corridor-reproduce";
-
-/// What a scenario exercises, recognised from its contents (not its name), so the figures
-/// and the summary text also fit user-written scenarios.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum ScenarioKind {
-    /// A double-lane-change road and no constraints: the accuracy/comfort trade-off.
-    LaneChange,
-    /// A stop line (as a constraint or a stop-sign speed profile).
-    StopSign,
-    /// A lead vehicle with a minimum gap.
-    Following,
-    /// At least one keep-out circle.
-    Obstacle,
-    /// Anything else.
-    Other,
-}
-
-impl ScenarioKind {
-    /// The kind of `world` (the first that applies: obstacle, following, stop sign, lane change).
-    pub fn of(world: &World) -> Self {
-        if !world.obstacles().is_empty() {
-            ScenarioKind::Obstacle
-        } else if world.lead_s(0.0).is_some() {
-            ScenarioKind::Following
-        } else if world.stop_line_s().is_some() {
-            ScenarioKind::StopSign
-        } else if matches!(world.scenario.road, RoadSpec::DoubleLaneChange { .. }) {
-            ScenarioKind::LaneChange
-        } else {
-            ScenarioKind::Other
-        }
-    }
-
-    /// One sentence on what a run of this kind shows and which metrics to read.
-    pub fn what_it_shows(self) -> &'static str {
-        match self {
-            ScenarioKind::LaneChange => {
-                "the accuracy/comfort trade-off of the comfort weight `a` (paper Figs. 9–10): \
-                 lateral error should grow with `a` while jerk and steering rate fall, always \
-                 inside the corridor (violation ≤ 1 cm)"
-            }
-            ScenarioKind::StopSign => {
-                "a smooth stop despite the kink in the desired speed (paper Figs. 11–12): \
-                 overshoot should be 0, the final speed near 0, acceleration and jerk moderate"
-            }
-            ScenarioKind::Following => {
-                "the moving minimum-gap constraint (paper Figs. 13–14): the gap should never \
-                 fall below the minimum, the speed should settle to the lead's, and the car \
-                 should stay on the centre line (a large lateral error means weaving)"
-            }
-            ScenarioKind::Obstacle => {
-                "the nonconvex keep-out constraint (paper Fig. 6, not simulated there): the \
-                 clearance should stay ≥ the keep-out radius and the car should pass the \
-                 obstacle (final speed near the desired one) rather than stop in front of it"
-            }
-            ScenarioKind::Other => "a user-defined scenario",
-        }
-    }
-}
 
 /// One closed-loop run of a plan.
 #[derive(Clone, Debug, PartialEq)]
@@ -290,63 +231,6 @@ pub enum ReproduceProgress<'a> {
     },
     /// Every run is done; the files are being written.
     Writing,
-}
-
-/// `reproduce` (or a single run) could not complete. Nothing was written.
-#[derive(Debug, Error)]
-#[non_exhaustive]
-pub enum ReproduceError {
-    /// The plan makes no sense (no runs, a bad comfort weight, clashing file names).
-    #[error("invalid plan: {0}")]
-    InvalidPlan(String),
-    /// A scenario is invalid.
-    #[error(transparent)]
-    Scenario(#[from] ScenarioError),
-    /// The backend is unknown to this build, or refused its settings (the message lists the
-    /// known backends).
-    #[error("{0}")]
-    Backend(String),
-    /// A closed-loop run failed.
-    #[error("run `{run}` failed: {source}")]
-    Run {
-        /// The run's label.
-        run: String,
-        /// What went wrong.
-        #[source]
-        source: SimError,
-    },
-    /// The output directory cannot be used (exists and is not a `reproduce` output, or has
-    /// no usable name).
-    #[error("output directory {path}: {message}")]
-    OutputDirectory {
-        /// The directory.
-        path: String,
-        /// Why it cannot be used.
-        message: String,
-    },
-    /// Writing a file failed (the message names it).
-    #[error("cannot write output: {0}")]
-    Io(#[from] std::io::Error),
-    /// A figure could not be drawn.
-    #[error(transparent)]
-    Plot(#[from] PlotError),
-    /// The progress callback asked to stop.
-    #[error("cancelled; the previous output was left as it was")]
-    Cancelled,
-}
-
-impl ReproduceError {
-    /// Whether the error is about the input (plan, scenario, backend name, output
-    /// directory) rather than a failure while running or writing.
-    pub fn is_input_error(&self) -> bool {
-        matches!(
-            self,
-            ReproduceError::InvalidPlan(_)
-                | ReproduceError::Scenario(_)
-                | ReproduceError::Backend(_)
-                | ReproduceError::OutputDirectory { .. }
-        )
-    }
 }
 
 fn check_backend(name: &str) -> Result<(), ReproduceError> {
@@ -666,17 +550,6 @@ fn summary_document(
     s
 }
 
-impl From<crate::staged::StagedError> for ReproduceError {
-    fn from(e: crate::staged::StagedError) -> Self {
-        match e {
-            crate::staged::StagedError::OutputDirectory { path, message } => {
-                ReproduceError::OutputDirectory { path, message }
-            }
-            crate::staged::StagedError::Io(e) => ReproduceError::Io(e),
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -740,25 +613,6 @@ mod tests {
         let mut plan = ReproducePlan::paper("ipopt").unwrap();
         plan.runs.clear();
         assert!(plan.validate().is_err());
-    }
-
-    #[test]
-    fn scenario_kinds_are_recognised() {
-        let kinds: Vec<_> = Scenario::paper()
-            .iter()
-            .map(|s| (s.name.clone(), ScenarioKind::of(&s.world().unwrap())))
-            .collect();
-        for (name, kind) in [
-            ("double-lane-change", ScenarioKind::LaneChange),
-            ("stop-sign", ScenarioKind::StopSign),
-            ("following", ScenarioKind::Following),
-            ("obstacle", ScenarioKind::Obstacle),
-        ] {
-            assert!(
-                kinds.contains(&(name.to_string(), kind)),
-                "{name}: {kinds:?}"
-            );
-        }
     }
 
     #[test]

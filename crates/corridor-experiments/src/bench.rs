@@ -12,16 +12,12 @@
 //! returns a [`BenchReport`] (Markdown via [`BenchReport::markdown`], JSON via serde).
 //!
 //! ```no_run
-//! use corridor_sim::bench::{run_bench, BenchConfig};
+//! use corridor_experiments::bench::{run_bench, BenchConfig};
 //! let report = run_bench(&BenchConfig::full("ipopt"), &mut |_, _| {})?;
 //! println!("{}", report.markdown());
-//! # Ok::<(), corridor_sim::bench::BenchError>(())
+//! # Ok::<(), corridor_experiments::bench::BenchError>(())
 //! ```
 
-use crate::closed_loop::{ClosedLoop, Observer, Period, PLANT_SUBSTEPS};
-use crate::metrics::TimeStats;
-use crate::run::SimError;
-use crate::scenario::{Scenario, World};
 use corridor_api::Control;
 use corridor_models::{KinematicBicycle, Plant};
 use corridor_nlp::{
@@ -30,6 +26,10 @@ use corridor_nlp::{
 use corridor_planner::{
     backend_from_name, backend_names, Formulation, PlannerSettings, TrajectoryPlanner,
 };
+use corridor_sim::closed_loop::{ClosedLoop, Observer, Period, PLANT_SUBSTEPS};
+use corridor_sim::metrics::TimeStats;
+use corridor_sim::run::SimError;
+use corridor_sim::scenario::{Scenario, World};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::sync::{Arc, Mutex, PoisonError};

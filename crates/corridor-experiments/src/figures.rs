@@ -1,5 +1,5 @@
 //! The figures of `corridor reproduce`: the paper's Figs. 9–14 and the obstacle path, each
-//! written as PNG and SVG with [`crate::plot::write_chart`].
+//! written as PNG and SVG with [`corridor_sim::plot::write_chart`].
 //!
 //! | file stem | shows |
 //! |---|---|
@@ -17,11 +17,11 @@
 //! Runs are picked by what their scenario contains ([`ScenarioKind`]), not by name. A figure
 //! whose runs are not in the set is skipped.
 
-use crate::output::RunRecord;
-use crate::plot::{write_chart, Chart, PlotError, Series};
-use crate::reproduce::ScenarioKind;
-use crate::road::RoadPoint;
-use crate::scenario::{SpeedSpec, World};
+use crate::scenario_kind::ScenarioKind;
+use corridor_sim::output::RunRecord;
+use corridor_sim::plot::{write_chart, Chart, PlotError, Series};
+use corridor_sim::road::RoadPoint;
+use corridor_sim::scenario::{SpeedSpec, World};
 use std::path::Path;
 
 /// One finished run and the world it ran in.
@@ -541,9 +541,9 @@ pub fn write_figures(runs: &[FigureRun<'_>], dir: &Path) -> Result<Vec<String>, 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::metrics::{Metrics, StepRecord};
-    use crate::Scenario;
     use corridor_api::{Control, State};
+    use corridor_sim::metrics::{Metrics, StepRecord};
+    use corridor_sim::Scenario;
 
     /// A fake run that drives along the centre line at the scenario's start speed.
     fn record(world: &World, formulation: &str, a: f64) -> RunRecord {

@@ -2,8 +2,8 @@
 //! `summary.json` with one entry per run, `summary.md`, every figure as PNG and SVG, and the
 //! marker listing them — and reports its progress.
 
-use corridor_sim::figures::FIGURES;
-use corridor_sim::reproduce::{reproduce, ReproducePlan, ReproduceProgress, MARKER_FILE};
+use corridor_experiments::figures::FIGURES;
+use corridor_experiments::reproduce::{reproduce, ReproducePlan, ReproduceProgress, MARKER_FILE};
 use std::collections::BTreeSet;
 use std::ops::ControlFlow;
 

@@ -20,18 +20,18 @@
 //! directory that replaces the output directory only once every file is written, and only a
 //! directory that is absent, empty or a previous `compare` output is replaced.
 
-use crate::closed_loop::{ClosedLoop, Observer, Period, PLANT_SUBSTEPS};
-use crate::metrics::{Metrics, StepRecord, TimeStats};
-use crate::output::{write_atomic, RunRecord};
-use crate::plot::{write_chart, Chart, PlotError, Series};
-use crate::run::SimError;
-use crate::scenario::{Scenario, ScenarioError, World};
 use crate::staged::OutputTarget;
 use corridor_models::{KinematicBicycle, Plant};
 use corridor_nlp::{KinematicTranscription, NlpSolver, ProblemData};
 use corridor_planner::{
     backend_from_name, backend_names, Formulation, PlanError, PlannerSettings, TrajectoryPlanner,
 };
+use corridor_sim::closed_loop::{ClosedLoop, Observer, Period, PLANT_SUBSTEPS};
+use corridor_sim::metrics::{Metrics, StepRecord, TimeStats};
+use corridor_sim::output::{write_atomic, RunRecord};
+use corridor_sim::plot::{write_chart, Chart, PlotError, Series};
+use corridor_sim::run::SimError;
+use corridor_sim::scenario::{Scenario, ScenarioError, World};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -337,7 +337,7 @@ pub enum CompareProgress<'a> {
 /// stored problems of the requested steps.
 #[derive(Clone, Debug)]
 pub struct SampledRun {
-    /// What the run recorded (as [`crate::simulate`]).
+    /// What the run recorded (as [`corridor_sim::simulate`]).
     pub record: RunRecord,
     /// Time inside the backend per step (every start), ms.
     pub solver_time_ms: Vec<f64>,
@@ -385,7 +385,7 @@ impl<const NS: usize> Observer<KinematicBicycle, NS, KinematicBicycle> for Sampl
 }
 
 /// Runs `world` in closed loop with `planner` (plant: the paper's car, [`PLANT_SUBSTEPS`] RK4
-/// substeps per period), like [`crate::simulate`], and keeps the stored MPC problem of every
+/// substeps per period), like [`corridor_sim::simulate`], and keeps the stored MPC problem of every
 /// step in `sample_steps`. `comfort_weight` is only recorded.
 ///
 /// # Errors

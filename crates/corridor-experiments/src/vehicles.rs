@@ -16,12 +16,7 @@
 //! constraints of the planner's problem (model-owned rows of the transcription, see
 //! `corridor_nlp::MpcTranscription`); nothing on the scenario side changes with the vehicle.
 
-use crate::closed_loop::{ClosedLoop, Observer, Period, Sensor, PLANT_SUBSTEPS};
-use crate::output::RunRecord;
-use crate::plot::{Chart, PlotError, Series};
-use crate::reproduce::ReproduceError;
-use crate::run::SimError;
-use crate::scenario::World;
+use crate::error::ReproduceError;
 use corridor_api::Control;
 use corridor_models::{
     ConfigError, DynamicBicycle, KinematicBicycle, ModelKind, Plant, VehicleConfig, VehicleModel,
@@ -29,6 +24,11 @@ use corridor_models::{
 use corridor_planner::{
     backend_from_name, Formulation, PlanError, PlannerSettings, TrajectoryPlanner,
 };
+use corridor_sim::closed_loop::{ClosedLoop, Observer, Period, Sensor, PLANT_SUBSTEPS};
+use corridor_sim::output::RunRecord;
+use corridor_sim::plot::{Chart, PlotError, Series};
+use corridor_sim::run::SimError;
+use corridor_sim::scenario::World;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -280,7 +280,8 @@ fn config_error(label: &str, e: ConfigError) -> ReproduceError {
 /// planner), the full plant state as the plan's `z_0`; the paper's cost with comfort weight `comfort_weight`, `formulation`, on `backend`.
 ///
 /// # Errors
-/// As [`crate::reproduce::run_scenario`]; [`ReproduceError::InvalidPlan`] for a vehicle whose
+/// [`ReproduceError::Backend`] for an unknown backend, [`ReproduceError::Run`] when the closed
+/// loop fails; [`ReproduceError::InvalidPlan`] for a vehicle whose
 /// model this build cannot run.
 pub fn run_vehicle(
     world: &World,
@@ -506,7 +507,7 @@ pub fn write_speed_chart(
     dir: &Path,
     base: &str,
 ) -> Result<(), PlotError> {
-    crate::plot::write_chart(&speed_chart(runs, world), &dir.join(base))
+    corridor_sim::plot::write_chart(&speed_chart(runs, world), &dir.join(base))
 }
 
 /// What [`compare_vehicles`] produced.
@@ -547,11 +548,12 @@ pub const COMPARED_VEHICLES: [&str; 4] = ["paper-car", "sedan", "sedan-wet", "tr
 /// The double lane change at `speed` m/s (start and desired speed), named
 /// `double-lane-change-<speed>mps` unless it is the paper's 10 m/s.
 pub fn dlc_at(speed: f64) -> World {
-    let mut sc = crate::Scenario::paper_named("double-lane-change").expect("shipped scenario");
+    let mut sc =
+        corridor_sim::Scenario::paper_named("double-lane-change").expect("shipped scenario");
     if (speed - 10.0).abs() > 1e-12 {
         sc.name = format!("double-lane-change-{speed}mps");
         sc.initial_state.speed_mps = speed;
-        sc.desired_speed = crate::SpeedSpec::Constant { speed_mps: speed };
+        sc.desired_speed = corridor_sim::SpeedSpec::Constant { speed_mps: speed };
     }
     sc.world().expect("shipped scenario builds")
 }
@@ -577,7 +579,7 @@ pub fn compare_vehicles(
     let scenarios: Vec<World> = ["double-lane-change", "obstacle"]
         .iter()
         .map(|n| {
-            cap(crate::Scenario::paper_named(n)
+            cap(corridor_sim::Scenario::paper_named(n)
                 .expect("shipped scenario")
                 .world()
                 .expect("shipped scenario builds"))
@@ -636,7 +638,7 @@ pub fn write_comparison(
     dir: &Path,
 ) -> Result<Vec<String>, ReproduceError> {
     let mut files = Vec::new();
-    crate::output::write_atomic(&dir.join("vehicles.md"), comparison.markdown().as_bytes())?;
+    corridor_sim::output::write_atomic(&dir.join("vehicles.md"), comparison.markdown().as_bytes())?;
     files.push("vehicles.md".to_string());
     for world in &comparison.worlds {
         let base = format!("fig_vehicles_{}", world.scenario.name);

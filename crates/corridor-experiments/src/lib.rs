@@ -1,0 +1,30 @@
+//! The paper's experiments, run on the simulation library `corridor_sim`: every one drives
+//! its closed loops through [`corridor_sim::ClosedLoop`] and watches them with its own
+//! observer.
+//!
+//! - [`reproduce`]: the paper's runs, their CSVs, summaries and figures (`corridor reproduce`);
+//!   it uses [`figures`] and [`vehicles`].
+//! - [`figures`]: the paper's figures from finished runs, picked by [`ScenarioKind`].
+//! - [`vehicles`]: the same software on different vehicles, model mismatch, their table and
+//!   figure.
+//! - [`compare`]: the backends side by side (`corridor compare`).
+//! - [`bench`]: per-step solve times, warm against cold starts, horizon scaling
+//!   (`corridor bench`).
+//! - [`campaign`]: the robustness campaign over random feasible scenarios
+//!   (`corridor campaign`).
+#![deny(missing_docs)]
+#![forbid(unsafe_code)]
+
+pub mod bench;
+pub mod campaign;
+pub mod compare;
+pub mod error;
+pub mod figures;
+pub mod reproduce;
+pub mod scenario_kind;
+mod staged;
+pub mod vehicles;
+
+pub use error::ReproduceError;
+pub use reproduce::{reproduce, reproduce_with_vehicles, ReproducePlan, RunSpec, VehicleOptions};
+pub use scenario_kind::ScenarioKind;
