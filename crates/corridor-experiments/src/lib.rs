@@ -2,13 +2,13 @@
 //! its closed loops through [`corridor_sim::ClosedLoop`] and watches them with its own
 //! observer.
 //!
-//! - [`reproduce`]: the paper's runs, their CSVs, summaries and figures (`corridor reproduce`);
+//! - [`mod@reproduce`]: the paper's runs, their CSVs, summaries and figures (`corridor reproduce`);
 //!   it uses [`figures`] and [`vehicles`].
 //! - [`figures`]: the paper's figures from finished runs, picked by [`ScenarioKind`].
 //! - [`vehicles`]: the same software on different vehicles, model mismatch, their table and
 //!   figure.
 //! - [`compare`]: the backends side by side (`corridor compare`).
-//! - [`bench`]: per-step solve times, warm against cold starts, horizon scaling
+//! - [`mod@bench`]: per-step solve times, warm against cold starts, horizon scaling
 //!   (`corridor bench`).
 //! - [`campaign`]: the robustness campaign over random feasible scenarios
 //!   (`corridor campaign`).

@@ -24,7 +24,7 @@ use corridor_models::{
 use corridor_planner::{
     backend_from_name, Formulation, PlanError, PlannerSettings, TrajectoryPlanner,
 };
-use corridor_sim::closed_loop::{ClosedLoop, Observer, Period, Sensor, PLANT_SUBSTEPS};
+use corridor_sim::closed_loop::{ClosedLoop, FullState, Observer, Period, Sensor, PLANT_SUBSTEPS};
 use corridor_sim::output::RunRecord;
 use corridor_sim::plot::{Chart, PlotError, Series};
 use corridor_sim::run::SimError;
@@ -54,11 +54,6 @@ pub fn load_vehicle(arg: &str) -> Result<VehicleConfig, ConfigError> {
     }
     VehicleConfig::from_file(path)
 }
-
-/// Maps the plant's full state to the planner's model state, when the planner's model is the
-/// plant's (the role of a state estimator that measures lateral velocity and yaw rate too).
-pub type FullState<'a, P, M> =
-    &'a dyn Fn(&<P as VehicleModel>::Vector<f64>) -> <M as VehicleModel>::Vector<f64>;
 
 /// What [`closed_loop`] measured besides the run record.
 #[derive(Clone, Debug, Default)]

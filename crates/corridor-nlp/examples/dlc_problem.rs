@@ -12,12 +12,8 @@ use corridor_nlp::{KinematicTranscription, Nlp, ProblemData, PAPER_DT, PAPER_HOR
 
 /// The smooth double-lane-change centre line (Falcone et al. 2007): `Y(X)` and `dY/dX`.
 fn center(x: f64) -> (f64, f64) {
-    let z1 = 2.4 / 25.0 * (x - 27.19) - 1.2;
-    let z2 = 2.4 / 21.95 * (x - 56.46) - 1.2;
-    let y = 4.05 / 2.0 * (1.0 + z1.tanh()) - 5.7 / 2.0 * (1.0 + z2.tanh());
-    let dy = 4.05 / 2.0 * (2.4 / 25.0) / z1.cosh().powi(2)
-        - 5.7 / 2.0 * (2.4 / 21.95) / z2.cosh().powi(2);
-    (y, dy)
+    let c = corridor_test_problems::dlc::double_lane_change(x);
+    (c.y, c.slope)
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -15,12 +15,8 @@ use std::time::Instant;
 
 fn dlc_corridor(x: f64, _y: f64, s: f64) -> CorridorSample {
     let xc = x + s;
-    let z1 = 2.4 / 25.0 * (xc - 27.19) - 1.2;
-    let z2 = 2.4 / 21.95 * (xc - 56.46) - 1.2;
-    let yc = 4.05 / 2.0 * (1.0 + z1.tanh()) - 5.7 / 2.0 * (1.0 + z2.tanh());
-    let dy = 4.05 / 2.0 * (2.4 / 25.0) / z1.cosh().powi(2)
-        - 5.7 / 2.0 * (2.4 / 21.95) / z2.cosh().powi(2);
-    CorridorSample::new(xc, yc, dy.atan(), 2.5, 2.5)
+    let c = corridor_test_problems::dlc::double_lane_change(xc);
+    CorridorSample::new(xc, c.y, c.slope.atan(), 2.5, 2.5)
 }
 
 fn fastest_us(mut f: impl FnMut()) -> f64 {

@@ -19,6 +19,11 @@ use corridor_planner::{Plan, TrajectoryPlanner};
 /// plant is integrated more finely than the planner's one-step RK4).
 pub const PLANT_SUBSTEPS: usize = 10;
 
+/// Maps the plant's full state to the planner's model state, when the planner's model is the
+/// plant's (the role of a state estimator that measures lateral velocity and yaw rate too).
+pub type FullState<'a, P, M> =
+    &'a dyn Fn(&<P as VehicleModel>::Vector<f64>) -> <M as VehicleModel>::Vector<f64>;
+
 /// What the planner is given each period, from the plant's true state.
 pub enum Sensor<'a, P: VehicleModel, M: VehicleModel> {
     /// The plant's API state `[x, y, psi, v]` as it is ([`TrajectoryPlanner::step`]).
@@ -29,7 +34,7 @@ pub enum Sensor<'a, P: VehicleModel, M: VehicleModel> {
     /// The plant's full model state mapped to the planner's model state, for a planner whose
     /// model is the plant's (the role of a state estimator that measures lateral velocity and
     /// yaw rate too; [`TrajectoryPlanner::step_model`]).
-    FullState(&'a dyn Fn(&P::Vector<f64>) -> M::Vector<f64>),
+    FullState(FullState<'a, P, M>),
 }
 
 /// One finished control period, as an [`Observer`] sees it.

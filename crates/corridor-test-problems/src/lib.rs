@@ -1,13 +1,15 @@
 //! Small NLPs with known answers, shared by the backends' tests, examples and benchmarks:
-//! HS071 (`f* = 17.0140173`), the Rosenbrock function, and an infeasible problem; and
-//! [`alloc_count`], the per-thread counting allocator of the no-allocation tests. The problems
-//! implement `corridor_nlp::Nlp` and need the default feature `problems`; `alloc_count` needs
-//! nothing, so corridor-nlp's own tests use it with the feature off.
+//! HS071 (`f* = 17.0140173`), the Rosenbrock function, and an infeasible problem;
+//! [`alloc_count`], the per-thread counting allocator of the no-allocation tests; and [`dlc`],
+//! the double-lane-change centre line. The problems implement `corridor_nlp::Nlp` and need the
+//! default feature `problems`; `alloc_count` and `dlc` need nothing, so corridor-nlp's own
+//! tests and corridor-sim's road use them with the feature off.
 #![deny(missing_docs)]
 #![deny(unsafe_code)]
 
 #[allow(unsafe_code)] // a `GlobalAlloc` impl; every unsafe block has its SAFETY line
 pub mod alloc_count;
+pub mod dlc;
 
 #[cfg(feature = "problems")]
 mod problems;

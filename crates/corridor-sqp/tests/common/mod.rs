@@ -84,12 +84,8 @@ impl Nlp for InconsistentRows {
 
 /// The double-lane-change centre line (Falcone et al. 2007): `Y(X)` and `dY/dX`.
 pub fn dlc_center(x: f64) -> (f64, f64) {
-    let z1 = 2.4 / 25.0 * (x - 27.19) - 1.2;
-    let z2 = 2.4 / 21.95 * (x - 56.46) - 1.2;
-    let y = 4.05 / 2.0 * (1.0 + z1.tanh()) - 5.7 / 2.0 * (1.0 + z2.tanh());
-    let dy = 4.05 / 2.0 * (2.4 / 25.0) / z1.cosh().powi(2)
-        - 5.7 / 2.0 * (2.4 / 21.95) / z2.cosh().powi(2);
-    (y, dy)
+    let c = corridor_test_problems::dlc::double_lane_change(x);
+    (c.y, c.slope)
 }
 
 /// A 5 m wide road along the double-lane-change centre line; `s` is measured along `X`.
