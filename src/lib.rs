@@ -6,7 +6,8 @@
 //!
 //! - [`api`]: the three callables higher-level software provides, and the data they return.
 //! - [`models`]: vehicle models (kinematic bicycle), RK4, vehicle parameters from TOML.
-//! - [`nlp`]: the NLP interface every backend implements, and the MPC transcription.
+//! - [`nlp`]: the NLP interface every backend implements (`Nlp`, `NlpSolver`, `Solution`).
+//! - [`mpc`]: the paper's MPC problem transcribed into an `Nlp` with exact derivatives.
 //! - [`planner`]: the trajectory planner of the paper's Listing 1.
 //! - [`sim`]: the paper's scenarios, closed-loop simulation, metrics, figures.
 //! - [`sqp`]: the pure-Rust SQP backend (full SQP and real-time iteration), `corridor_sqp`.
@@ -18,6 +19,7 @@ pub use corridor_api as api;
 #[cfg(feature = "ipopt")]
 pub use corridor_ipopt as ipopt;
 pub use corridor_models as models;
+pub use corridor_mpc as mpc;
 pub use corridor_nlp as nlp;
 pub use corridor_planner as planner;
 pub use corridor_sim as sim;

@@ -5,7 +5,8 @@
 use corridor::api::State;
 use corridor::ipopt::{IpoptSettings, IpoptSolver};
 use corridor::models::KinematicBicycle;
-use corridor::nlp::{kkt, KinematicTranscription, NlpSolver, ProblemData, PAPER_DT, PAPER_HORIZON};
+use corridor::mpc::{KinematicTranscription, ProblemData, PAPER_DT, PAPER_HORIZON};
+use corridor::nlp::{kkt, NlpSolver};
 use corridor::sim::Road;
 
 fn problem() -> KinematicTranscription {

@@ -8,7 +8,7 @@
 
 use corridor::api::{Control, State};
 use corridor::models::{KinematicBicycle, Plant, VehicleModel};
-use corridor::nlp::PAPER_DT;
+use corridor::mpc::PAPER_DT;
 use corridor::planner::{backend_from_name, Plan, PlannerSettings, TrajectoryPlanner};
 use corridor::sim::{Scenario, World};
 use corridor_test_problems::alloc_count::{

@@ -6,10 +6,10 @@
 use corridor::api::State;
 use corridor::ipopt::{IpoptSettings, IpoptSolver};
 use corridor::models::KinematicBicycle;
-use corridor::nlp::{
-    kkt, CorridorConstraint, KinematicTranscription, Nlp, NlpSolver, ProblemData, PAPER_DT,
-    PAPER_HORIZON,
+use corridor::mpc::{
+    CorridorConstraint, KinematicTranscription, ProblemData, PAPER_DT, PAPER_HORIZON,
 };
+use corridor::nlp::{kkt, Nlp, NlpSolver};
 use corridor::planner::DEFAULT_CORRIDOR_PENALTY;
 use corridor::sim::Road;
 use corridor::sqp::{SqpSettings, SqpSolver};

@@ -5,7 +5,8 @@
 mod common;
 
 use corridor::models::KinematicBicycle;
-use corridor::nlp::{KinematicTranscription, Nlp, NlpSolver, ProblemData};
+use corridor::mpc::{KinematicTranscription, ProblemData};
+use corridor::nlp::{Nlp, NlpSolver};
 use corridor::planner::{backend_from_name, Formulation};
 use corridor::sim::compare::{closed_loop, compare_problem, planner, sample_steps, ClosedLoop};
 use corridor::sim::World;

@@ -8,7 +8,8 @@
 //! iterations.
 
 use corridor::models::{KinematicBicycle, Plant, VehicleModel};
-use corridor::nlp::{SolveStatus, PAPER_DT};
+use corridor::mpc::PAPER_DT;
+use corridor::nlp::SolveStatus;
 use corridor::planner::{Plan, PlanStatus, PlannerSettings, TrajectoryPlanner};
 use corridor::sim::Scenario;
 use corridor::sqp::{SqpSettings, SqpSolver};

@@ -17,8 +17,9 @@
 
 use corridor::api::{CorridorSample, State};
 use corridor::models::{rk4_step, DynamicBicycle, VehicleConfig, VehicleModel};
-use corridor::nlp::ad::{Dual, Dual2};
-use corridor::nlp::{kkt, MpcTranscription, Nlp, NlpSolver, ProblemData, SpeedTerm, PAPER_DT};
+use corridor::mpc::ad::{Dual, Dual2};
+use corridor::mpc::{MpcTranscription, ProblemData, SpeedTerm, PAPER_DT};
+use corridor::nlp::{kkt, Nlp, NlpSolver};
 use corridor::planner::Formulation;
 use corridor::sim::vehicles::{dlc_at, run_mismatch, run_vehicle, VehicleRun};
 use corridor::sim::Scenario;

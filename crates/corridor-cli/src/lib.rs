@@ -27,7 +27,7 @@
 //!   double lane change and obstacle scenario on every preset, and model mismatch.
 //! - `run` runs one scenario file (the format of `examples/scenarios/*.toml`), writes
 //!   `<stem>.csv` and `<stem>.summary.json` into DIR (default `runs/`) and prints the metrics.
-//! - `solve` solves one stored MPC problem (a `corridor_nlp::ProblemData` as JSON, e.g. from
+//! - `solve` solves one stored MPC problem (a `corridor_mpc::ProblemData` as JSON, e.g. from
 //!   `cargo run -p corridor-nlp --example dlc_problem > problem.json`) and prints the status,
 //!   iterations, objective, the five cost terms and the KKT residuals.
 //! - `bench` measures the planner on the double lane change (a = 1, N = 30): per-step solve
@@ -174,7 +174,7 @@ enum Command {
     },
     /// Solve one stored MPC problem (JSON) and print status, cost terms and KKT residuals.
     ///
-    /// The file holds a corridor_nlp::ProblemData; the model is the kinematic bicycle with
+    /// The file holds a corridor_mpc::ProblemData; the model is the kinematic bicycle with
     /// the paper's parameters. Prints status, iterations, solve time, objective, the five
     /// unweighted cost terms and the KKT residuals; exits with 1 if the solver stopped
     /// without converging.

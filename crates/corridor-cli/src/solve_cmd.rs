@@ -2,7 +2,8 @@
 
 use crate::{emit, CliError};
 use corridor_models::KinematicBicycle;
-use corridor_nlp::{kkt, KinematicTranscription, Nlp, ProblemData, SolveStatus};
+use corridor_mpc::{KinematicTranscription, ProblemData};
+use corridor_nlp::{kkt, Nlp, SolveStatus};
 use corridor_planner::backend_from_name;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -23,7 +24,7 @@ pub(crate) fn run(path: &Path, backend: &str) -> Result<ExitCode, CliError> {
         .map_err(|e| CliError::Input(format!("cannot read {}: {e}", path.display())))?;
     let data: ProblemData = serde_json::from_str(&text).map_err(|e| {
         CliError::Input(format!(
-            "{} is not a valid problem (corridor_nlp::ProblemData JSON): {e}",
+            "{} is not a valid problem (corridor_mpc::ProblemData JSON): {e}",
             path.display()
         ))
     })?;

@@ -4,7 +4,7 @@
 mod common;
 use common::*;
 use corridor_api::{CorridorSample, State};
-use corridor_nlp::{ProblemData, PAPER_DT, PAPER_HORIZON};
+use corridor_mpc::{ProblemData, PAPER_DT, PAPER_HORIZON};
 
 fn problem() -> ProblemData {
     // A straight 5 m road along x, starting 0.4 m off the centre line and below the

@@ -96,7 +96,7 @@ mod planner;
 mod settings;
 
 pub use backend::{backend_from_name, backend_names, PLANNER_MAX_ITERATIONS};
-pub use corridor_nlp::CorridorConstraint;
+pub use corridor_mpc::CorridorConstraint;
 pub use plan::{
     Diagnostics, FallbackKind, FallbackReason, Plan, PlanError, PlanStatus, SpeedClamp, StartKind,
     CORRIDOR_SOFTENED_FLAG_M,

@@ -1,7 +1,8 @@
 //! What a planner step returns.
 
 use corridor_api::{ApiError, Control, State};
-use corridor_nlp::{CostTerms, DataError, SolveStatus};
+use corridor_mpc::{CostTerms, DataError};
+use corridor_nlp::SolveStatus;
 use std::time::Duration;
 use thiserror::Error;
 
@@ -40,7 +41,7 @@ pub enum PlanStatus {
     /// The solver converged (to the requested or acceptable tolerance) and the plan is feasible.
     Optimal(SolveStatus),
     /// The solver converged on the problem with a soft corridor (see
-    /// [`corridor_nlp::CorridorConstraint::Soft`]) and the plan satisfies every constraint of
+    /// [`corridor_mpc::CorridorConstraint::Soft`]) and the plan satisfies every constraint of
     /// it, but its positions leave the corridor by more than [`CORRIDOR_SOFTENED_FLAG_M`]:
     /// the hard problem was infeasible (or the penalty too small) and this is the plan that
     /// leaves it least, e.g. the way back from a start outside the corridor. Not a fallback.

@@ -10,10 +10,8 @@ use corridor_api::{
     DesiredSpeed, DriveableCorridor, State,
 };
 use corridor_models::{rk4_step, KinematicBicycle, Limits, VehicleModel, NU};
-use corridor_nlp::{
-    DataError, Layout, MpcTranscription, Multipliers, Nlp, NlpSolver, ProblemData, Solution,
-    SolveStatus, StepData,
-};
+use corridor_mpc::{DataError, Layout, MpcTranscription, ProblemData, StepData};
+use corridor_nlp::{Multipliers, Nlp, NlpSolver, Solution, SolveStatus};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::{Duration, Instant};
 
@@ -120,7 +118,7 @@ struct Rollout<Z> {
 /// - The default formulation takes the heading change between the samples of steps `k` and
 ///   `k + 1` over their arc-length spacing as the centre line's curvature at step `k` (step
 ///   `N` repeats step `N - 1`'s; samples closer than 5 cm keep the previous estimate):
-///   [`StepData::curvature`](corridor_nlp::StepData::curvature), with which its speed term
+///   [`StepData::curvature`](corridor_mpc::StepData::curvature), with which its speed term
 ///   measures progress along the centre line.
 /// - Multipliers of the previous solve are shifted with the primal guess (same number of user
 ///   constraints per step required; otherwise the warm start is primal only).
@@ -376,7 +374,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
     ///
     /// # Errors
     /// [`PlanError`] when the input is unusable (a non-finite entry of `z0` is
-    /// [`DataError::NonFiniteInitialModelState`](corridor_nlp::DataError)).
+    /// [`DataError::NonFiniteInitialModelState`](corridor_mpc::DataError)).
     pub fn step_model(
         &mut self,
         z0: &M::Vector<f64>,
@@ -408,7 +406,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         if let Some((index, &value)) = z0.as_ref().iter().enumerate().find(|(_, v)| !v.is_finite())
         {
             return Err(
-                corridor_nlp::DataError::NonFiniteInitialModelState { index, value }.into(),
+                corridor_mpc::DataError::NonFiniteInitialModelState { index, value }.into(),
             );
         }
         let state = &self.model.api_state(z0);

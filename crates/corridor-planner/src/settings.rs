@@ -1,6 +1,6 @@
 //! Planner settings, formulations and driving modes.
 
-use corridor_nlp::{CorridorConstraint, CostWeights, SpeedTerm, PAPER_DT, PAPER_HORIZON};
+use corridor_mpc::{CorridorConstraint, CostWeights, SpeedTerm, PAPER_DT, PAPER_HORIZON};
 use std::time::Duration;
 
 /// The default soft-corridor penalty `rho`, cost per metre of slack per step (see
@@ -138,7 +138,7 @@ pub struct PlannerSettings {
     /// budget by about one iteration plus the fallback's rollout; see the crate docs.
     pub deadline: Option<Duration>,
     /// Default formulation only: the margin `m` of its speed term, m/s (`>= 0`, default 0;
-    /// [`corridor_nlp::SpeedTerm::Directional`]): progress lost to a direction error `D`
+    /// [`corridor_mpc::SpeedTerm::Directional`]): progress lost to a direction error `D`
     /// then costs `2 m D` more than the same progress lost by braking. Measured with 0.5
     /// (`docs/architecture.md`, "Formulations"): behind a much slower car (8 behind 5 m/s)
     /// Ipopt's 185 fallbacks of 267 steps become 0 and a bend is followed within 3 cm
@@ -149,8 +149,8 @@ pub struct PlannerSettings {
     /// another local optimum than Ipopt on some obstacle steps.
     pub directional_margin_mps: f64,
     /// Warm start: roll the shifted guess's new last state out through the model
-    /// ([`corridor_nlp::MpcTranscription::shift_guess`]) instead of repeating the last state
-    /// ([`corridor_nlp::Layout::shift_guess`], which violates the last dynamics row by `v dt`,
+    /// ([`corridor_mpc::MpcTranscription::shift_guess`]) instead of repeating the last state
+    /// ([`corridor_mpc::Layout::shift_guess`], which violates the last dynamics row by `v dt`,
     /// 0.75 m at 10 m/s). **On by default.** Measured on the DLC closed loop
     /// (`corridor bench --repeats 2`, two rounds, 320 warm steps each; `docs/architecture.md`,
     /// "Per-step speed: where full SQP's time goes, and what was tried"): Ipopt 2.23 instead
@@ -161,7 +161,7 @@ pub struct PlannerSettings {
     pub rolled_out_warm_start: bool,
     /// Default formulation only: the progress-deficit weight `w` of its speed term
     /// (dimensionless, `>= 0`, default 0, i.e. off; 0.5 is the measured choice;
-    /// [`corridor_nlp::SpeedTerm::Directional`]). Behind a slower car the rest of the term is
+    /// [`corridor_mpc::SpeedTerm::Directional`]). Behind a slower car the rest of the term is
     /// flat along "same progress along the road, more speed spent sideways", so weaving at
     /// the desired speed would cost no more than braking to the lead's speed (and saves the
     /// braking's comfort cost); with `w > 0` a progress deficit `P` makes sideways speed `D`

@@ -14,7 +14,8 @@ use corridor_api::{
     Constraint, ConstraintGenerator, CorridorSample, DesiredSpeed, DriveableCorridor, State,
 };
 use corridor_models::{KinematicBicycle, Plant, VehicleModel};
-use corridor_nlp::{Multipliers, Nlp, NlpSolver, Solution, SolverError, PAPER_DT};
+use corridor_mpc::PAPER_DT;
+use corridor_nlp::{Multipliers, Nlp, NlpSolver, Solution, SolverError};
 use corridor_planner::{backend_from_name, Plan, PlannerSettings, TrajectoryPlanner};
 use corridor_sim::Scenario;
 use corridor_test_problems::alloc_count::{

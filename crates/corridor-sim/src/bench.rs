@@ -23,8 +23,9 @@ use crate::reproduce::PLANT_SUBSTEPS;
 use crate::run::SimError;
 use crate::scenario::{Scenario, World};
 use corridor_models::{KinematicBicycle, Plant, VehicleModel};
+use corridor_mpc::PAPER_DT;
 use corridor_nlp::{
-    EvalHook, Evaluation, Hooked, Multipliers, Nlp, NlpSolver, Solution, SolverError, PAPER_DT,
+    EvalHook, Evaluation, Hooked, Multipliers, Nlp, NlpSolver, Solution, SolverError,
 };
 use corridor_planner::{
     backend_from_name, backend_names, Formulation, PlannerSettings, TrajectoryPlanner,
@@ -668,7 +669,7 @@ pub fn bench_double_lane_change(
 ) -> Result<WarmColdComparison, BenchError> {
     config.validate()?;
     let world = bench_world()?;
-    let horizon = corridor_nlp::PAPER_HORIZON;
+    let horizon = corridor_mpc::PAPER_HORIZON;
     let n = periods(config.dlc_duration_s);
     let mut warm = Samples::new(StartMode::Warm, horizon);
     let mut cold = Samples::new(StartMode::Cold, horizon);
@@ -752,7 +753,7 @@ pub fn run_bench(
         progress(done, total);
     };
     if config.warmup_steps > 0 {
-        let horizon = corridor_nlp::PAPER_HORIZON;
+        let horizon = corridor_mpc::PAPER_HORIZON;
         closed_loop(
             &world,
             config,

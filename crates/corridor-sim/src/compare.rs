@@ -28,7 +28,8 @@ use crate::run::SimError;
 use crate::scenario::{Scenario, ScenarioError, World};
 use crate::staged::OutputTarget;
 use corridor_models::{KinematicBicycle, Plant, VehicleModel};
-use corridor_nlp::{KinematicTranscription, NlpSolver, ProblemData};
+use corridor_mpc::{KinematicTranscription, ProblemData};
+use corridor_nlp::NlpSolver;
 use corridor_planner::{
     backend_from_name, backend_names, Formulation, PlanError, PlannerSettings, TrajectoryPlanner,
 };

@@ -14,7 +14,7 @@
 //! The world's three callables are passed to the planner unchanged, for every vehicle. The
 //! vehicle's limits, including its lateral-acceleration and steering-rate limits, are
 //! constraints of the planner's problem (model-owned rows of the transcription, see
-//! `corridor_nlp::MpcTranscription`); nothing on the scenario side changes with the vehicle.
+//! `corridor_mpc::MpcTranscription`); nothing on the scenario side changes with the vehicle.
 
 use crate::metrics::{Metrics, StepRecord};
 use crate::output::RunRecord;

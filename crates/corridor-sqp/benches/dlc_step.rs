@@ -14,7 +14,8 @@ mod common;
 
 use common::{dlc_problem, transcribe};
 use corridor_ipopt::{IpoptSettings, IpoptSolver};
-use corridor_nlp::{KinematicTranscription, Multipliers, NlpSolver};
+use corridor_mpc::KinematicTranscription;
+use corridor_nlp::{Multipliers, NlpSolver};
 use corridor_sqp::{QpSolver, SqpSettings, SqpSolver};
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::time::Duration;
@@ -27,12 +28,12 @@ fn next_step() -> (KinematicTranscription, Vec<f64>, Multipliers) {
     let layout = first.layout().clone();
     let z1 = first.state_at(&s.x, 1).expect("state 1");
     let road = common::dlc_corridor;
-    let data = corridor_nlp::ProblemData::on_road(
+    let data = corridor_mpc::ProblemData::on_road(
         z1,
         &road,
         10.0,
-        corridor_nlp::PAPER_HORIZON,
-        corridor_nlp::PAPER_DT,
+        corridor_mpc::PAPER_HORIZON,
+        corridor_mpc::PAPER_DT,
         1.0,
     );
     let mut nlp = transcribe(&data);

@@ -10,7 +10,8 @@ mod common;
 
 use common::{dlc_problem, relative, transcribe};
 use corridor_ipopt::{IpoptSettings, IpoptSolver};
-use corridor_nlp::{NlpSolver, ProblemData, PAPER_DT, PAPER_HORIZON};
+use corridor_mpc::{ProblemData, PAPER_DT, PAPER_HORIZON};
+use corridor_nlp::NlpSolver;
 use corridor_sqp::{SqpSettings, SqpSolver};
 use std::time::{Duration, Instant};
 

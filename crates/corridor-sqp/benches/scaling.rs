@@ -14,7 +14,8 @@ mod common;
 
 use common::transcribe;
 use corridor_ipopt::{IpoptSettings, IpoptSolver};
-use corridor_nlp::{KinematicTranscription, Multipliers, NlpSolver, ProblemData, PAPER_DT};
+use corridor_mpc::{KinematicTranscription, ProblemData, PAPER_DT};
+use corridor_nlp::{Multipliers, NlpSolver};
 use corridor_sqp::{QpSolver, SqpSettings, SqpSolver};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::time::Duration;

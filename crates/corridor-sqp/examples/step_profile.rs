@@ -18,7 +18,8 @@
 #[path = "../tests/common/mod.rs"]
 mod common;
 
-use corridor_nlp::{NlpSolver, ProblemData, Solution, PAPER_DT, PAPER_HORIZON};
+use corridor_mpc::{ProblemData, PAPER_DT, PAPER_HORIZON};
+use corridor_nlp::{NlpSolver, Solution};
 use corridor_sqp::{SqpSettings, SqpSolver};
 use std::time::Duration;
 

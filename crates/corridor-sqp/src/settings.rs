@@ -12,7 +12,7 @@ pub enum HessianMode {
     Exact,
     /// Gauss–Newton: the Hessian of the objective alone (`sigma = 1`, `lambda = 0`), so the
     /// constraints' curvature is dropped. For an objective that is a sum of squares of affine
-    /// functions (the paper's MPC cost with [`corridor_nlp::SpeedTerm::Paper`]) this is exactly
+    /// functions (the paper's MPC cost with corridor-mpc's `SpeedTerm::Paper`) this is exactly
     /// the Gauss–Newton Hessian, positive semidefinite by construction.
     GaussNewton,
 }

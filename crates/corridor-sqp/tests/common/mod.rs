@@ -4,10 +4,8 @@
 
 use corridor_api::{Constraint, CorridorSample, State};
 use corridor_models::KinematicBicycle;
-use corridor_nlp::{
-    EvalError, KinematicTranscription, Nlp, ProblemData, Solution, SparsityPattern, PAPER_DT,
-    PAPER_HORIZON,
-};
+use corridor_mpc::{KinematicTranscription, ProblemData, PAPER_DT, PAPER_HORIZON};
+use corridor_nlp::{EvalError, Nlp, Solution, SparsityPattern};
 
 // Each test binary uses a different subset.
 #[allow(unused_imports)]

@@ -5,7 +5,7 @@ mod common;
 
 use common::*;
 use corridor_api::{Constraint, Expr, State};
-use corridor_nlp::Nlp;
+use corridor_mpc::Nlp;
 use corridor_test_problems::alloc_count::{
     thread_allocations as allocations, ThreadCountingAllocator,
 };

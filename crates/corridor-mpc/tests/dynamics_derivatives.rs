@@ -8,8 +8,8 @@ mod common;
 use common::*;
 use corridor_api::State;
 use corridor_models::{rk4_step, KinematicBicycle};
-use corridor_nlp::ad::{Dual, Dual2};
-use corridor_nlp::Nlp;
+use corridor_mpc::ad::{Dual, Dual2};
+use corridor_mpc::Nlp;
 
 fn step_f64(s: &[f64]) -> [f64; 4] {
     rk4_step(

@@ -5,7 +5,7 @@ mod common;
 use common::*;
 use corridor_api::{ApiError, Constraint, Control, Expr, ExprError, State};
 use corridor_models::KinematicBicycle;
-use corridor_nlp::{DataError, MpcTranscription, ProblemData};
+use corridor_mpc::{DataError, MpcTranscription, ProblemData};
 
 fn base() -> ProblemData {
     dlc_problem(State::new(0.0, 0.0, 0.0, 10.0), 10, 1.0)
@@ -154,7 +154,7 @@ fn horizon_time_step_state_control_weights_and_guess() {
 
 #[test]
 fn evaluation_outside_the_domain_is_an_error_not_a_panic() {
-    use corridor_nlp::Nlp;
+    use corridor_mpc::Nlp;
     let mut d = base();
     d.steps[2]
         .constraints
@@ -209,8 +209,8 @@ fn initial_model_states_name_the_entry() {
     let mut nlp = MpcTranscription::<KinematicBicycle>::new(KinematicBicycle::paper(), &d).unwrap();
     let mut w = nlp.initial_guess().to_vec();
     assert_eq!(w[1], 0.3);
-    let mut g = vec![0.0; corridor_nlp::Nlp::num_constraints(&nlp)];
+    let mut g = vec![0.0; corridor_mpc::Nlp::num_constraints(&nlp)];
     w[1] = 0.0;
-    corridor_nlp::Nlp::constraints(&mut nlp, &w, &mut g).unwrap();
+    corridor_mpc::Nlp::constraints(&mut nlp, &w, &mut g).unwrap();
     assert!((g[1] + 0.3).abs() < 1e-15);
 }

@@ -9,7 +9,7 @@
 
 use corridor_api::{CorridorSample, State};
 use corridor_models::{DynamicBicycle, DynamicParams, Geometry, KinematicBicycle, VehicleModel};
-use corridor_nlp::{MpcTranscription, Nlp, ProblemData, PAPER_DT};
+use corridor_mpc::{MpcTranscription, Nlp, ProblemData, PAPER_DT};
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -45,7 +45,7 @@ fn run<M: VehicleModel, const NS: usize>(name: &str, model: M) {
         PAPER_DT,
         1.0,
     );
-    data.speed_term = corridor_nlp::SpeedTerm::Directional;
+    data.speed_term = corridor_mpc::SpeedTerm::Directional;
     data.previous_control = Some(corridor_api::Control::new(0.1, 0.01));
     let mut nlp = MpcTranscription::<M, NS>::new(model, &data).expect("valid");
     let (n, m) = (nlp.num_variables(), nlp.num_constraints());

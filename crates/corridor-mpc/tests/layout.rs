@@ -1,6 +1,6 @@
 //! The layout's index helpers partition the variables and the rows as documented.
 
-use corridor_nlp::{Layout, RowKind};
+use corridor_mpc::{Layout, RowKind};
 
 #[test]
 fn variables_and_rows_are_partitioned_in_the_documented_order() {

@@ -5,7 +5,7 @@
 
 use corridor_api::{Constraint, CorridorSample, Expr, State};
 use corridor_models::KinematicBicycle;
-use corridor_nlp::{MpcTranscription, Nlp, ProblemData, PAPER_DT};
+use corridor_mpc::{MpcTranscription, Nlp, ProblemData, PAPER_DT};
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::time::Duration;
 

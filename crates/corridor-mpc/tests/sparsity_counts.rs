@@ -5,7 +5,7 @@ mod common;
 
 use common::*;
 use corridor_api::{Constraint, Expr, State};
-use corridor_nlp::{Nlp, SpeedTerm};
+use corridor_mpc::{Nlp, SpeedTerm};
 use std::collections::HashSet;
 
 /// Jacobian entries of the RK4 step of the kinematic bicycle, per stage, derived by hand:

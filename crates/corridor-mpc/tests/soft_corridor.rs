@@ -6,7 +6,7 @@ mod common;
 
 use common::*;
 use corridor_api::{Constraint, State};
-use corridor_nlp::{CorridorConstraint, DataError, Layout, Nlp, ProblemData, Rebuilt};
+use corridor_mpc::{CorridorConstraint, DataError, Layout, Nlp, ProblemData, Rebuilt};
 
 const PENALTY: f64 = 250.0;
 
@@ -119,7 +119,7 @@ fn rows_objective_and_bounds_carry_the_slacks() {
     let nlp_rows = nlp.max_violation(&w).unwrap();
     let corridor_rows_ok = layout
         .all_corridor_rows()
-        .all(|r| nlp_rows.at != Some(corridor_nlp::ViolationAt::Row(layout.row_kind(r).unwrap())));
+        .all(|r| nlp_rows.at != Some(corridor_mpc::ViolationAt::Row(layout.row_kind(r).unwrap())));
     assert!(corridor_rows_ok, "{nlp_rows:?}");
     assert!(at.is_some());
 }

@@ -8,7 +8,7 @@
 
 use corridor_api::{CorridorSample, State};
 use corridor_models::KinematicBicycle;
-use corridor_nlp::{KinematicTranscription, Nlp, ProblemData, PAPER_DT, PAPER_HORIZON};
+use corridor_mpc::{KinematicTranscription, Nlp, ProblemData, PAPER_DT, PAPER_HORIZON};
 
 /// The smooth double-lane-change centre line (Falcone et al. 2007): `Y(X)` and `dY/dX`.
 fn center(x: f64) -> (f64, f64) {

@@ -5,7 +5,7 @@ mod common;
 
 use common::*;
 use corridor_api::{Constraint, Expr, State};
-use corridor_nlp::{Nlp, ProblemData};
+use corridor_mpc::{Nlp, ProblemData};
 
 fn with_constraints(horizon: usize) -> ProblemData {
     let mut data = dlc_problem(State::new(25.0, 0.5, 0.1, 10.0), horizon, 1.0);
@@ -25,7 +25,7 @@ fn with_constraints(horizon: usize) -> ProblemData {
     data
 }
 
-fn check_rows(rows_of: impl Fn(&corridor_nlp::Layout) -> Vec<usize>, seeds: u64) {
+fn check_rows(rows_of: impl Fn(&corridor_mpc::Layout) -> Vec<usize>, seeds: u64) {
     let data = with_constraints(8);
     let mut nlp = transcribe(&data);
     let layout = nlp.layout().clone();

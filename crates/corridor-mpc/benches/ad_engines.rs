@@ -1,6 +1,6 @@
 //! The benchmark that chose the AD engine: derivatives of one RK4 step of the kinematic
 //! bicycle (6 stage inputs, 4 outputs) — what the transcription computes N times per
-//! Jacobian and per Hessian — with our own static dual numbers (`corridor_nlp::ad`) and
+//! Jacobian and per Hessian — with our own static dual numbers (`corridor_mpc::ad`) and
 //! with num-dual's static-size `DualSVec64<6>` / `Dual2SVec64<6>`.
 //!
 //! num-dual's types reach the model through a newtype implementing
@@ -10,7 +10,7 @@
 #![allow(missing_docs)] // criterion_group! generates undocumented public functions
 
 use corridor_models::{rk4_step, KinematicBicycle, Scalar};
-use corridor_nlp::ad::{Dual, Dual2};
+use corridor_mpc::ad::{Dual, Dual2};
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use num_dual::{Dual2SVec64, DualNum, DualSVec64, DualStruct};
 use std::ops::{Add, Div, Mul, Neg, Sub};

@@ -5,7 +5,7 @@ mod common;
 
 use common::*;
 use corridor_api::{Control, State};
-use corridor_nlp::{CostWeights, Nlp, SpeedTerm};
+use corridor_mpc::{CostWeights, Nlp, SpeedTerm};
 
 const ZERO: CostWeights = CostWeights {
     accuracy: 0.0,
@@ -155,7 +155,7 @@ fn cost_terms_are_the_unweighted_sums_of_the_definitions() {
     // A hand-computable point, N = 2, straight road along x.
     let road =
         |x: f64, _y: f64, s: f64| corridor_api::CorridorSample::new(x + s, 0.0, 0.0, 2.0, 2.0);
-    let mut data = corridor_nlp::ProblemData::on_road(
+    let mut data = corridor_mpc::ProblemData::on_road(
         State::new(0.0, 0.0, 0.0, 10.0),
         &road,
         10.0,

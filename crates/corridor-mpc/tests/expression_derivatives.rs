@@ -7,8 +7,8 @@ mod common;
 
 use common::{mixed_error, TOL};
 use corridor_api::{Expr, State};
-use corridor_nlp::ad::{Dual, Dual2, Trace};
-use corridor_nlp::program;
+use corridor_mpc::ad::{Dual, Dual2, Trace};
+use corridor_mpc::program;
 use proptest::prelude::*;
 
 fn leaf() -> impl Strategy<Value = Expr> {

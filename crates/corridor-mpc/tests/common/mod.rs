@@ -4,7 +4,7 @@
 
 use corridor_api::{CorridorSample, State};
 use corridor_models::KinematicBicycle;
-use corridor_nlp::{Layout, MpcTranscription, Nlp, ProblemData, PAPER_DT};
+use corridor_mpc::{Layout, MpcTranscription, Nlp, ProblemData, PAPER_DT};
 
 /// xorshift64*: deterministic, good enough to pick test points.
 pub struct Rng(u64);

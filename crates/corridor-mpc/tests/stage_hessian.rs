@@ -12,7 +12,7 @@ use corridor_api::{Constraint, Control, Expr, State};
 use corridor_models::{
     DynamicBicycle, DynamicParams, Geometry, KinematicBicycle, Limits, VehicleModel,
 };
-use corridor_nlp::{CorridorConstraint, MpcTranscription, Nlp, ProblemData, RowKind, SpeedTerm};
+use corridor_mpc::{CorridorConstraint, MpcTranscription, Nlp, ProblemData, RowKind, SpeedTerm};
 
 const TOL: f64 = 1e-6;
 

@@ -4,7 +4,7 @@ mod common;
 
 use common::*;
 use corridor_api::{Constraint, Control, Expr, State};
-use corridor_nlp::{Nlp, ProblemData, SpeedTerm};
+use corridor_mpc::{Nlp, ProblemData, SpeedTerm};
 
 #[test]
 fn a_problem_round_trips_through_json_and_transcribes_identically() {
@@ -52,7 +52,7 @@ fn optional_fields_may_be_left_out() {
     }"#;
     let data: ProblemData = serde_json::from_str(json).unwrap();
     assert_eq!(data.horizon(), 1);
-    assert_eq!(data.weights, corridor_nlp::CostWeights::paper(1.0));
+    assert_eq!(data.weights, corridor_mpc::CostWeights::paper(1.0));
     assert!(data.previous_control.is_none() && data.initial_guess.is_none());
     let nlp = transcribe(&data);
     assert_eq!(nlp.num_variables(), 10);

@@ -7,7 +7,7 @@ mod common;
 use common::*;
 use corridor_api::{Control, State};
 use corridor_models::{rk4_step, KinematicBicycle, Limits, VehicleModel};
-use corridor_nlp::{KinematicTranscription, Nlp, ProblemData, RowKind};
+use corridor_mpc::{KinematicTranscription, Nlp, ProblemData, RowKind};
 
 const A_MAX: f64 = 2.0;
 const RATE: f64 = 0.4;
@@ -77,7 +77,7 @@ fn rows_hold_the_models_lateral_acceleration_and_the_steering_change() {
         );
         assert_eq!(
             viol.at,
-            Some(corridor_nlp::ViolationAt::Row(RowKind::SteerRate { k: 4 }))
+            Some(corridor_mpc::ViolationAt::Row(RowKind::SteerRate { k: 4 }))
         );
     }
 }

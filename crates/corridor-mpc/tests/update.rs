@@ -5,7 +5,7 @@ mod common;
 
 use common::*;
 use corridor_api::{Constraint, CorridorSample, State};
-use corridor_nlp::{DataError, Nlp, Rebuilt, RowKind, ViolationAt};
+use corridor_mpc::{DataError, Nlp, Rebuilt, RowKind, ViolationAt};
 
 #[test]
 fn same_shape_refills_numbers_only() {
@@ -180,7 +180,7 @@ fn transcription_shift_rolls_out_the_last_state() {
 #[test]
 fn max_violation_finds_the_worst_row_or_bound() {
     let road = |x: f64, _y: f64, s: f64| CorridorSample::new(x + s, 0.0, 0.0, 2.0, 2.0);
-    let data = corridor_nlp::ProblemData::on_road(
+    let data = corridor_mpc::ProblemData::on_road(
         State::new(0.0, 0.0, 0.0, 10.0),
         &road,
         10.0,
