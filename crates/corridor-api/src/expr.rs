@@ -2,6 +2,7 @@
 //! data the planner can differentiate exactly.
 
 use crate::error::ExprError;
+use crate::scalar::ExprScalar;
 use crate::State;
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
@@ -68,8 +69,8 @@ pub enum UnaryOp {
 }
 
 impl UnaryOp {
-    /// Applies the function to an `f64`.
-    pub fn apply(self, a: f64) -> f64 {
+    /// Applies the function to `a` (an `f64`, or any [`ExprScalar`]).
+    pub fn apply<S: ExprScalar>(self, a: S) -> S {
         match self {
             UnaryOp::Neg => -a,
             UnaryOp::Sqrt => a.sqrt(),
@@ -102,8 +103,8 @@ pub enum BinaryOp {
 }
 
 impl BinaryOp {
-    /// Applies the function to two `f64`s.
-    pub fn apply(self, a: f64, b: f64) -> f64 {
+    /// Applies the function to `(a, b)` (`f64`s, or any [`ExprScalar`]).
+    pub fn apply<S: ExprScalar>(self, a: S, b: S) -> S {
         match self {
             BinaryOp::Add => a + b,
             BinaryOp::Sub => a - b,
@@ -321,29 +322,52 @@ impl Expr {
 /// Returns NaN if the instructions are not a well-formed expression.
 pub fn evaluate_postfix(ops: &[PostfixOp], z: &State) -> f64 {
     let mut stack: Vec<f64> = Vec::with_capacity(16);
+    evaluate_postfix_with(ops, &[z.x, z.y, z.psi, z.v], &mut stack).unwrap_or(f64::NAN)
+}
+
+/// Evaluates postfix instructions (from [`Expr::postfix`]) at the state `p = [x, y, psi, v]`
+/// on the scalar type `S`: on `f64` this is [`evaluate_postfix`]; on a number type carrying
+/// derivatives it gives the expression's exact derivatives.
+///
+/// `stack` is scratch space (cleared first); it does not allocate once its capacity reaches
+/// [`postfix_stack_depth`] of the instructions. Returns `None` if the instructions are not a
+/// well-formed expression.
+pub fn evaluate_postfix_with<S: ExprScalar>(
+    ops: &[PostfixOp],
+    p: &[S; 4],
+    stack: &mut Vec<S>,
+) -> Option<S> {
+    stack.clear();
     for op in ops {
         let value = match *op {
-            PostfixOp::Const(c) => c,
-            PostfixOp::Var(v) => v.of(z),
-            PostfixOp::Unary(f) => match stack.pop() {
-                Some(a) => f.apply(a),
-                None => return f64::NAN,
-            },
-            PostfixOp::Powi(n) => match stack.pop() {
-                Some(a) => a.powi(n),
-                None => return f64::NAN,
-            },
-            PostfixOp::Binary(f) => match (stack.pop(), stack.pop()) {
-                (Some(b), Some(a)) => f.apply(a, b),
-                _ => return f64::NAN,
-            },
+            PostfixOp::Const(c) => S::constant(c),
+            PostfixOp::Var(v) => p[v.index()],
+            PostfixOp::Unary(f) => f.apply(stack.pop()?),
+            PostfixOp::Powi(n) => stack.pop()?.powi(n),
+            PostfixOp::Binary(f) => {
+                let b = stack.pop()?;
+                let a = stack.pop()?;
+                f.apply(a, b)
+            }
         };
         stack.push(value);
     }
-    match (stack.pop(), stack.is_empty()) {
-        (Some(v), true) => v,
-        _ => f64::NAN,
+    let out = stack.pop()?;
+    stack.is_empty().then_some(out)
+}
+
+/// The largest stack [`evaluate_postfix_with`] needs for the instructions.
+pub fn postfix_stack_depth(ops: &[PostfixOp]) -> usize {
+    let (mut depth, mut max) = (0usize, 0usize);
+    for op in ops {
+        match op {
+            PostfixOp::Const(_) | PostfixOp::Var(_) => depth += 1,
+            PostfixOp::Unary(_) | PostfixOp::Powi(_) => {}
+            PostfixOp::Binary(_) => depth = depth.saturating_sub(1),
+        }
+        max = max.max(depth);
     }
+    max
 }
 
 /// Dropping is iterative: an expression nested far deeper than [`MAX_EXPR_DEPTH`] (refused by

@@ -53,12 +53,15 @@ mod callables;
 mod constraint;
 mod error;
 mod expr;
+mod scalar;
 mod types;
 
 pub use callables::{ConstraintGenerator, DesiredSpeed, DriveableCorridor, NoConstraints};
 pub use constraint::{Constraint, ConstraintKind};
 pub use error::{ApiError, ExprError};
 pub use expr::{
-    evaluate_postfix, BinaryOp, Expr, PostfixOp, StateVar, UnaryOp, MAX_EXPR_DEPTH, MAX_EXPR_NODES,
+    evaluate_postfix, evaluate_postfix_with, postfix_stack_depth, BinaryOp, Expr, PostfixOp,
+    StateVar, UnaryOp, MAX_EXPR_DEPTH, MAX_EXPR_NODES,
 };
+pub use scalar::ExprScalar;
 pub use types::{wrap_angle, Control, CorridorSample, HalfPlane, State};

@@ -960,3 +960,64 @@ impl<const N: usize, const T: usize> Div<f64> for Dual2Packed<N, T> {
 impl<const N: usize, const T: usize> Scalar for Dual2Packed<N, T> {
     second_order_scalar_functions!();
 }
+
+/// The expression interpreter of `corridor-api` ([`corridor_api::evaluate_postfix_with`])
+/// on the dual numbers: each operation is the type's [`Scalar`] one, so a constraint
+/// expression gets the same exact derivatives as the model.
+macro_rules! expr_scalar_by_scalar {
+    ($($ty:ty => [$($generics:tt)*]),* $(,)?) => {$(
+        impl<$($generics)*> corridor_api::ExprScalar for $ty {
+            #[inline]
+            fn constant(c: f64) -> Self {
+                <Self as Scalar>::constant(c)
+            }
+            #[inline]
+            fn sqrt(self) -> Self {
+                <Self as Scalar>::sqrt(self)
+            }
+            #[inline]
+            fn sin(self) -> Self {
+                <Self as Scalar>::sin(self)
+            }
+            #[inline]
+            fn cos(self) -> Self {
+                <Self as Scalar>::cos(self)
+            }
+            #[inline]
+            fn tan(self) -> Self {
+                <Self as Scalar>::tan(self)
+            }
+            #[inline]
+            fn atan(self) -> Self {
+                <Self as Scalar>::atan(self)
+            }
+            #[inline]
+            fn exp(self) -> Self {
+                <Self as Scalar>::exp(self)
+            }
+            #[inline]
+            fn ln(self) -> Self {
+                <Self as Scalar>::ln(self)
+            }
+            #[inline]
+            fn tanh(self) -> Self {
+                <Self as Scalar>::tanh(self)
+            }
+            #[inline]
+            fn powi(self, n: i32) -> Self {
+                <Self as Scalar>::powi(self, n)
+            }
+            #[inline]
+            fn atan2(self, x: Self) -> Self {
+                <Self as Scalar>::atan2(self, x)
+            }
+        }
+    )*};
+}
+
+expr_scalar_by_scalar!(
+    Dual<N> => [const N: usize],
+    Dual2<N> => [const N: usize],
+    Trace<N> => [const N: usize],
+    Dual2Packed<N, T> => [const N: usize, const T: usize],
+);

@@ -8,7 +8,9 @@
 //!   vehicle's [`corridor_models::Limits`] have a lateral-acceleration or a steering-rate
 //!   limit, their rows follow every other row (see [`MpcTranscription`], "Model-owned
 //!   constraints").
-//! - [`program`]: the constraint expressions of `corridor-api` evaluated on the dual numbers.
+//! - [`ad`]: the dual numbers; they implement [`corridor_api::ExprScalar`], so the constraint
+//!   expressions are evaluated on them by `corridor-api`'s own interpreter
+//!   ([`corridor_api::evaluate_postfix_with`]).
 //!
 //! The interface types a user of the transcription needs ([`Nlp`], [`EvalError`],
 //! [`SparsityPattern`]) are re-exported from `corridor-nlp`; the backends depend on that
@@ -50,7 +52,6 @@
 pub mod ad;
 mod data;
 mod layout;
-pub mod program;
 mod transcription;
 
 pub use corridor_nlp::{EvalError, Nlp, SparsityPattern};

@@ -6,9 +6,9 @@
 mod common;
 
 use common::{mixed_error, TOL};
+use corridor_api::evaluate_postfix_with;
 use corridor_api::{Expr, State};
 use corridor_mpc::ad::{Dual, Dual2, Trace};
-use corridor_mpc::program;
 use proptest::prelude::*;
 
 fn leaf() -> impl Strategy<Value = Expr> {
@@ -73,11 +73,11 @@ fn smooth_expr() -> impl Strategy<Value = Expr> {
 
 fn gradient(ops: &[corridor_api::PostfixOp], p: &[f64]) -> [f64; 4] {
     let d: [Dual<4>; 4] = std::array::from_fn(|i| Dual::variable(p[i], i));
-    program::evaluate(ops, &d, &mut Vec::new()).unwrap().eps
+    evaluate_postfix_with(ops, &d, &mut Vec::new()).unwrap().eps
 }
 
 fn value(ops: &[corridor_api::PostfixOp], p: &[f64]) -> f64 {
-    program::evaluate(ops, &[p[0], p[1], p[2], p[3]], &mut Vec::new()).unwrap()
+    evaluate_postfix_with(ops, &[p[0], p[1], p[2], p[3]], &mut Vec::new()).unwrap()
 }
 
 fn same(a: f64, b: f64) -> bool {
@@ -98,9 +98,9 @@ proptest! {
         let p = [x, y, psi, v];
         prop_assert!(same(value(&ops, &p), expect));
         let d: [Dual<4>; 4] = std::array::from_fn(|i| Dual::variable(p[i], i));
-        prop_assert!(same(program::evaluate(&ops, &d, &mut Vec::new()).unwrap().re, expect));
+        prop_assert!(same(evaluate_postfix_with(&ops, &d, &mut Vec::new()).unwrap().re, expect));
         let d2: [Dual2<4>; 4] = std::array::from_fn(|i| Dual2::variable(p[i], i));
-        prop_assert!(same(program::evaluate(&ops, &d2, &mut Vec::new()).unwrap().re, expect));
+        prop_assert!(same(evaluate_postfix_with(&ops, &d2, &mut Vec::new()).unwrap().re, expect));
     }
 
     #[test]
@@ -112,10 +112,10 @@ proptest! {
         let p = [x, y, psi, v];
         prop_assume!(value(&ops, &p).abs() < 1e6);
         let d2: [Dual2<4>; 4] = std::array::from_fn(|i| Dual2::variable(p[i], i));
-        let h = program::evaluate(&ops, &d2, &mut Vec::new()).unwrap();
+        let h = evaluate_postfix_with(&ops, &d2, &mut Vec::new()).unwrap();
         let g = gradient(&ops, &p);
         let t: [Trace<4>; 4] = std::array::from_fn(Trace::variable);
-        let structure = program::evaluate(&ops, &t, &mut Vec::new()).unwrap();
+        let structure = evaluate_postfix_with(&ops, &t, &mut Vec::new()).unwrap();
         let mut col = [0.0; 1];
         let mut hcol = [0.0; 4];
         for j in 0..4 {

@@ -5,7 +5,7 @@ use super::cost::{accuracy_cost, corridor_row, lateral_offset, speed_cost, speed
 use super::structure::OffsetReduction;
 use super::MpcTranscription;
 use crate::ad::{Dual2, Dual2Packed};
-use crate::program;
+use corridor_api::{evaluate_postfix_with, ExprScalar};
 use corridor_models::{rk4_step, Scalar, VehicleModel, NU};
 
 impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
@@ -89,7 +89,7 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
 
     /// The user-constraint part of the Lagrangian of stage `k >= 1`: the multipliers times
     /// the stage's user constraints (functions of `z_k`).
-    fn user_lagrangian<S: Scalar>(
+    fn user_lagrangian<S: Scalar + ExprScalar>(
         &self,
         z: &M::Vector<S>,
         k: usize,
@@ -97,11 +97,12 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         stack: &mut Vec<S>,
     ) -> S {
         let p = self.model.api_array(z);
-        let mut lag = S::constant(0.0);
+        let mut lag = <S as Scalar>::constant(0.0);
         let first_user = self.layout.all_user_rows().start;
         for c in self.user_programs(k) {
             let ops = &self.user.ops[self.user.programs[c].clone()];
-            let gk = program::evaluate(ops, &p, stack).unwrap_or(S::constant(f64::NAN));
+            let gk =
+                evaluate_postfix_with(ops, &p, stack).unwrap_or(<S as Scalar>::constant(f64::NAN));
             lag = lag + gk * lambda[first_user + c];
         }
         lag

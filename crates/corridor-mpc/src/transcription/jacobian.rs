@@ -5,7 +5,7 @@ use super::cost::corridor_row;
 use super::structure::bits;
 use super::MpcTranscription;
 use crate::ad::Dual;
-use crate::program;
+use corridor_api::evaluate_postfix_with;
 use corridor_models::{rk4_step, VehicleModel};
 
 impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
@@ -85,7 +85,7 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
             let p = self.model.api_array(&self.seed_state(w, k));
             for c in programs {
                 let ops = &self.user.ops[self.user.programs[c].clone()];
-                let gk = program::evaluate(ops, &p, &mut self.scratch.stack_dual)
+                let gk = evaluate_postfix_with(ops, &p, &mut self.scratch.stack_dual)
                     .unwrap_or(Dual::constant(f64::NAN));
                 for j in bits(self.user.traces[c].dep) {
                     values[at] = gk.eps[j];

@@ -5,8 +5,8 @@ use super::cost::corridor_row;
 use super::structure::ctrl_global;
 use super::MpcTranscription;
 use crate::ad::Dual;
-use crate::program;
 use crate::{EvalError, Nlp, SparsityPattern};
+use corridor_api::evaluate_postfix_with;
 use corridor_models::{rk4_step, VehicleModel, NU};
 
 /// The index of the first entry that is NaN or infinite.
@@ -169,7 +169,7 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
             for c in self.user_programs(k) {
                 let ops = &self.user.ops[self.user.programs[c].clone()];
                 g[first_user + c] =
-                    program::evaluate(ops, &p, &mut self.scratch.stack_f64).unwrap_or(f64::NAN);
+                    evaluate_postfix_with(ops, &p, &mut self.scratch.stack_f64).unwrap_or(f64::NAN);
             }
         }
         for k in 0..self.layout.horizon() {

@@ -5,7 +5,7 @@ use super::MpcTranscription;
 use crate::ad::Trace;
 use crate::data::{DataError, ProblemData};
 use crate::layout::Layout;
-use crate::program;
+use corridor_api::{evaluate_postfix_with, postfix_stack_depth};
 use corridor_api::{ApiError, ExprError, PostfixOp};
 use corridor_models::VehicleModel;
 use std::ops::Range;
@@ -72,7 +72,7 @@ pub(super) fn compile_user<M: VehicleModel, const NS: usize>(
             c.g.postfix_into(&mut out.ops)
                 .map_err(|source| ApiError::Constraint { k, index, source })?;
             let ops = &out.ops[start..];
-            let value = program::evaluate(ops, &p, &mut stack).unwrap_or(f64::NAN);
+            let value = evaluate_postfix_with(ops, &p, &mut stack).unwrap_or(f64::NAN);
             if !value.is_finite() {
                 return Err(ApiError::Constraint {
                     k,
@@ -87,9 +87,9 @@ pub(super) fn compile_user<M: VehicleModel, const NS: usize>(
                 }
                 .into());
             }
-            let trace =
-                program::evaluate(ops, &p_trace, &mut trace_stack).unwrap_or_else(Trace::constant);
-            out.max_stack = out.max_stack.max(program::stack_depth(ops));
+            let trace = evaluate_postfix_with(ops, &p_trace, &mut trace_stack)
+                .unwrap_or_else(Trace::constant);
+            out.max_stack = out.max_stack.max(postfix_stack_depth(ops));
             out.programs.push(start..out.ops.len());
             out.traces.push(trace);
         }
