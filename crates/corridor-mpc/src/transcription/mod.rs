@@ -81,20 +81,20 @@ struct Scratch<const NS: usize> {
 /// bicycle, the default); a mismatch is a compile-time error. See [`Layout`] for where
 /// variables and rows sit, [`ProblemData`] for the data, and the crate docs for an example.
 ///
-/// Derivatives come from evaluating the model's dynamics (through [`rk4_step`]), the cost
+/// Derivatives come from evaluating the model's dynamics (through [`rk4_step`](corridor_models::rk4_step)), the cost
 /// terms and the user expressions on the dual numbers of [`crate::ad`]: gradient and
 /// Jacobian on [`Dual`], the Hessian of the Lagrangian on second-order duals, one stage at a
 /// time (`sigma` times the stage's cost plus the multipliers times the stage's constraints,
 /// differentiated twice). The stage Lagrangian is differentiated in parts — the dynamics
 /// (RK4 step and lateral acceleration), the accuracy term, the speed term with the corridor
 /// rows, the user constraints — each over only the stage inputs it has curvature in (known
-/// from [`Trace`]; e.g. `psi, v, a, delta` for the kinematic bicycle's RK4 step), with the
+/// from [`Trace`](crate::ad::Trace); e.g. `psi, v, a, delta` for the kinematic bicycle's RK4 step), with the
 /// others held as constants: exact, as those enter the part linearly. The speed term reads
 /// the position only through the lateral offset from the centre line; where the model's API
-/// position is affine and nothing else in the term depends on it (checked on [`Trace`]), that
+/// position is affine and nothing else in the term depends on it (checked on [`Trace`](crate::ad::Trace)), that
 /// part goes over the offset as one input instead of `x` and `y` (4 inputs instead of 5 for
 /// both bicycles) and the position's entries follow by the chain rule. Sparsity patterns come
-/// from one evaluation on [`Trace`] per problem shape.
+/// from one evaluation on [`Trace`](crate::ad::Trace) per problem shape.
 ///
 /// # Model-owned constraints
 ///
