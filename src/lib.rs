@@ -6,7 +6,8 @@
 //!
 //! - [`api`]: the three callables higher-level software provides, and the data they return.
 //! - [`models`]: vehicle models (kinematic bicycle), RK4, vehicle parameters from TOML.
-//! - [`nlp`]: the NLP interface every backend implements, and the MPC transcription.
+//! - [`nlp`]: the NLP interface every backend implements (`Nlp`, `NlpSolver`, `Solution`).
+//! - [`mpc`]: the paper's MPC problem transcribed into an `Nlp` with exact derivatives.
 //! - [`planner`]: the trajectory planner of the paper's Listing 1.
 //! - [`sim`]: the paper's scenarios, roads, the closed loop, metrics, output; charts with
 //!   the cargo feature `plots` (default).
@@ -23,6 +24,7 @@ pub use corridor_experiments as experiments;
 #[cfg(feature = "ipopt")]
 pub use corridor_ipopt as ipopt;
 pub use corridor_models as models;
+pub use corridor_mpc as mpc;
 pub use corridor_nlp as nlp;
 pub use corridor_planner as planner;
 pub use corridor_sim as sim;

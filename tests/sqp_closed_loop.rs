@@ -8,7 +8,8 @@ use corridor::experiments::compare::{
     closed_loop, compare_problem, planner, sample_steps, SampledRun,
 };
 use corridor::models::KinematicBicycle;
-use corridor::nlp::{KinematicTranscription, Nlp, NlpSolver, ProblemData};
+use corridor::mpc::{KinematicTranscription, ProblemData};
+use corridor::nlp::{Nlp, NlpSolver};
 use corridor::planner::{backend_from_name, Formulation};
 use corridor::sim::World;
 use std::sync::OnceLock;

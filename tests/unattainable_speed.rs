@@ -89,7 +89,8 @@ fn behind_a_lead_braking_in_a_bend_it_brakes_without_drifting() {
 #[test]
 fn on_the_cost_lateral_motion_cannot_buy_speed() {
     use corridor::models::KinematicBicycle;
-    use corridor::nlp::{MpcTranscription, Nlp, ProblemData};
+    use corridor::mpc::{MpcTranscription, ProblemData};
+    use corridor::nlp::Nlp;
     use corridor::planner::{backend_from_name, PlannerSettings, TrajectoryPlanner};
 
     let world = Scenario::from_toml_str(include_str!("../examples/scenarios/slow_lead.toml"))

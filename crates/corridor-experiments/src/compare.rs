@@ -22,7 +22,8 @@
 
 use crate::staged::OutputTarget;
 use corridor_models::{KinematicBicycle, Plant};
-use corridor_nlp::{KinematicTranscription, NlpSolver, ProblemData};
+use corridor_mpc::{KinematicTranscription, ProblemData};
+use corridor_nlp::NlpSolver;
 use corridor_planner::{
     backend_from_name, backend_names, Formulation, PlanError, PlannerSettings, TrajectoryPlanner,
 };

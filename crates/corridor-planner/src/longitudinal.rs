@@ -618,7 +618,7 @@ mod tests {
         let mut p = SpeedProfile::default();
         p.compute(
             v0,
-            &steps,
+            &steps[..],
             &limits(lateral),
             &ReferenceSpeedSettings::default(),
         );
