@@ -53,6 +53,7 @@ mod callables;
 mod constraint;
 mod error;
 mod expr;
+mod panic;
 mod types;
 
 pub use callables::{ConstraintGenerator, DesiredSpeed, DriveableCorridor, NoConstraints};
@@ -61,4 +62,5 @@ pub use error::{ApiError, ExprError};
 pub use expr::{
     evaluate_postfix, BinaryOp, Expr, PostfixOp, StateVar, UnaryOp, MAX_EXPR_DEPTH, MAX_EXPR_NODES,
 };
+pub use panic::panic_message;
 pub use types::{wrap_angle, Control, CorridorSample, HalfPlane, State};

@@ -195,11 +195,7 @@ fn c_bool(b: bool) -> sys::Bool {
 }
 
 fn panic_message(payload: Box<dyn std::any::Any + Send>) -> String {
-    let msg = payload
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| payload.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "panic with a non-string payload".to_string());
+    let msg = corridor_api::panic_message(&*payload);
     // Dropping a payload can itself panic; never let that unwind into C.
     let _ = catch_unwind(AssertUnwindSafe(move || drop(payload)));
     msg

@@ -1435,14 +1435,6 @@ impl RunResult {
     }
 }
 
-fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
-    payload
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| payload.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "non-string panic payload".into())
-}
-
 /// Runs one case in closed loop on `backend`: a planner for the case's [`PlannerCar`]
 /// (default settings and formulation, and the per-step deadline `deadline_ms` if given) with
 /// the measurement noise, driving the mismatched plant. Returns the record (when the run
@@ -1525,7 +1517,7 @@ pub fn run_case_with(
         }
         Err(payload) => {
             result.outcome = Outcome::Panic {
-                message: panic_message(payload.as_ref()),
+                message: corridor_api::panic_message(payload.as_ref()),
             };
             None
         }

@@ -1199,12 +1199,9 @@ impl NlpSolver for SqpSolver {
             Err(payload) => {
                 // The workspace may be half-written: drop it.
                 self.work = None;
-                let msg = payload
-                    .downcast_ref::<&str>()
-                    .map(|s| s.to_string())
-                    .or_else(|| payload.downcast_ref::<String>().cloned())
-                    .unwrap_or_else(|| "unknown panic".into());
-                return Err(SolverError::CallbackPanic(msg));
+                return Err(SolverError::CallbackPanic(corridor_api::panic_message(
+                    &*payload,
+                )));
             }
         };
         let Some(w) = self.work.as_ref() else {
