@@ -9,7 +9,8 @@ use corridor::api::{
     Constraint, ConstraintGenerator, CorridorSample, DesiredSpeed, DriveableCorridor, State,
 };
 use corridor::models::{KinematicBicycle, Plant, VehicleModel};
-use corridor::planner::{backend_from_name, PlannerSettings, TrajectoryPlanner};
+use corridor::planner::{backend_from_name, PlannerSettings};
+use corridor::KinematicPlanner;
 
 /// A circular road around `(0, 0)`, driven counter-clockwise.
 struct CircleRoad {
@@ -76,11 +77,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut state = State::new(0.0, -30.0, 0.0, 5.0);
 
     let car = KinematicBicycle::paper();
-    let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
-        car,
-        PlannerSettings::default(),
-        backend_from_name("ipopt")?,
-    )?;
+    let mut planner =
+        KinematicPlanner::new(car, PlannerSettings::default(), backend_from_name("ipopt")?)?;
     let plant = Plant::new(car, 10)?;
     let dt = planner.settings().dt;
 

@@ -22,3 +22,5 @@ pub use corridor_nlp as nlp;
 pub use corridor_planner as planner;
 pub use corridor_sim as sim;
 pub use corridor_sqp as sqp;
+
+pub use corridor_planner::{DynamicPlanner, KinematicPlanner};

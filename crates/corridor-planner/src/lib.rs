@@ -4,10 +4,10 @@
 //! ```no_run
 //! use corridor_api::{CorridorSample, NoConstraints, State};
 //! use corridor_models::KinematicBicycle;
-//! use corridor_planner::{PlannerSettings, TrajectoryPlanner};
+//! use corridor_planner::{KinematicPlanner, PlannerSettings};
 //! # fn backend() -> Box<dyn corridor_nlp::NlpSolver + Send> { unimplemented!() }
 //!
-//! let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
+//! let mut planner = KinematicPlanner::new(
 //!     KinematicBicycle::paper(),
 //!     PlannerSettings::default(),
 //!     backend(), // e.g. corridor_planner::backend_from_name("ipopt")
@@ -102,4 +102,12 @@ pub use plan::{
     CORRIDOR_SOFTENED_FLAG_M,
 };
 pub use planner::TrajectoryPlanner;
+
+/// The planner for the kinematic bicycle ([`corridor_models::KinematicBicycle`], 4 states
+/// and 2 controls).
+pub type KinematicPlanner = TrajectoryPlanner<corridor_models::KinematicBicycle, 6>;
+
+/// The planner for the dynamic bicycle ([`corridor_models::DynamicBicycle`], 6 states and
+/// 2 controls).
+pub type DynamicPlanner = TrajectoryPlanner<corridor_models::DynamicBicycle, 8>;
 pub use settings::{DrivingMode, Formulation, PlannerSettings, DEFAULT_CORRIDOR_PENALTY};

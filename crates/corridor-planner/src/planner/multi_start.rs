@@ -1,0 +1,217 @@
+//! The multi-start around keep-out circles: the circles worth it, the sides each can be
+//! passed on, and the guesses pushed to one side of them.
+
+use super::solve::{Round, StepClock};
+use super::TrajectoryPlanner;
+use crate::plan::StartKind;
+use corridor_api::{Constraint, ConstraintKind, CorridorSample, State};
+use corridor_models::{VehicleModel, NU};
+use corridor_nlp::StepData;
+
+/// A keep-out circle of the user constraints, m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Circle {
+    /// Centre, m.
+    pub(super) x: f64,
+    /// Centre, m.
+    pub(super) y: f64,
+    /// Radius, m.
+    pub(super) radius: f64,
+}
+
+/// A side of the corridor, seen along its heading.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Side {
+    /// Left of the heading (counter-clockwise).
+    Left,
+    /// Right of the heading.
+    Right,
+}
+
+impl Side {
+    /// Both sides, in the order the multi-start tries them.
+    const BOTH: [Side; 2] = [Side::Left, Side::Right];
+
+    /// `+1` left, `-1` right: the sign of a lateral offset on this side.
+    fn sign(self) -> f64 {
+        match self {
+            Side::Left => 1.0,
+            Side::Right => -1.0,
+        }
+    }
+
+    /// The start a guess pushed to this side is reported as.
+    fn start(self) -> StartKind {
+        match self {
+            Side::Left => StartKind::Left,
+            Side::Right => StartKind::Right,
+        }
+    }
+}
+
+/// A circle worth a multi-start, with the sides on which the vehicle's reference point has
+/// room to pass between it and the corridor's boundary.
+#[derive(Clone, Copy, Debug)]
+struct PassableCircle {
+    circle: Circle,
+    left: bool,
+    right: bool,
+}
+
+impl PassableCircle {
+    fn passable_on(&self, side: Side) -> bool {
+        match side {
+            Side::Left => self.left,
+            Side::Right => self.right,
+        }
+    }
+}
+
+impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
+    /// Solves from `primary` pushed to each side of the relevant keep-out circles, for each
+    /// side every circle can be passed on (and only when the push moved a point).
+    pub(super) fn solve_pushed_starts(
+        &mut self,
+        round: &mut Round,
+        state: &State,
+        primary: &[f64],
+        clock: &StepClock,
+    ) {
+        let circles = self.relevant_circles(state);
+        if circles.is_empty() {
+            return;
+        }
+        for side in Side::BOTH {
+            let open: Vec<Circle> = circles
+                .iter()
+                .filter(|c| c.passable_on(side))
+                .map(|c| c.circle)
+                .collect();
+            if open.len() < circles.len() {
+                continue; // some obstacle cannot be passed on this side
+            }
+            let mut pushed = std::mem::take(&mut self.scratch.pushed);
+            pushed.clear();
+            pushed.extend_from_slice(primary);
+            if self.push_guess(&mut pushed, &open, side) {
+                self.attempt(round, &pushed, None, side.start(), clock);
+            }
+            self.scratch.pushed = pushed;
+        }
+    }
+
+    /// The keep-out circles worth a multi-start: ahead of the vehicle (not yet passed) and
+    /// within reach of the horizon, each with the sides that leave the vehicle's reference
+    /// point room to pass between circle and boundary.
+    fn relevant_circles(&self, state: &State) -> Vec<PassableCircle> {
+        let steps = &self.data.steps;
+        let reach = steps.last().map_or(0.0, |c| {
+            ((c.corridor.center_x - state.x).powi(2) + (c.corridor.center_y - state.y).powi(2))
+                .sqrt()
+        });
+        let (sh, ch) = state.psi.sin_cos();
+        let mut out = Vec::new();
+        for circle in keep_out_circles(steps) {
+            let Circle {
+                x: ox,
+                y: oy,
+                radius: r,
+            } = circle;
+            let ahead = (ox - state.x) * ch + (oy - state.y) * sh;
+            if ahead < -r || ahead > reach + r + self.settings.multi_start_margin_m {
+                continue;
+            }
+            // The corridor sample nearest to the circle decides the room on each side.
+            let nearest = steps.iter().map(|s| &s.corridor).min_by(|a, b| {
+                let da = (a.center_x - ox).powi(2) + (a.center_y - oy).powi(2);
+                let db = (b.center_x - ox).powi(2) + (b.center_y - oy).powi(2);
+                da.total_cmp(&db)
+            });
+            let Some(c) = nearest else { continue };
+            let lateral = c.lateral_offset(ox, oy);
+            out.push(PassableCircle {
+                circle,
+                left: c.left - (lateral + r) > 0.0,
+                right: c.right - (r - lateral) > 0.0,
+            });
+        }
+        out
+    }
+
+    /// Pushes every guessed position that lies within a keep-out circle (plus the margin) to
+    /// the circle's `side` of the corridor heading. Returns whether any point moved.
+    fn push_guess(&self, w: &mut [f64], circles: &[Circle], side: Side) -> bool {
+        let stride = M::NX + NU;
+        let margin = self.settings.multi_start_margin_m;
+        let mut moved = false;
+        for k in 1..=self.settings.horizon {
+            let start = k * stride;
+            let z = M::vector(|i| w[start + i]);
+            let api = self.model.api_state(&z);
+            let c: &CorridorSample = &self.data.steps[k - 1].corridor;
+            let (nx, ny) = c.left_normal();
+            let (mut x, mut y) = (api.x, api.y);
+            for o in circles {
+                let (dx, dy) = (x - o.x, y - o.y);
+                if dx * dx + dy * dy < (o.radius + margin).powi(2) {
+                    let lateral = nx * dx + ny * dy;
+                    let shift = side.sign() * (o.radius + margin) - lateral;
+                    x += shift * nx;
+                    y += shift * ny;
+                    moved = true;
+                }
+            }
+            // Only the components that depend on the position change; a model's other
+            // states (beyond the API's four) keep their guessed values.
+            let base = self.model.model_state(&api);
+            let pushed = self.model.model_state(&State::new(x, y, api.psi, api.v));
+            for i in 0..M::NX {
+                if pushed.as_ref()[i] != base.as_ref()[i] {
+                    w[start + i] = pushed.as_ref()[i];
+                }
+            }
+        }
+        moved
+    }
+}
+
+/// The distinct keep-out circles among the steps' constraints, recognised by kind and read
+/// from the expression `r² - (x - x_o)² - (y - y_o)²` ([`circle_of`]).
+fn keep_out_circles(steps: &[StepData]) -> Vec<Circle> {
+    let mut out: Vec<Circle> = Vec::new();
+    for s in steps {
+        for c in s
+            .constraints
+            .iter()
+            .filter(|c| c.kind == ConstraintKind::KeepOutCircle)
+        {
+            if let Some(circle) = circle_of(c) {
+                let seen = out.iter().any(|o| {
+                    (o.x - circle.x).abs() < 1e-9
+                        && (o.y - circle.y).abs() < 1e-9
+                        && (o.radius - circle.radius).abs() < 1e-9
+                });
+                if !seen {
+                    out.push(circle);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Centre and radius of a keep-out circle constraint, from `g` at the origin and two unit offsets:
+/// `g(p) = r² - |p - o|²` gives `g(e_x) - g(0) = 2 x_o - 1`, `g(e_y) - g(0) = 2 y_o - 1`.
+pub(super) fn circle_of(c: &Constraint) -> Option<Circle> {
+    let g0 = c.evaluate(&State::default());
+    let gx = c.evaluate(&State::new(1.0, 0.0, 0.0, 0.0));
+    let gy = c.evaluate(&State::new(0.0, 1.0, 0.0, 0.0));
+    let xo = (gx - g0 + 1.0) / 2.0;
+    let yo = (gy - g0 + 1.0) / 2.0;
+    let r2 = g0 + xo * xo + yo * yo;
+    (r2 > 0.0 && r2.is_finite()).then(|| Circle {
+        x: xo,
+        y: yo,
+        radius: r2.sqrt(),
+    })
+}
