@@ -9,7 +9,7 @@ use corridor::api::{Control, State};
 use corridor::models::{KinematicBicycle, Plant, VehicleModel};
 use corridor::nlp::{
     EvalError, EvalHook, Evaluation, Hooked, Multipliers, Nlp, NlpSolver, Solution, SolveStatus,
-    SolverError,
+    SolverError, SolverKind,
 };
 use corridor::planner::{
     backend_from_name, FallbackReason, Plan, PlanStatus, PlannerSettings, TrajectoryPlanner,
@@ -49,6 +49,9 @@ struct SlowProblems {
 impl NlpSolver for SlowProblems {
     fn name(&self) -> &str {
         self.inner.name()
+    }
+    fn kind(&self) -> SolverKind {
+        self.inner.kind()
     }
     fn set_time_limit(&mut self, limit: Option<Duration>) {
         self.inner.set_time_limit(limit)
@@ -260,6 +263,9 @@ struct AlwaysOutOfTime {
 impl NlpSolver for AlwaysOutOfTime {
     fn name(&self) -> &str {
         "always-out-of-time"
+    }
+    fn kind(&self) -> SolverKind {
+        SolverKind::Converging
     }
     fn set_time_limit(&mut self, _: Option<Duration>) {}
     fn solve(

@@ -12,7 +12,7 @@
 //! creep at `alpha` ~ 5e-4. On this run's 173 steps SQP then failed on 147 of the 155 steps
 //! Ipopt solved (in the SQP closed loop: 108 fallback steps, 103 of them `maxiterations`).
 
-use corridor::nlp::{Multipliers, Nlp, NlpSolver, Solution, SolveStatus, SolverError};
+use corridor::nlp::{Multipliers, Nlp, NlpSolver, Solution, SolveStatus, SolverError, SolverKind};
 use corridor::sim::campaign::{generate, run_case_with, Outcome, PlannerCar};
 use corridor::sqp::{SqpSettings, SqpSolver};
 use std::sync::{Arc, Mutex};
@@ -38,6 +38,10 @@ struct Shadow {
 impl NlpSolver for Shadow {
     fn name(&self) -> &str {
         "ipopt"
+    }
+
+    fn kind(&self) -> SolverKind {
+        self.ipopt.kind()
     }
 
     fn set_time_limit(&mut self, limit: Option<Duration>) {

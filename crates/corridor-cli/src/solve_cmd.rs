@@ -8,14 +8,6 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::process::ExitCode;
 
-fn status_label(status: SolveStatus) -> String {
-    match status {
-        SolveStatus::Solved => "solved".into(),
-        SolveStatus::Acceptable => "acceptable".into(),
-        other => format!("{other:?}").to_lowercase(),
-    }
-}
-
 /// Solves the problem stored in `path` with `backend` (the kinematic bicycle with the
 /// paper's parameters). Exit status 0 when the solver converged, 1 when it stopped without.
 pub(crate) fn run(path: &Path, backend: &str) -> Result<ExitCode, CliError> {
@@ -52,7 +44,7 @@ pub(crate) fn run(path: &Path, backend: &str) -> Result<ExitCode, CliError> {
         nlp.num_constraints()
     );
     let _ = writeln!(s, "backend: {}", solver.name());
-    let _ = writeln!(s, "status: {}", status_label(solution.status));
+    let _ = writeln!(s, "status: {}", SolveStatus::label(solution.status));
     let _ = writeln!(s, "iterations: {}", solution.iterations);
     let _ = writeln!(
         s,
@@ -86,7 +78,7 @@ pub(crate) fn run(path: &Path, backend: &str) -> Result<ExitCode, CliError> {
     } else {
         eprintln!(
             "error: the solver stopped without converging ({})",
-            status_label(solution.status)
+            SolveStatus::label(solution.status)
         );
         ExitCode::from(1)
     })

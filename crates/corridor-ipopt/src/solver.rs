@@ -2,7 +2,9 @@
 
 use crate::options::OptionValue;
 use crate::settings::{IpoptSettings, ResolvedOption};
-use corridor_nlp::{EvalError, Multipliers, Nlp, NlpSolver, Solution, SolveStatus, SolverError};
+use corridor_nlp::{
+    EvalError, Multipliers, Nlp, NlpSolver, Solution, SolveStatus, SolverError, SolverKind,
+};
 use ipopt_sys as sys;
 use std::cell::Cell;
 use std::ffi::{c_void, CString};
@@ -661,6 +663,10 @@ fn fixed_variable_multipliers(
 impl NlpSolver for IpoptSolver {
     fn name(&self) -> &str {
         "ipopt"
+    }
+
+    fn kind(&self) -> SolverKind {
+        SolverKind::Converging
     }
 
     /// Checked in the intermediate callback, i.e. once per Ipopt iteration: a solve overruns

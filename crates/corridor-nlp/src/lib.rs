@@ -71,7 +71,9 @@ mod transcription;
 
 pub use hooked::{EvalHook, Evaluation, Hooked};
 pub use problem::{EvalError, Nlp};
-pub use solver::{earlier_limit, Multipliers, NlpSolver, Solution, SolveStatus, SolverError};
+pub use solver::{
+    earlier_limit, Multipliers, NlpSolver, Solution, SolveStatus, SolverError, SolverKind,
+};
 pub use sparsity::{SparsityError, SparsityPattern};
 
 pub use data::{

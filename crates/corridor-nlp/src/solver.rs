@@ -5,7 +5,8 @@ use std::time::Duration;
 use thiserror::Error;
 
 /// How a solve that ran ended. A termination is a status, not an error: only
-/// [`SolveStatus::Solved`] and [`SolveStatus::Acceptable`] mean the point is optimal.
+/// [`SolveStatus::Solved`] and [`SolveStatus::Acceptable`] mean the point is optimal;
+/// [`SolveStatus::StepTaken`] is a real-time iteration's one step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[non_exhaustive]
 pub enum SolveStatus {
@@ -13,6 +14,10 @@ pub enum SolveStatus {
     Solved,
     /// Converged to the backend's looser "acceptable" tolerance.
     Acceptable,
+    /// A real-time iteration ([`SolverKind::RealTimeIteration`]) took its one step from the
+    /// start point and stopped, as designed, without checking convergence. The point is not
+    /// an optimum; the caller decides whether to use it.
+    StepTaken,
     /// Stopped at the iteration limit.
     MaxIterations,
     /// Stopped at the wall-clock (or CPU) time limit.
@@ -43,6 +48,28 @@ impl SolveStatus {
     pub fn is_success(self) -> bool {
         matches!(self, SolveStatus::Solved | SolveStatus::Acceptable)
     }
+
+    /// The status's name in reports: its variant in lower case (`solved`, `acceptable`,
+    /// `maxiterations`, `timelimit`, `other(3)`, …), and `step_taken` for
+    /// [`SolveStatus::StepTaken`].
+    pub fn label(self) -> String {
+        match self {
+            SolveStatus::StepTaken => "step_taken".into(),
+            other => format!("{other:?}").to_lowercase(),
+        }
+    }
+}
+
+/// What a backend's solve is: the acceptance rule a caller applies to its result depends on
+/// it, so it is declared by the backend, never inferred from its name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SolverKind {
+    /// Iterates until it converges or a limit stops it (Ipopt, full SQP): a point is
+    /// optimal when its status [`is_success`](SolveStatus::is_success).
+    Converging,
+    /// Takes one step from the start point per solve and returns
+    /// [`SolveStatus::StepTaken`] (SQP real-time iteration): the caller checks the point.
+    RealTimeIteration,
 }
 
 /// Lagrange multipliers, in the sign convention of the crate docs.
@@ -141,8 +168,12 @@ pub enum SolverError {
 /// spent waiting for a lock inside the backend counts. How promptly a backend stops is its own:
 /// Ipopt checks between iterations, the SQP backend between QPs and inside each QP.
 pub trait NlpSolver {
-    /// Short name of the backend (`"ipopt"`, `"sqp"`, …).
+    /// Short name of the backend (`"ipopt"`, `"sqp"`, …), for reports only.
     fn name(&self) -> &str;
+
+    /// Whether the backend converges or takes one real-time iteration per solve. Required,
+    /// so that a wrapper cannot silently change how its results are judged.
+    fn kind(&self) -> SolverKind;
 
     /// Sets an extra wall-clock limit for every following solve (`None` removes it). A backend
     /// whose own settings also hold a limit stops at the earlier of the two.
@@ -182,6 +213,9 @@ pub trait NlpSolver {
 impl<T: NlpSolver + ?Sized> NlpSolver for Box<T> {
     fn name(&self) -> &str {
         (**self).name()
+    }
+    fn kind(&self) -> SolverKind {
+        (**self).kind()
     }
     fn set_time_limit(&mut self, limit: Option<Duration>) {
         (**self).set_time_limit(limit)

@@ -37,7 +37,9 @@ pub const CORRIDOR_SOFTENED_FLAG_M: f64 = 0.01;
 /// Whether a plan is a fresh optimum or a fallback.
 #[derive(Clone, Debug, PartialEq)]
 pub enum PlanStatus {
-    /// The solver converged (to the requested or acceptable tolerance) and the plan is feasible.
+    /// The solver converged (to the requested or acceptable tolerance) and the plan is
+    /// feasible; or, with [`SolveStatus::StepTaken`], a real-time iteration's step whose
+    /// rollout passed the planner's checks.
     Optimal(SolveStatus),
     /// The solver converged on the problem with a soft corridor (see
     /// [`corridor_nlp::CorridorConstraint::Soft`]) and the plan satisfies every constraint of
@@ -72,16 +74,12 @@ impl PlanStatus {
         matches!(self, PlanStatus::CorridorSoftened { .. })
     }
 
-    /// A short label (`solved`, `acceptable`, `solved:corridor-softened`,
+    /// A short label (`solved`, `acceptable`, `step_taken`, `solved:corridor-softened`,
     /// `fallback-previous:maxiterations`, `fallback-braking:infeasible` — the solver found the
     /// problem locally infeasible —, `fallback-braking:constraint-violation` — a solution was
     /// refused for violating a constraint, see [`FallbackReason::Infeasible`] —, …).
     pub fn label(&self) -> String {
-        let solved = |s: &SolveStatus| match s {
-            SolveStatus::Solved => "solved".to_string(),
-            SolveStatus::Acceptable => "acceptable".to_string(),
-            s => format!("{s:?}").to_lowercase(),
-        };
+        let solved = |s: &SolveStatus| s.label();
         match self {
             PlanStatus::Optimal(s) => solved(s),
             PlanStatus::CorridorSoftened { status, .. } => {
@@ -93,7 +91,7 @@ impl PlanStatus {
                     FallbackKind::Braking => "braking",
                 };
                 let reason = match reason {
-                    FallbackReason::Solver(s) => format!("{s:?}").to_lowercase(),
+                    FallbackReason::Solver(s) => s.label(),
                     FallbackReason::SolverError(_) => "solver-error".into(),
                     // Not "infeasible": that is the solver's own status (`Solver(Infeasible)`).
                     FallbackReason::Infeasible(_) => "constraint-violation".into(),

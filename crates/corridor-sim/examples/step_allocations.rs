@@ -14,7 +14,7 @@ use corridor_api::{
     Constraint, ConstraintGenerator, CorridorSample, DesiredSpeed, DriveableCorridor, State,
 };
 use corridor_models::{KinematicBicycle, Plant, VehicleModel};
-use corridor_nlp::{Multipliers, Nlp, NlpSolver, Solution, SolverError, PAPER_DT};
+use corridor_nlp::{Multipliers, Nlp, NlpSolver, Solution, SolverError, SolverKind, PAPER_DT};
 use corridor_planner::{backend_from_name, Plan, PlannerSettings, TrajectoryPlanner};
 use corridor_sim::Scenario;
 use corridor_test_problems::alloc_count::{
@@ -41,6 +41,9 @@ struct CountedSolver(Box<dyn NlpSolver + Send>);
 impl NlpSolver for CountedSolver {
     fn name(&self) -> &str {
         self.0.name()
+    }
+    fn kind(&self) -> SolverKind {
+        self.0.kind()
     }
     fn set_time_limit(&mut self, limit: Option<Duration>) {
         self.0.set_time_limit(limit)

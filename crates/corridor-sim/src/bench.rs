@@ -24,7 +24,8 @@ use crate::run::SimError;
 use crate::scenario::{Scenario, World};
 use corridor_models::{KinematicBicycle, Plant, VehicleModel};
 use corridor_nlp::{
-    EvalHook, Evaluation, Hooked, Multipliers, Nlp, NlpSolver, Solution, SolverError, PAPER_DT,
+    EvalHook, Evaluation, Hooked, Multipliers, Nlp, NlpSolver, Solution, SolverError, SolverKind,
+    PAPER_DT,
 };
 use corridor_planner::{
     backend_from_name, backend_names, Formulation, PlannerSettings, TrajectoryPlanner,
@@ -210,6 +211,9 @@ impl TimedSolver {
 impl NlpSolver for TimedSolver {
     fn name(&self) -> &str {
         self.inner.name()
+    }
+    fn kind(&self) -> SolverKind {
+        self.inner.kind()
     }
 
     fn set_time_limit(&mut self, limit: Option<Duration>) {
@@ -971,6 +975,9 @@ mod tests {
         fn name(&self) -> &str {
             "newton"
         }
+        fn kind(&self) -> corridor_nlp::SolverKind {
+            corridor_nlp::SolverKind::Converging
+        }
         fn set_time_limit(&mut self, _: Option<Duration>) {
             // One fixed sequence of evaluations: nothing to cut short.
         }
@@ -1033,6 +1040,9 @@ mod tests {
     impl NlpSolver for NeedsJacobian {
         fn name(&self) -> &str {
             "needs-jacobian"
+        }
+        fn kind(&self) -> corridor_nlp::SolverKind {
+            corridor_nlp::SolverKind::Converging
         }
         fn set_time_limit(&mut self, _: Option<Duration>) {
             // One fixed sequence of evaluations: nothing to cut short.

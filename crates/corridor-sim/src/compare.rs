@@ -28,7 +28,7 @@ use crate::run::SimError;
 use crate::scenario::{Scenario, ScenarioError, World};
 use crate::staged::OutputTarget;
 use corridor_models::{KinematicBicycle, Plant, VehicleModel};
-use corridor_nlp::{KinematicTranscription, NlpSolver, ProblemData};
+use corridor_nlp::{KinematicTranscription, NlpSolver, ProblemData, SolveStatus};
 use corridor_planner::{
     backend_from_name, backend_names, Formulation, PlanError, PlannerSettings, TrajectoryPlanner,
 };
@@ -255,9 +255,11 @@ pub struct BackendRun {
 pub struct SampleSolve {
     /// Backend name.
     pub backend: String,
-    /// The solver status, lower case (`solved`, `acceptable`, `maxiterations`, …).
+    /// The solver status ([`SolveStatus::label`](corridor_nlp::SolveStatus::label): `solved`,
+    /// `acceptable`, `step_taken`, `maxiterations`, …).
     pub status: String,
-    /// Whether the backend reported success (`Solved` or `Acceptable`).
+    /// Whether the backend delivered its point: `Solved` or `Acceptable`, or a real-time
+    /// iteration's `StepTaken`.
     pub success: bool,
     /// Objective at the returned point.
     pub objective: f64,
@@ -449,8 +451,8 @@ pub fn solve_problem(data: &ProblemData, backend: &str) -> Result<SampleSolve, S
     let sol = solver.solve(&mut nlp, None).map_err(|e| e.to_string())?;
     Ok(SampleSolve {
         backend: backend.to_string(),
-        status: format!("{:?}", sol.status).to_lowercase(),
-        success: sol.status.is_success(),
+        status: sol.status.label(),
+        success: sol.status.is_success() || sol.status == SolveStatus::StepTaken,
         objective: sol.objective,
         iterations: sol.iterations,
         solve_time_ms: started.elapsed().as_secs_f64() * 1e3,

@@ -70,8 +70,10 @@
 //!
 //! With [`SqpSettings::rti`] a solve takes exactly one full QP step from
 //! [`corridor_nlp::Nlp::initial_point`] and the given multipliers (the planner's shifted warm
-//! start), without line search, and returns [`corridor_nlp::SolveStatus::Acceptable`]: "one
-//! Newton-type step was taken", **not** a convergence claim (the KKT error is not computed).
+//! start), without line search, and returns [`corridor_nlp::SolveStatus::StepTaken`]: "one
+//! Newton-type step was taken", **not** a convergence claim (the KKT error is not computed);
+//! its [`kind`](corridor_nlp::NlpSolver::kind) is
+//! [`SolverKind::RealTimeIteration`](corridor_nlp::SolverKind::RealTimeIteration).
 //! It returns `Infeasible` if the QP needed the elastic mode, and the other failure statuses as
 //! above. [`SqpSolver::last_report`] gives the preparation (evaluation, convexification, QP
 //! data) and feedback (QP solve and step) times.

@@ -3,7 +3,7 @@
 
 use crate::qp::{Qp, QpOutcome, Shape};
 use crate::settings::{HessianMode, SqpSettings};
-use corridor_nlp::{Multipliers, Nlp, NlpSolver, Solution, SolveStatus, SolverError};
+use corridor_nlp::{Multipliers, Nlp, NlpSolver, Solution, SolveStatus, SolverError, SolverKind};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::{Duration, Instant};
 
@@ -995,7 +995,7 @@ impl SqpSolver {
                 let status = if theta_lin > 0.0 || report.elastic {
                     SolveStatus::Infeasible
                 } else if f.is_finite() && w.g.iter().all(|v| v.is_finite()) {
-                    SolveStatus::Acceptable
+                    SolveStatus::StepTaken
                 } else {
                     SolveStatus::InvalidNumber
                 };
@@ -1161,6 +1161,14 @@ impl NlpSolver for SqpSolver {
             "sqp-rti"
         } else {
             "sqp"
+        }
+    }
+
+    fn kind(&self) -> SolverKind {
+        if self.settings.rti {
+            SolverKind::RealTimeIteration
+        } else {
+            SolverKind::Converging
         }
     }
 

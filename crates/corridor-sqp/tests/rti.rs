@@ -1,4 +1,4 @@
-//! Real-time iteration: one QP per call, `Acceptable`, and repeated calls on the same problem
+//! Real-time iteration: one QP per call, `StepTaken`, and repeated calls on the same problem
 //! converge to the optimum (full-step SQP); preparation and feedback are timed.
 mod common;
 
@@ -22,7 +22,7 @@ fn rti_takes_one_step_and_repeated_steps_converge() {
     let mut errors = Vec::new();
     for _ in 0..6 {
         let s = rti.solve(&mut nlp, warm.as_ref()).unwrap();
-        assert_eq!(s.status, SolveStatus::Acceptable);
+        assert_eq!(s.status, SolveStatus::StepTaken);
         assert_eq!(s.iterations, 1);
         let report = *rti.last_report();
         assert!(report.feedback > std::time::Duration::ZERO);

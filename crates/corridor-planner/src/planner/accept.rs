@@ -7,13 +7,13 @@ use super::TrajectoryPlanner;
 use crate::plan::{FallbackReason, StartKind, CORRIDOR_SOFTENED_FLAG_M};
 use corridor_api::{Control, State};
 use corridor_models::{rk4_step, VehicleModel};
-use corridor_nlp::{Nlp, Solution, SolveStatus};
+use corridor_nlp::{Nlp, Solution, SolveStatus, SolverKind};
 
 /// Real-time iteration: the largest nonlinear residual of the initial-state and dynamics rows
 /// (m, rad, m/s) after the one QP step for the step to be used at all.
 ///
-/// A real-time iteration (a backend whose name ends in `-rti`, reporting
-/// [`SolveStatus::Acceptable`] for "one QP step was taken") is not a converged solution, so the
+/// A real-time iteration (a backend of kind [`SolverKind::RealTimeIteration`], reporting
+/// [`SolveStatus::StepTaken`] for "one QP step was taken") is not a converged solution, so the
 /// planner's [`feasibility_tolerance`](crate::PlannerSettings::feasibility_tolerance) on the
 /// optimisation point does not apply to it. Instead:
 ///
@@ -31,11 +31,6 @@ const RTI_MAX_DYNAMICS_RESIDUAL: f64 = 1e-2;
 /// rolled-out plan may have (in the constraint's units: m for the corridor, m² for a keep-out
 /// circle's `r² - d²`, i.e. ≈ 1e-3 / (2 r) m of distance). See [`RTI_MAX_DYNAMICS_RESIDUAL`].
 const RTI_SAFETY_TOLERANCE: f64 = 1e-3;
-
-/// Whether a backend runs one real-time iteration per step (its name ends in `-rti`).
-pub(super) fn is_real_time_iteration(backend: &str) -> bool {
-    backend.ends_with("-rti")
-}
 
 /// The usable solution a step applies.
 #[derive(Debug)]
@@ -134,8 +129,8 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                 return Err(Refusal::new(FallbackReason::SolverError(message), None));
             }
         };
-        let rti = is_real_time_iteration(self.solver.name());
-        if rti && sol.status == SolveStatus::Acceptable {
+        let rti = self.solver.kind() == SolverKind::RealTimeIteration;
+        if rti && sol.status == SolveStatus::StepTaken {
             let (solution, violation) = self
                 .accept_rti_step(z0, sol)
                 .map_err(|reason| Refusal::new(reason, None))?;

@@ -1,14 +1,13 @@
 //! The planner's unit tests: real-time iteration acceptance, the fallbacks, and the
 //! multi-start's circle recovery.
 
-use super::accept::is_real_time_iteration;
 use super::fallback::{PREVIOUS_PLAN_TOLERANCE, REPLAY_CORRIDOR_MARGIN_M};
 use super::multi_start::{circle_of, Circle};
 use super::*;
 use crate::plan::{FallbackKind, PlanStatus};
 use corridor_api::{Constraint, CorridorSample, NoConstraints};
 use corridor_models::{rk4_step, NU};
-use corridor_nlp::{Layout, Nlp, SolverError};
+use corridor_nlp::{Layout, Nlp, SolverError, SolverKind};
 use std::time::Duration;
 
 /// What the fake real-time iteration does to the start point before returning it.
@@ -27,7 +26,10 @@ struct FakeRti(Fake);
 
 impl NlpSolver for FakeRti {
     fn name(&self) -> &str {
-        "fake-rti"
+        "fake"
+    }
+    fn kind(&self) -> SolverKind {
+        SolverKind::RealTimeIteration
     }
     fn set_time_limit(&mut self, _: Option<Duration>) {
         // Returns at once: nothing to cut short.
@@ -49,7 +51,7 @@ impl NlpSolver for FakeRti {
                 }
             }
         }
-        solution_at(nlp, x, SolveStatus::Acceptable)
+        solution_at(nlp, x, SolveStatus::StepTaken)
     }
 }
 
@@ -92,12 +94,11 @@ fn plan_with(fake: Fake) -> Plan {
 
 #[test]
 fn real_time_iterations_are_rolled_out_and_checked() {
-    assert!(is_real_time_iteration("sqp-rti") && !is_real_time_iteration("sqp"));
     // Feasible: applied, and the plan's states are the model's rollout of its controls.
     let plan = plan_with(Fake::Start);
     assert_eq!(
         plan.diagnostics.status,
-        PlanStatus::Optimal(SolveStatus::Acceptable)
+        PlanStatus::Optimal(SolveStatus::StepTaken)
     );
     let model = KinematicBicycle::paper();
     let mut z = model.model_state(&State::new(0.0, 0.0, 0.0, 10.0));
@@ -133,6 +134,9 @@ struct Failing;
 impl NlpSolver for Failing {
     fn name(&self) -> &str {
         "failing"
+    }
+    fn kind(&self) -> SolverKind {
+        SolverKind::Converging
     }
     fn set_time_limit(&mut self, _: Option<Duration>) {
         // Fails at once: no time limit to honour.
@@ -227,6 +231,9 @@ struct OnceThenFail {
 impl NlpSolver for OnceThenFail {
     fn name(&self) -> &str {
         "once-then-fail"
+    }
+    fn kind(&self) -> SolverKind {
+        SolverKind::Converging
     }
     fn set_time_limit(&mut self, _: Option<Duration>) {
         // Returns at once: nothing to cut short.
