@@ -53,15 +53,23 @@ pub(super) struct Choice {
     pub(super) failure: Option<FallbackReason>,
 }
 
+/// Whether an attempt is usable.
+enum Verdict {
+    /// Usable: a candidate for the step's plan.
+    Usable(Chosen),
+    /// Not usable.
+    Refused(Refusal),
+}
+
 /// An attempt that is not usable: why, and its solution's vectors to reuse, if any.
 struct Refusal {
     reason: FallbackReason,
     spare: Option<Solution>,
 }
 
-impl Refusal {
-    fn new(reason: FallbackReason, spare: Option<Solution>) -> Self {
-        Self { reason, spare }
+impl Verdict {
+    fn refused(reason: FallbackReason, spare: Option<Solution>) -> Self {
+        Verdict::Refused(Refusal { reason, spare })
     }
 }
 
@@ -80,7 +88,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         let mut failure: Option<FallbackReason> = None;
         for attempt in attempts.drain(..) {
             match self.judge(z0, attempt, start_excess) {
-                Ok(candidate) => {
+                Verdict::Usable(candidate) => {
                     let better = best.as_ref().map_or(true, |b| {
                         candidate.solution.objective < b.solution.objective
                     });
@@ -91,7 +99,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                     };
                     self.spare_solutions.extend(loser);
                 }
-                Err(refusal) => {
+                Verdict::Refused(refusal) => {
                     failure.get_or_insert(refusal.reason);
                     self.spare_solutions.extend(refusal.spare);
                 }
@@ -116,38 +124,35 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
     }
 
     /// Whether one attempt is usable, by the rule for its backend and status.
-    fn judge(
-        &mut self,
-        z0: &M::Vector<f64>,
-        attempt: Attempt,
-        start_excess: f64,
-    ) -> Result<Chosen, Refusal> {
+    fn judge(&mut self, z0: &M::Vector<f64>, attempt: Attempt, start_excess: f64) -> Verdict {
         let start = attempt.start;
         let sol = match attempt.result {
             Ok(sol) => sol,
-            Err(message) => {
-                return Err(Refusal::new(FallbackReason::SolverError(message), None));
-            }
+            Err(message) => return Verdict::refused(FallbackReason::SolverError(message), None),
         };
         let rti = self.solver.kind() == SolverKind::RealTimeIteration;
         if rti && sol.status == SolveStatus::StepTaken {
-            let (solution, violation) = self
+            let checked = self
                 .accept_rti_step(z0, sol)
-                .map_err(|reason| Refusal::new(reason, None))?;
-            self.check_corridor_return(&solution.x, start_excess)
-                .map_err(|reason| Refusal::new(reason, None))?;
-            return Ok(Chosen {
-                start,
-                solution,
-                violation,
-            });
+                .and_then(|(solution, violation)| {
+                    self.check_corridor_return(&solution.x, start_excess)?;
+                    Ok(Chosen {
+                        start,
+                        solution,
+                        violation,
+                    })
+                });
+            return match checked {
+                Ok(chosen) => Verdict::Usable(chosen),
+                Err(reason) => Verdict::refused(reason, None),
+            };
         }
         if !sol.status.is_success() {
             if sol.status == SolveStatus::TimeLimit && start == StartKind::WarmStart {
                 let seed = self.seed.get_or_insert_with(Vec::new);
                 seed.clone_from(&sol.x);
             }
-            return Err(Refusal::new(FallbackReason::Solver(sol.status), Some(sol)));
+            return Verdict::refused(FallbackReason::Solver(sol.status), Some(sol));
         }
         let t = self.transcription.as_mut().expect("transcribed above");
         let violation = t
@@ -155,15 +160,12 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             .map(|v| v.max)
             .unwrap_or(f64::INFINITY);
         if violation > self.settings.feasibility_tolerance {
-            return Err(Refusal::new(
-                FallbackReason::Infeasible(violation),
-                Some(sol),
-            ));
+            return Verdict::refused(FallbackReason::Infeasible(violation), Some(sol));
         }
         if let Err(reason) = self.check_corridor_return(&sol.x, start_excess) {
-            return Err(Refusal::new(reason, Some(sol)));
+            return Verdict::refused(reason, Some(sol));
         }
-        Ok(Chosen {
+        Verdict::Usable(Chosen {
             start,
             solution: sol,
             violation,
