@@ -13,7 +13,7 @@
 //! Ipopt solved (in the SQP closed loop: 108 fallback steps, 103 of them `maxiterations`).
 
 use corridor::experiments::campaign::{generate, run_case_with, Outcome, PlannerCar};
-use corridor::nlp::{Multipliers, Nlp, NlpSolver, Solution, SolveStatus, SolverError};
+use corridor::nlp::{Multipliers, Nlp, NlpSolver, Solution, SolveStatus, SolverError, SolverKind};
 use corridor::sqp::{SqpSettings, SqpSolver};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -38,6 +38,10 @@ struct Shadow {
 impl NlpSolver for Shadow {
     fn name(&self) -> &str {
         "ipopt"
+    }
+
+    fn kind(&self) -> SolverKind {
+        self.ipopt.kind()
     }
 
     fn set_time_limit(&mut self, limit: Option<Duration>) {

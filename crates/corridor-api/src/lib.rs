@@ -53,6 +53,7 @@ mod callables;
 mod constraint;
 mod error;
 mod expr;
+mod panic;
 mod scalar;
 mod types;
 
@@ -63,5 +64,6 @@ pub use expr::{
     evaluate_postfix, evaluate_postfix_with, postfix_stack_depth, BinaryOp, Expr, PostfixOp,
     StateVar, UnaryOp, MAX_EXPR_DEPTH, MAX_EXPR_NODES,
 };
+pub use panic::panic_message;
 pub use scalar::ExprScalar;
 pub use types::{wrap_angle, Circle, Control, CorridorSample, HalfPlane, State};

@@ -22,7 +22,7 @@ use corridor_api::Control;
 use corridor_models::{KinematicBicycle, Plant};
 use corridor_mpc::PAPER_DT;
 use corridor_nlp::{
-    EvalHook, Evaluation, Hooked, Multipliers, Nlp, NlpSolver, Solution, SolverError,
+    EvalHook, Evaluation, Hooked, Multipliers, Nlp, NlpSolver, Solution, SolverError, SolverKind,
 };
 use corridor_planner::{
     backend_from_name, backend_names, Formulation, PlannerSettings, TrajectoryPlanner,
@@ -212,6 +212,9 @@ impl TimedSolver {
 impl NlpSolver for TimedSolver {
     fn name(&self) -> &str {
         self.inner.name()
+    }
+    fn kind(&self) -> SolverKind {
+        self.inner.kind()
     }
 
     fn set_time_limit(&mut self, limit: Option<Duration>) {
@@ -986,6 +989,9 @@ mod tests {
         fn name(&self) -> &str {
             "newton"
         }
+        fn kind(&self) -> corridor_nlp::SolverKind {
+            corridor_nlp::SolverKind::Converging
+        }
         fn set_time_limit(&mut self, _: Option<Duration>) {
             // One fixed sequence of evaluations: nothing to cut short.
         }
@@ -1048,6 +1054,9 @@ mod tests {
     impl NlpSolver for NeedsJacobian {
         fn name(&self) -> &str {
             "needs-jacobian"
+        }
+        fn kind(&self) -> corridor_nlp::SolverKind {
+            corridor_nlp::SolverKind::Converging
         }
         fn set_time_limit(&mut self, _: Option<Duration>) {
             // One fixed sequence of evaluations: nothing to cut short.

@@ -23,7 +23,7 @@
 use crate::staged::OutputTarget;
 use corridor_models::{KinematicBicycle, Plant};
 use corridor_mpc::{KinematicTranscription, ProblemData};
-use corridor_nlp::NlpSolver;
+use corridor_nlp::{NlpSolver, SolveStatus};
 use corridor_planner::{
     backend_from_name, backend_names, Formulation, PlanError, PlannerSettings, TrajectoryPlanner,
 };
@@ -256,9 +256,11 @@ pub struct BackendRun {
 pub struct SampleSolve {
     /// Backend name.
     pub backend: String,
-    /// The solver status, lower case (`solved`, `acceptable`, `maxiterations`, …).
+    /// The solver status ([`SolveStatus::label`](corridor_nlp::SolveStatus::label): `solved`,
+    /// `acceptable`, `step_taken`, `maxiterations`, …).
     pub status: String,
-    /// Whether the backend reported success (`Solved` or `Acceptable`).
+    /// Whether the backend delivered its point: `Solved` or `Acceptable`, or a real-time
+    /// iteration's `StepTaken`.
     pub success: bool,
     /// Objective at the returned point.
     pub objective: f64,
@@ -443,8 +445,8 @@ pub fn solve_problem(data: &ProblemData, backend: &str) -> Result<SampleSolve, S
     let sol = solver.solve(&mut nlp, None).map_err(|e| e.to_string())?;
     Ok(SampleSolve {
         backend: backend.to_string(),
-        status: format!("{:?}", sol.status).to_lowercase(),
-        success: sol.status.is_success(),
+        status: sol.status.label(),
+        success: sol.status.is_success() || sol.status == SolveStatus::StepTaken,
         objective: sol.objective,
         iterations: sol.iterations,
         solve_time_ms: started.elapsed().as_secs_f64() * 1e3,

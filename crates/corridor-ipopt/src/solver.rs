@@ -2,7 +2,9 @@
 
 use crate::options::OptionValue;
 use crate::settings::{IpoptSettings, ResolvedOption};
-use corridor_nlp::{EvalError, Multipliers, Nlp, NlpSolver, Solution, SolveStatus, SolverError};
+use corridor_nlp::{
+    EvalError, Multipliers, Nlp, NlpSolver, Solution, SolveStatus, SolverError, SolverKind,
+};
 use ipopt_sys as sys;
 use std::cell::Cell;
 use std::ffi::{c_void, CString};
@@ -195,11 +197,7 @@ fn c_bool(b: bool) -> sys::Bool {
 }
 
 fn panic_message(payload: Box<dyn std::any::Any + Send>) -> String {
-    let msg = payload
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| payload.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "panic with a non-string payload".to_string());
+    let msg = corridor_api::panic_message(&*payload);
     // Dropping a payload can itself panic; never let that unwind into C.
     let _ = catch_unwind(AssertUnwindSafe(move || drop(payload)));
     msg
@@ -665,6 +663,10 @@ fn fixed_variable_multipliers(
 impl NlpSolver for IpoptSolver {
     fn name(&self) -> &str {
         "ipopt"
+    }
+
+    fn kind(&self) -> SolverKind {
+        SolverKind::Converging
     }
 
     /// Checked in the intermediate callback, i.e. once per Ipopt iteration: a solve overruns

@@ -3,7 +3,7 @@
 
 use crate::qp::{Qp, QpOutcome, Shape};
 use crate::settings::{HessianMode, SqpSettings};
-use corridor_nlp::{Multipliers, Nlp, NlpSolver, Solution, SolveStatus, SolverError};
+use corridor_nlp::{Multipliers, Nlp, NlpSolver, Solution, SolveStatus, SolverError, SolverKind};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::{Duration, Instant};
 
@@ -995,7 +995,7 @@ impl SqpSolver {
                 let status = if theta_lin > 0.0 || report.elastic {
                     SolveStatus::Infeasible
                 } else if f.is_finite() && w.g.iter().all(|v| v.is_finite()) {
-                    SolveStatus::Acceptable
+                    SolveStatus::StepTaken
                 } else {
                     SolveStatus::InvalidNumber
                 };
@@ -1164,6 +1164,14 @@ impl NlpSolver for SqpSolver {
         }
     }
 
+    fn kind(&self) -> SolverKind {
+        if self.settings.rti {
+            SolverKind::RealTimeIteration
+        } else {
+            SolverKind::Converging
+        }
+    }
+
     /// Checked before every QP and at every interior-point iteration of a QP: a solve
     /// overruns it by at most one interior-point iteration and the line search's evaluations.
     fn set_time_limit(&mut self, limit: Option<Duration>) {
@@ -1199,12 +1207,9 @@ impl NlpSolver for SqpSolver {
             Err(payload) => {
                 // The workspace may be half-written: drop it.
                 self.work = None;
-                let msg = payload
-                    .downcast_ref::<&str>()
-                    .map(|s| s.to_string())
-                    .or_else(|| payload.downcast_ref::<String>().cloned())
-                    .unwrap_or_else(|| "unknown panic".into());
-                return Err(SolverError::CallbackPanic(msg));
+                return Err(SolverError::CallbackPanic(corridor_api::panic_message(
+                    &*payload,
+                )));
             }
         };
         let Some(w) = self.work.as_ref() else {
