@@ -73,7 +73,7 @@ pub(crate) fn run(path: &Path, backend: &str) -> Result<ExitCode, CliError> {
     }
     let _ = writeln!(s, "max constraint violation: {:.3e}", violation.max);
     emit(&s)?;
-    Ok(if solution.status.is_success() {
+    Ok(if solution.status.delivered() {
         ExitCode::SUCCESS
     } else {
         eprintln!(

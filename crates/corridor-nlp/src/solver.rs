@@ -49,6 +49,13 @@ impl SolveStatus {
         matches!(self, SolveStatus::Solved | SolveStatus::Acceptable)
     }
 
+    /// Whether the backend delivered the point it is designed to return: a converged one
+    /// ([`is_success`](Self::is_success)) or a real-time iteration's step
+    /// ([`SolveStatus::StepTaken`]).
+    pub fn delivered(self) -> bool {
+        self.is_success() || self == SolveStatus::StepTaken
+    }
+
     /// The status's name in reports: its variant in lower case (`solved`, `acceptable`,
     /// `maxiterations`, `timelimit`, `other(3)`, …), and `step_taken` for
     /// [`SolveStatus::StepTaken`].

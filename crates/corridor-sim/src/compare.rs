@@ -28,7 +28,7 @@ use crate::run::SimError;
 use crate::scenario::{Scenario, ScenarioError, World};
 use crate::staged::OutputTarget;
 use corridor_models::{KinematicBicycle, Plant, VehicleModel};
-use corridor_nlp::{KinematicTranscription, NlpSolver, ProblemData, SolveStatus};
+use corridor_nlp::{KinematicTranscription, NlpSolver, ProblemData};
 use corridor_planner::{
     backend_from_name, backend_names, Formulation, PlanError, PlannerSettings, TrajectoryPlanner,
 };
@@ -452,7 +452,7 @@ pub fn solve_problem(data: &ProblemData, backend: &str) -> Result<SampleSolve, S
     Ok(SampleSolve {
         backend: backend.to_string(),
         status: sol.status.label(),
-        success: sol.status.is_success() || sol.status == SolveStatus::StepTaken,
+        success: sol.status.delivered(),
         objective: sol.objective,
         iterations: sol.iterations,
         solve_time_ms: started.elapsed().as_secs_f64() * 1e3,

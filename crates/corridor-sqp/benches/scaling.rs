@@ -59,7 +59,7 @@ fn bench(c: &mut Criterion) {
         for (name, solver) in solvers {
             nlp.set_initial_guess(&guess).expect("guess");
             let s = solver.solve(&mut nlp, Some(&warm)).expect("solve");
-            assert!(s.status.is_success(), "{name}, N = {n}: {:?}", s.status);
+            assert!(s.status.delivered(), "{name}, N = {n}: {:?}", s.status);
             group.bench_with_input(BenchmarkId::new(name, n), &n, |b, _| {
                 b.iter(|| {
                     nlp.set_initial_guess(&guess).expect("guess");

@@ -72,7 +72,7 @@ fn run(name: &str, settings: SqpSettings, steps: usize, repeats: usize) {
             best_prep = best_prep.min(solver.last_report().preparation);
             best_feed = best_feed.min(solver.last_report().feedback);
         }
-        assert!(out.status.is_success(), "{name}: {:?}", out.status);
+        assert!(out.status.delivered(), "{name}: {:?}", out.status);
         let r = solver.last_report();
         times.push(best);
         sqp_it += out.iterations;

@@ -8,7 +8,7 @@
 mod common;
 
 use common::{dlc_problem, transcribe, Hs071};
-use corridor_nlp::{Nlp, NlpSolver, Solution};
+use corridor_nlp::{Nlp, NlpSolver, Solution, SolveStatus};
 use corridor_sqp::{SqpSettings, SqpSolver};
 use corridor_test_problems::alloc_count::{
     thread_allocations as allocations, ThreadCountingAllocator,
@@ -17,16 +17,27 @@ use corridor_test_problems::alloc_count::{
 #[global_allocator]
 static GLOBAL: ThreadCountingAllocator = ThreadCountingAllocator;
 
+/// Whether `status` is what a working solve returns: converged, or (`rti`) the real-time
+/// iteration's step.
+fn works(status: SolveStatus, rti: bool) -> bool {
+    if rti {
+        status == SolveStatus::StepTaken
+    } else {
+        status.is_success()
+    }
+}
+
 /// Allocations of one warm solve (after a first solve that sets everything up).
 fn warm_solve_allocations(nlp: &mut dyn Nlp, settings: SqpSettings) -> (usize, u32) {
+    let rti = settings.rti;
     let mut solver = SqpSolver::new(settings).unwrap();
     let first = solver.solve(nlp, None).unwrap();
-    assert!(first.status.is_success(), "{:?}", first.status);
+    assert!(works(first.status, rti), "{:?}", first.status);
     let before = allocations();
     let s = solver.solve(nlp, Some(&first.multipliers));
     let after = allocations();
     let s = s.unwrap();
-    assert!(s.status.is_success(), "{:?}", s.status);
+    assert!(works(s.status, rti), "{:?}", s.status);
     (after - before, solver.last_report().banded_qps)
 }
 
@@ -48,17 +59,18 @@ fn warm_solves_allocate_only_the_returned_solution() {
 
 /// Allocations of one warm `solve_into` (after a first `solve_into` into the same `out`).
 fn warm_solve_into_allocations(nlp: &mut dyn Nlp, settings: SqpSettings) -> (usize, u32) {
+    let rti = settings.rti;
     let mut solver = SqpSolver::new(settings).unwrap();
     let mut out = Solution::empty();
     solver.solve_into(nlp, None, &mut out).unwrap();
-    assert!(out.status.is_success(), "{:?}", out.status);
+    assert!(works(out.status, rti), "{:?}", out.status);
     let warm = out.multipliers.clone();
     let first_x = out.x.clone();
     let before = allocations();
     let r = solver.solve_into(nlp, Some(&warm), &mut out);
     let after = allocations();
     r.unwrap();
-    assert!(out.status.is_success(), "{:?}", out.status);
+    assert!(works(out.status, rti), "{:?}", out.status);
     assert_eq!(out.x.len(), first_x.len());
     assert_eq!(out.g.len(), nlp.num_constraints());
     assert_eq!(out.multipliers.x_upper.len(), nlp.num_variables());
@@ -92,7 +104,7 @@ fn next_mpc_step_solve_into_does_not_allocate() {
         let mut solver = SqpSolver::new(settings).unwrap();
         let mut out = Solution::empty();
         solver.solve_into(&mut nlp, None, &mut out).unwrap();
-        assert!(out.status.is_success(), "{:?}", out.status);
+        assert!(works(out.status, rti), "{:?}", out.status);
         let f_first = out.objective;
         // Next step: new data, the previous point shifted by one stage (last stage repeated).
         nlp.update(&dlc_problem(21.0, 0.25, 1.0)).unwrap();
@@ -106,7 +118,7 @@ fn next_mpc_step_solve_into_does_not_allocate() {
         let r = solver.solve_into(&mut nlp, Some(&warm), &mut out);
         let after = allocations();
         r.unwrap();
-        assert!(out.status.is_success(), "rti = {rti}: {:?}", out.status);
+        assert!(works(out.status, rti), "rti = {rti}: {:?}", out.status);
         assert!(solver.last_report().banded_qps > 0);
         // A different problem was solved (not a replay of the first one).
         assert!(out.objective != f_first);
