@@ -23,7 +23,7 @@
 use crate::staged::OutputTarget;
 use corridor_models::{KinematicBicycle, Plant};
 use corridor_mpc::{KinematicTranscription, ProblemData};
-use corridor_nlp::{NlpSolver, SolveStatus};
+use corridor_nlp::NlpSolver;
 use corridor_planner::{
     backend_from_name, backend_names, Formulation, PlanError, PlannerSettings, TrajectoryPlanner,
 };
@@ -446,7 +446,7 @@ pub fn solve_problem(data: &ProblemData, backend: &str) -> Result<SampleSolve, S
     Ok(SampleSolve {
         backend: backend.to_string(),
         status: sol.status.label(),
-        success: sol.status.is_success() || sol.status == SolveStatus::StepTaken,
+        success: sol.status.delivered(),
         objective: sol.objective,
         iterations: sol.iterations,
         solve_time_ms: started.elapsed().as_secs_f64() * 1e3,
