@@ -224,8 +224,23 @@ fn a_desired_speed_above_the_vehicle_limit_is_clamped_and_reported() {
             (c.k, c.requested, c.used, c.steps),
             (11, 80.0, limit, N - 10)
         );
-        assert_eq!(p.last_problem().steps[10].desired_speed, limit);
-        assert_eq!(p.last_problem().steps[9].desired_speed, 10.0);
+        // The default formulation tracks the longitudinal stage's reference, which starts
+        // from the measured speed and stays within the clamped desired speed.
+        let steps = &p.last_problem().steps;
+        assert!(steps.iter().all(|s| s.desired_speed <= limit), "{steps:?}");
+        // Without the stage the problem holds the clamped desired speed itself.
+        let mut raw: TrajectoryPlanner = TrajectoryPlanner::new(
+            KinematicBicycle::paper(),
+            PlannerSettings {
+                reference_speed: None,
+                ..PlannerSettings::default()
+            },
+            backend_from_name(b).expect("backend"),
+        )
+        .expect("valid settings");
+        raw.step(&state(0), &fast, &road, &NoConstraints).unwrap();
+        assert_eq!(raw.last_problem().steps[10].desired_speed, limit);
+        assert_eq!(raw.last_problem().steps[9].desired_speed, 10.0);
         // Within the limits: nothing reported.
         let plan = p.step(&state(1), &speed, &road, &NoConstraints).unwrap();
         assert_usable(&plan, b);
