@@ -26,10 +26,15 @@ fn default_formulation_keeps_the_gap_without_weaving() {
         m.final_speed_mps
     );
     assert_eq!(m.fallbacks, 0, "{:?}", m.status_counts);
-    // The gap constraint really binds by the end.
+    // The car closes up to the gap by the end: to the minimum gap plus the margin the
+    // longitudinal stage keeps short of it (so that the NLP's gap row stays inactive).
+    let margin = corridor::planner::longitudinal::ReferenceSpeedSettings::default().cap_margin_m;
     let last = run.steps.last().unwrap();
     let gap = world.lead_s(last.t).unwrap().0 - world.road.project(last.state.x, last.state.y).s;
-    assert!(gap < min_gap + 0.5, "the constraint never bound: gap {gap}");
+    assert!(
+        gap < min_gap + margin + 0.1,
+        "the car never closed up: gap {gap}"
+    );
 }
 
 #[test]

@@ -207,6 +207,8 @@ struct CrossSection {
 enum Blocker<'a> {
     HalfPlane(HalfPlane),
     Circle(Circle),
+    /// A circle, "blocking" wherever it reaches into the cross-section at all.
+    Touching(Circle),
     /// Known only by its expression: blocked where it is violated at both edges and the centre
     /// (with the corridor heading and the desired speed as `psi` and `v`).
     Expression(&'a Constraint, f64, f64),
@@ -223,6 +225,21 @@ impl Blocker<'_> {
                     (p[0] - c.center_x).powi(2) + (p[1] - c.center_y).powi(2) < c.radius.powi(2)
                 };
                 inside(x.left) && inside(x.right)
+            }
+            Blocker::Touching(c) => {
+                // Distance from the centre to the segment between the edges.
+                let (d, p) = (
+                    [x.right[0] - x.left[0], x.right[1] - x.left[1]],
+                    [c.center_x - x.left[0], c.center_y - x.left[1]],
+                );
+                let len2 = d[0] * d[0] + d[1] * d[1];
+                let t = if len2 > 0.0 {
+                    ((p[0] * d[0] + p[1] * d[1]) / len2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                let q = [p[0] - t * d[0], p[1] - t * d[1]];
+                q[0] * q[0] + q[1] * q[1] < c.radius * c.radius
             }
             Blocker::Expression(c, psi, v) => [x.left, x.centre, x.right]
                 .iter()
@@ -376,6 +393,14 @@ impl SpeedProfile {
                     }
                 };
                 if let Some(s) = self.first_blocked(&blocker, until.min(cap)) {
+                    // A circle that blocks the road further on is stopped for where it first
+                    // reaches into the corridor: squeezing along its flank leads nowhere.
+                    let s = match blocker {
+                        Blocker::Circle(c) => {
+                            self.first_blocked(&Blocker::Touching(c), s).unwrap_or(s)
+                        }
+                        _ => s,
+                    };
                     cap = cap.min(s);
                 }
             }
@@ -714,8 +739,9 @@ mod tests {
         assert!(p.caps().iter().all(|c| c.is_infinite()));
         let across = |_| vec![Constraint::keep_out_circle(15.0, 0.0, 3.0)];
         let p = profile(10.0, &samples(10.0), 10.0, |_| 0.0, across, None);
-        // The 3.5 m wide corridor is fully covered from x = 15 - sqrt(9 - 1.75²) = 12.56 m.
-        let first = 15.0 - (9.0f64 - 1.75 * 1.75).sqrt();
+        // It covers the 3.5 m wide corridor from x = 15 - sqrt(9 - 1.75²) = 12.56 m on, and
+        // is stopped for where it first reaches into it, at x = 12 m.
+        let first = 12.0;
         assert!(
             (p.caps()[0] - (first - 0.5)).abs() < 0.01,
             "{}",
