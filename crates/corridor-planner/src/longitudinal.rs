@@ -499,10 +499,7 @@ impl SpeedProfile {
         let t1 = self.times[i];
         // (Plus the most a last, clamped step to rest can add to the continuous stop.)
         let slack = 0.5 * decel * self.dt_max * self.dt_max;
-        let braking = |tau: f64| {
-            let tau = tau.min(v1 / decel);
-            s1 + v1 * tau - 0.5 * decel * tau * tau + slack
-        };
+        let braking = |tau: f64| braked(s1, v1, decel, tau) + slack;
         for j in i + 1..self.caps.len() {
             if braking(self.times[j] - t1) > self.caps[j] {
                 return false;
@@ -521,14 +518,8 @@ impl SpeedProfile {
             self.full_decel,
         );
         let slack = 0.5 * d * self.dt_max * self.dt_max;
-        let ego = |tau: f64| {
-            let tau = tau.min(v1 / d);
-            s1 + v1 * tau - 0.5 * d * tau * tau + slack
-        };
-        let lead = |tau: f64| {
-            let tau = tau.min(rate / b);
-            cap + rate * tau - 0.5 * b * tau * tau
-        };
+        let ego = |tau: f64| braked(s1, v1, d, tau) + slack;
+        let lead = |tau: f64| braked(cap, rate, b, tau);
         // Both are piecewise quadratic in tau; samples up to the later stop resolve the
         // difference to centimetres.
         let tau_end = (v1 / d).max(rate / b);
@@ -577,6 +568,13 @@ impl Reach {
             self.v0 * t_top + 0.5 * self.accel_max * t_top * t_top + self.speed_max * (t - t_top)
         }
     }
+}
+
+/// Where a vehicle at `s` (m) with speed `v` (m/s) is after braking at `decel` (m/s², > 0)
+/// for `tau` seconds, coming to rest and staying there.
+fn braked(s: f64, v: f64, decel: f64, tau: f64) -> f64 {
+    let tau = tau.min(v / decel);
+    s + v * tau - 0.5 * decel * tau * tau
 }
 
 /// The largest `a` in `[lo, hi]` with `ok(a)`, given `ok(lo)` (monotone: safe below a
