@@ -26,14 +26,22 @@ fn default_formulation_keeps_the_gap_without_weaving() {
         m.final_speed_mps
     );
     assert_eq!(m.fallbacks, 0, "{:?}", m.status_counts);
-    // The car closes up to the gap by the end: to the minimum gap plus the margin the
-    // longitudinal stage keeps short of it (so that the NLP's gap row stays inactive).
-    let margin = corridor::planner::longitudinal::ReferenceSpeedSettings::default().cap_margin_m;
+    // The car closes up by the end to a careful driver's distance: the minimum gap, the
+    // margin the longitudinal stage keeps short of it (so that the NLP's gap row stays
+    // inactive) and what braking that builds up at the comfort jerk loses, at the lead's
+    // speed, on a lead that brakes at the comfort deceleration at once.
+    let stage = corridor::planner::longitudinal::ReferenceSpeedSettings::default();
+    let (d, j, v) = (stage.comfort_decel_mps2, stage.comfort_jerk_mps3, 3.75);
+    let ramp = d / j;
+    let build_up_lag = d * ramp * ramp / 3.0
+        + 0.5 * d * ramp * (v / d - ramp)
+        + (0.5 * d * ramp).powi(2) / (2.0 * d);
+    let careful = min_gap + stage.cap_margin_m + build_up_lag;
     let last = run.steps.last().unwrap();
     let gap = world.lead_s(last.t).unwrap().0 - world.road.project(last.state.x, last.state.y).s;
     assert!(
-        gap < min_gap + margin + 0.1,
-        "the car never closed up: gap {gap}"
+        (gap - careful).abs() < 0.1,
+        "gap {gap} at the end, a careful distance is {careful}"
     );
 }
 

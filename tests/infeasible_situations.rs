@@ -392,11 +392,9 @@ fn start_outside_the_corridor() {
     }
 }
 
-/// The blocked obstacle with the hard corridor: the car should come to rest in front of the
-/// circle. It stops short of the circle's edge (asserted above) but still creeps at about
-/// 0.14 m/s after 16 s with the longitudinal stage's progress cap (docs/formulation.md).
+/// The blocked obstacle with the hard corridor: the car comes to rest in front of the circle
+/// (it stops short of the circle's edge, asserted above), it does not creep on.
 #[test]
-#[ignore = "known weakness: still creeping at ~0.14 m/s after 16 s (docs/formulation.md)"]
 fn obstacle_blocking_the_corridor_brings_the_car_to_rest() {
     let w = world(&straight(
         16.0,

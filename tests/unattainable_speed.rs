@@ -53,20 +53,9 @@ fn behind_a_lead_that_brakes_hard_to_a_crawl_it_brakes_in_its_lane() {
 
 #[test]
 fn in_stop_and_go_traffic_it_stops_and_goes_in_its_lane() {
-    check_with(
+    check(
         "stop and go",
         include_str!("../examples/scenarios/lead_stop_and_go.toml"),
-        &["ipopt"],
-    );
-}
-
-#[test]
-#[ignore = "full SQP reaches its iteration cap on 1 of 400 steps here (docs/formulation.md)"]
-fn in_stop_and_go_traffic_full_sqp_never_falls_back() {
-    check_with(
-        "stop and go",
-        include_str!("../examples/scenarios/lead_stop_and_go.toml"),
-        &["sqp"],
     );
 }
 

@@ -166,10 +166,10 @@ pub enum ConstraintSpec {
     },
     /// A vehicle ahead in the lane; keep a minimum gap behind it. It drives at `speed_mps`
     /// unless `speed_changes` say otherwise (see [`lead_motion`]). The constraint generator
-    /// predicts it at constant speed from its position and speed at the start of each control
-    /// period (what a tracker measuring position and speed would hand over), so a speed change
-    /// is seen when it happens, not before; for a lead without speed changes the prediction
-    /// is exact.
+    /// predicts it from its position, speed and acceleration at the start of each control
+    /// period, as a tracker would hand them over ([`LeadKinematics::predicted_s`]: a braking
+    /// lead keeps braking to rest, any other keeps its speed), so a speed change is seen when
+    /// it happens, not before; for a lead without speed changes the prediction is exact.
     LeadVehicle {
         /// Its arc length along the road at `t = 0`, m.
         start_s_m: f64,
@@ -216,38 +216,90 @@ pub fn lead_motion(
     changes: &[LeadSpeedChange],
     t: f64,
 ) -> (f64, f64) {
-    // Advance (s, v) from `from` to `to` while ramping towards `target` at `a` (a = 0 or
-    // target = v: constant speed).
-    fn advance(s: f64, v: f64, target: f64, a: f64, dt: f64) -> (f64, f64) {
-        if dt <= 0.0 {
-            return (s, v);
+    let k = lead_kinematics(start_s_m, speed_mps, changes, t);
+    (k.s_m, k.speed_mps)
+}
+
+/// Where a lead vehicle is, how fast it goes and how it accelerates at one moment.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LeadKinematics {
+    /// Arc length along the road, m.
+    pub s_m: f64,
+    /// Speed, m/s.
+    pub speed_mps: f64,
+    /// Acceleration (negative: braking), m/s²; 0 between speed changes.
+    pub accel_mps2: f64,
+}
+
+impl LeadKinematics {
+    /// Where the lead is predicted `tau` seconds later (s, ≥ 0) by a tracker that measures its
+    /// position, speed and acceleration: a braking lead keeps braking until it stops, any other
+    /// is held at its speed (an accelerating lead is not assumed to keep accelerating). Both
+    /// choices err towards a shorter gap.
+    pub fn predicted_s(&self, tau: f64) -> f64 {
+        let tau = tau.max(0.0);
+        if self.accel_mps2 >= 0.0 {
+            return self.s_m + self.speed_mps * tau;
         }
+        let b = -self.accel_mps2;
+        let tau = tau.min(self.speed_mps / b);
+        self.s_m + self.speed_mps * tau - 0.5 * b * tau * tau
+    }
+}
+
+/// The lead's [`LeadKinematics`] at time `t` (s, ≥ 0); the arguments as for [`lead_motion`].
+pub fn lead_kinematics(
+    start_s_m: f64,
+    speed_mps: f64,
+    changes: &[LeadSpeedChange],
+    t: f64,
+) -> LeadKinematics {
+    // Advance from `now` by `dt` while ramping towards `target` at `a` (a = 0 or
+    // target = v: constant speed); the acceleration is the one at the end of the interval.
+    fn advance(k: LeadKinematics, target: f64, a: f64, dt: f64) -> LeadKinematics {
+        let (s, v) = (k.s_m, k.speed_mps);
         let dv = target - v;
-        if a <= 0.0 || dv == 0.0 {
-            return (s + v * dt, v);
+        if dt <= 0.0 || a <= 0.0 || dv == 0.0 {
+            let accel = if dt <= 0.0 { k.accel_mps2 } else { 0.0 };
+            return LeadKinematics {
+                s_m: s + v * dt.max(0.0),
+                speed_mps: v,
+                accel_mps2: accel,
+            };
         }
         let ramp = dv.abs() / a;
         let acc = a * dv.signum();
-        if dt <= ramp {
-            (s + v * dt + 0.5 * acc * dt * dt, v + acc * dt)
+        if dt < ramp {
+            LeadKinematics {
+                s_m: s + v * dt + 0.5 * acc * dt * dt,
+                speed_mps: v + acc * dt,
+                accel_mps2: acc,
+            }
         } else {
-            let s_ramp = s + v * ramp + 0.5 * acc * ramp * ramp;
-            (s_ramp + target * (dt - ramp), target)
+            LeadKinematics {
+                s_m: s + v * ramp + 0.5 * acc * ramp * ramp + target * (dt - ramp),
+                speed_mps: target,
+                accel_mps2: 0.0,
+            }
         }
     }
-    let (mut s, mut v) = (start_s_m, speed_mps);
+    let mut k = LeadKinematics {
+        s_m: start_s_m,
+        speed_mps,
+        accel_mps2: 0.0,
+    };
     let (mut now, mut target, mut a) = (0.0, speed_mps, 0.0);
     for c in changes {
         if c.start_t_s >= t {
             break;
         }
         let start = c.start_t_s.max(now);
-        (s, v) = advance(s, v, target, a, start - now);
+        k = advance(k, target, a, start - now);
         now = start;
         target = c.speed_mps;
         a = c.accel_mps2;
     }
-    advance(s, v, target, a, t - now)
+    advance(k, target, a, t - now)
 }
 
 /// Where and how fast the vehicle starts, relative to the road.
@@ -722,10 +774,10 @@ impl ConstraintGenerator for ScenarioConstraints<'_> {
                     let s_lead = if speed_changes.is_empty() {
                         start_s_m + speed_mps * t_k
                     } else {
-                        // Constant-speed prediction from the lead's state at the period's
-                        // start (see `ConstraintSpec::LeadVehicle`).
-                        let (s, v) = lead_motion(start_s_m, speed_mps, speed_changes, self.t);
-                        s + v * (t_k - self.t)
+                        // Predicted from the lead's state at the period's start (see
+                        // `ConstraintSpec::LeadVehicle`).
+                        lead_kinematics(start_s_m, speed_mps, speed_changes, self.t)
+                            .predicted_s(t_k - self.t)
                     };
                     let proj = road.project(z.x, z.y);
                     let s_car = proj.s;
@@ -830,7 +882,7 @@ mod tests {
     }
 
     #[test]
-    fn lead_speed_changes_integrate_exactly_and_are_predicted_at_constant_speed() {
+    fn lead_speed_changes_integrate_exactly_and_a_braking_lead_is_predicted_braking() {
         let brake = LeadSpeedChange {
             start_t_s: 1.0,
             speed_mps: 4.0,
@@ -886,8 +938,19 @@ mod tests {
             "{s} {v}"
         );
 
-        // The scenario's lead: exact in `lead_at`, predicted at constant speed by the
-        // constraint generator from the period's start.
+        // Predictions: a braking lead keeps braking until it stops, an accelerating one keeps
+        // its speed.
+        let braking = lead_kinematics(0.0, 10.0, &stop, 1.0);
+        assert_eq!(braking.accel_mps2, -5.0);
+        assert!((braking.predicted_s(0.5) - (7.5 + 2.5 - 0.625)).abs() < 1e-12);
+        assert!((braking.predicted_s(100.0) - 10.0).abs() < 1e-12);
+        let speeding_up = lead_kinematics(20.0, 10.0, &changes, 6.0);
+        assert_eq!(speeding_up.accel_mps2, 1.0);
+        assert_eq!(speeding_up.predicted_s(2.0), speeding_up.s_m + 2.0 * 5.0);
+        assert_eq!(lead_kinematics(20.0, 10.0, &changes, 9.0).accel_mps2, 0.0);
+
+        // The scenario's lead: exact in `lead_at`, predicted braking by the constraint
+        // generator from the period's start.
         let mut scenario = Scenario::paper_named("following").unwrap();
         let ConstraintSpec::LeadVehicle {
             start_s_m,
@@ -911,7 +974,8 @@ mod tests {
         let c = &world
             .constraint_generator(2.0, 0.1)
             .constraint_generator(&State::default(), 10)[0];
-        let predicted = s2 + v2 * 1.0;
+        assert!(v2 > 1.5, "still braking one second later");
+        let predicted = s2 + v2 * 1.0 - 0.5 * 1.5 * 1.0;
         assert!(
             c.evaluate(&State::new(predicted - gap, 0.0, 0.0, 0.0))
                 .abs()

@@ -41,7 +41,8 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
     /// replaces each step's desired speed by the longitudinal stage's reference, the fastest
     /// speed the vehicle can drive along the centre line within the constraints and its
     /// limits, and drops the curvature from the speed term where the stage slows the vehicle
-    /// (below). `v0`: the measured speed, m/s.
+    /// (below). `v0`: the measured speed, m/s; the profile's jerk counts from the acceleration
+    /// applied in the last period.
     pub(super) fn apply_reference_speed(&mut self, v0: f64) {
         let Some(settings) = self.settings.reference_speed else {
             return;
@@ -50,6 +51,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             return;
         }
         let limits = self.model.limits();
+        let a0 = self.last_applied.map_or(0.0, |u| u.accel);
         let horizon = SampledHorizon {
             steps: &self.data.steps,
             arc_lengths: &self.scratch.arc_lengths,
@@ -63,7 +65,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         };
         self.scratch
             .profile
-            .compute(v0, &horizon, &profile_limits, &settings);
+            .compute(v0, a0, &horizon, &profile_limits, &settings);
         // Where the reference is below the desired speed anywhere in the horizon (a cap, a
         // bend or the vehicle's limit slows it), the speed term's centre-line factor
         // (`exp(kappa n)`) would only turn the tracking error into a pull to one side of a
