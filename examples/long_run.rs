@@ -11,7 +11,7 @@
 //! corridor, and with a deadline the distribution of `step_time - deadline` (ms).
 
 use corridor::models::{KinematicBicycle, Plant, VehicleModel};
-use corridor::planner::{backend_from_name, PlannerSettings, TrajectoryPlanner};
+use corridor::planner::{backend_from_name, Deadline, PlannerSettings, TrajectoryPlanner};
 use corridor::sim::Scenario;
 use std::collections::BTreeMap;
 use std::process::ExitCode;
@@ -20,14 +20,14 @@ use std::time::Duration;
 struct Args {
     steps: usize,
     backend: String,
-    deadline: Option<Duration>,
+    deadline: Deadline,
 }
 
 fn parse() -> Result<Args, String> {
     let mut args = Args {
         steps: 1000,
         backend: "ipopt".into(),
-        deadline: None,
+        deadline: Deadline::Off,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -42,7 +42,7 @@ fn parse() -> Result<Args, String> {
                 if !(ms.is_finite() && ms > 0.0) {
                     return Err(format!("--deadline-ms must be positive, got {ms}"));
                 }
-                args.deadline = Some(Duration::from_secs_f64(ms / 1e3));
+                args.deadline = Deadline::Budget(Duration::from_secs_f64(ms / 1e3));
             }
             other => return Err(format!("unknown argument `{other}`")),
         }
@@ -66,6 +66,7 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         deadline: args.deadline,
         ..Default::default()
     };
+    let settings_budget = settings.step_budget();
     let model = KinematicBicycle::paper();
     let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
         model,
@@ -90,7 +91,7 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         let d = &plan.diagnostics;
         *labels.entry(d.status.label()).or_default() += 1;
         step_ms.push(d.step_time.as_secs_f64() * 1e3);
-        if let Some(deadline) = args.deadline {
+        if let Some(deadline) = settings_budget {
             overrun_ms.push((d.step_time.as_secs_f64() - deadline.as_secs_f64()) * 1e3);
             outside_solves_ms.push((d.step_time.as_secs_f64() - d.solve_time.as_secs_f64()) * 1e3);
             missed += usize::from(d.deadline_missed);
@@ -116,7 +117,7 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         percentile(&step_ms, 0.99),
         percentile(&step_ms, 1.0),
     );
-    if let Some(deadline) = args.deadline {
+    if let Some(deadline) = settings_budget {
         overrun_ms.sort_by(f64::total_cmp);
         outside_solves_ms.sort_by(f64::total_cmp);
         println!(

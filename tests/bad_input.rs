@@ -16,7 +16,7 @@ const N: usize = 30;
 fn planner(backend: &str) -> TrajectoryPlanner {
     TrajectoryPlanner::new(
         KinematicBicycle::paper(),
-        PlannerSettings::default(),
+        PlannerSettings::default().with_deadline(corridor::planner::Deadline::Off),
         backend_from_name(backend).expect("backend"),
     )
     .expect("valid settings")

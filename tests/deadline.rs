@@ -12,7 +12,8 @@ use corridor::nlp::{
     SolverError, SolverKind,
 };
 use corridor::planner::{
-    backend_from_name, FallbackReason, Plan, PlanStatus, PlannerSettings, TrajectoryPlanner,
+    backend_from_name, Deadline, FallbackReason, Plan, PlanStatus, PlannerSettings,
+    TrajectoryPlanner,
 };
 use corridor::sim::World;
 use std::time::Duration;
@@ -68,7 +69,7 @@ impl NlpSolver for SlowProblems {
 
 fn slow_planner(backend: &str, deadline: Option<Duration>) -> TrajectoryPlanner {
     let settings = PlannerSettings {
-        deadline,
+        deadline: deadline.map_or(Deadline::Off, Deadline::Budget),
         ..Default::default()
     };
     let solver = SlowProblems {
@@ -209,7 +210,7 @@ fn the_double_lane_change_under_a_deadline_that_bites_stays_safe() {
         ("ipopt", Duration::from_millis(1)),
         ("sqp", Duration::from_micros(150)),
     ] {
-        let settings = PlannerSettings::default().with_deadline(deadline);
+        let settings = PlannerSettings::default().with_deadline(Deadline::Budget(deadline));
         let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
             KinematicBicycle::paper(),
             settings,
@@ -301,7 +302,8 @@ fn the_next_step_continues_from_a_timed_out_iterate() {
     let solver = AlwaysOutOfTime {
         starts: starts.clone(),
     };
-    let settings = PlannerSettings::default().with_deadline(Duration::from_secs(1));
+    let settings =
+        PlannerSettings::default().with_deadline(Deadline::Budget(Duration::from_secs(1)));
     let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
         KinematicBicycle::paper(),
         settings,
@@ -331,4 +333,42 @@ fn the_next_step_continues_from_a_timed_out_iterate() {
             "k = {k}: {second} vs {first}"
         );
     }
+}
+
+#[test]
+fn a_planner_has_its_control_period_as_deadline_unless_told_otherwise() {
+    let settings = PlannerSettings::default();
+    assert_eq!(settings.deadline, Deadline::ControlPeriod);
+    assert_eq!(
+        settings.step_budget(),
+        Some(Duration::from_secs_f64(settings.dt))
+    );
+    assert_eq!(settings.with_deadline(Deadline::Off).step_budget(), None);
+    // A backend that sleeps 30 ms before every objective and Hessian evaluation needs several
+    // times the 75 ms period for a step: with the default deadline the step stops early and
+    // hands over the flagged fallback instead.
+    let _serial = one_at_a_time();
+    let world = common::world("double-lane-change");
+    let solver = SlowProblems {
+        inner: backend_from_name("ipopt").unwrap(),
+        nap: Duration::from_millis(30),
+    };
+    let mut planner = TrajectoryPlanner::new(
+        KinematicBicycle::paper(),
+        PlannerSettings::default(),
+        Box::new(solver),
+    )
+    .unwrap();
+    let d = first_step(&mut planner, &world).diagnostics;
+    assert!(d.deadline_missed, "{d:?}");
+    assert!(
+        matches!(
+            d.status,
+            PlanStatus::Fallback {
+                reason: FallbackReason::Solver(SolveStatus::TimeLimit),
+                ..
+            }
+        ),
+        "{d:?}"
+    );
 }

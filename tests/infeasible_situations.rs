@@ -29,7 +29,9 @@ fn world(toml: &str) -> World {
 }
 
 fn planner(corridor: CorridorConstraint) -> TrajectoryPlanner<KinematicBicycle> {
-    let settings = PlannerSettings::default().with_corridor(corridor);
+    let settings = PlannerSettings::default()
+        .with_corridor(corridor)
+        .with_deadline(corridor::planner::Deadline::Off);
     TrajectoryPlanner::new(
         KinematicBicycle::paper(),
         settings,

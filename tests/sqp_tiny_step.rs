@@ -29,6 +29,7 @@ fn full_sqp_does_not_stall_on_rounding_sized_steps() {
     let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
         KinematicBicycle::paper(),
         PlannerSettings::default()
+            .with_deadline(corridor::planner::Deadline::Off)
             .with_comfort_weight(1.0)
             .with_rolled_out_warm_start(true),
         Box::new(solver),

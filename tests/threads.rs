@@ -12,7 +12,9 @@ const STEPS: usize = 40;
 
 /// Every number of every plan of one closed-loop run, as bits.
 fn run(world: &World, backend: &str, comfort: f64) -> Vec<u64> {
-    let settings = PlannerSettings::default().with_comfort_weight(comfort);
+    let settings = PlannerSettings::default()
+        .with_comfort_weight(comfort)
+        .with_deadline(corridor::planner::Deadline::Off);
     let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
         KinematicBicycle::paper(),
         settings,

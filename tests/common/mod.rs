@@ -15,7 +15,9 @@ pub fn world(name: &str) -> World {
 
 /// Runs `world` in closed loop with the paper's car, Ipopt and comfort weight `a`.
 pub fn run(world: &World, formulation: Formulation, a: f64) -> RunRecord {
+    // Tests assert what a run does, not how fast this machine is: no deadline.
     let settings = PlannerSettings::default()
+        .with_deadline(corridor::planner::Deadline::Off)
         .with_comfort_weight(a)
         .with_formulation(formulation);
     let backend = backend_from_name("ipopt").expect("ipopt backend");
@@ -37,7 +39,7 @@ pub fn run(world: &World, formulation: Formulation, a: f64) -> RunRecord {
 /// Runs `world` in closed loop with the paper's car, backend `backend` (a name
 /// `backend_from_name` knows), the default settings and comfort weight 1.
 pub fn run_backend(world: &World, backend: &str) -> RunRecord {
-    let settings = PlannerSettings::default();
+    let settings = PlannerSettings::default().with_deadline(corridor::planner::Deadline::Off);
     let solver = backend_from_name(backend).expect("known backend");
     let mut planner =
         TrajectoryPlanner::<KinematicBicycle>::new(KinematicBicycle::paper(), settings, solver)

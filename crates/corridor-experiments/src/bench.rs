@@ -25,7 +25,7 @@ use corridor_nlp::{
     EvalHook, Evaluation, Hooked, Multipliers, Nlp, NlpSolver, Solution, SolverError, SolverKind,
 };
 use corridor_planner::{
-    backend_from_name, backend_names, Formulation, PlannerSettings, TrajectoryPlanner,
+    backend_from_name, backend_names, Deadline, Formulation, PlannerSettings, TrajectoryPlanner,
 };
 use corridor_sim::closed_loop::{ClosedLoop, Observer, Period, PLANT_SUBSTEPS};
 use corridor_sim::metrics::TimeStats;
@@ -621,7 +621,9 @@ fn closed_loop(
     let settings = PlannerSettings::default()
         .with_comfort_weight(BENCH_COMFORT_WEIGHT)
         .with_formulation(config.formulation)
-        .with_horizon(horizon, PAPER_DT);
+        .with_horizon(horizon, PAPER_DT)
+        // A benchmark measures how long steps take: none is cut short.
+        .with_deadline(Deadline::Off);
     let backend =
         backend_from_name(&config.backend).map_err(|e| BenchError::Backend(e.to_string()))?;
     let (solver, timer) = TimedSolver::new(backend);

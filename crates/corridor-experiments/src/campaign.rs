@@ -131,7 +131,7 @@
 use corridor_api::State;
 use corridor_models::{ConfigError, KinematicBicycle, Limits, Plant};
 use corridor_nlp::NlpSolver;
-use corridor_planner::{backend_from_name, PlannerSettings, TrajectoryPlanner};
+use corridor_planner::{backend_from_name, Deadline, PlannerSettings, TrajectoryPlanner};
 use corridor_sim::closed_loop::{ClosedLoop, Observer, Period, Sensor, PLANT_SUBSTEPS};
 use corridor_sim::output::RunRecord;
 use corridor_sim::plot::{Chart, PlotError, Series};
@@ -1518,11 +1518,12 @@ pub fn run_case_with(
         || -> Result<(RunRecord, Contacts), String> {
             let world = case.scenario.world().map_err(|e| e.to_string())?;
             let solver = solver()?;
-            let mut settings = PlannerSettings::default();
+            // No deadline unless asked: a run is then a function of its seed alone.
+            let mut settings = PlannerSettings::default().with_deadline(Deadline::Off);
             if let Some(ms) = deadline_ms {
                 let budget = Duration::try_from_secs_f64(ms / 1e3)
                     .map_err(|e| format!("deadline {ms} ms: {e}"))?;
-                settings = settings.with_deadline(budget);
+                settings = settings.with_deadline(Deadline::Budget(budget));
             }
             let car = &case.planner_car;
             let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(

@@ -25,7 +25,8 @@ use corridor_models::{KinematicBicycle, Plant};
 use corridor_mpc::{KinematicTranscription, ProblemData};
 use corridor_nlp::NlpSolver;
 use corridor_planner::{
-    backend_from_name, backend_names, Formulation, PlanError, PlannerSettings, TrajectoryPlanner,
+    backend_from_name, backend_names, Deadline, Formulation, PlanError, PlannerSettings,
+    TrajectoryPlanner,
 };
 use corridor_sim::closed_loop::{ClosedLoop, Observer, Period, PLANT_SUBSTEPS};
 use corridor_sim::metrics::{Metrics, StepRecord, TimeStats};
@@ -358,9 +359,11 @@ pub fn planner(
     formulation: Formulation,
     comfort_weight: f64,
 ) -> Result<TrajectoryPlanner<KinematicBicycle>, CompareError> {
+    // Solvers are compared on the same problems: no deadline cuts a slow one short.
     let settings = PlannerSettings::default()
         .with_comfort_weight(comfort_weight)
-        .with_formulation(formulation);
+        .with_formulation(formulation)
+        .with_deadline(Deadline::Off);
     let solver = backend_from_name(backend).map_err(|e| CompareError::Backend(e.to_string()))?;
     TrajectoryPlanner::new(KinematicBicycle::paper(), settings, solver).map_err(|e| match e {
         PlanError::InvalidSettings(m) => CompareError::InvalidPlan(m),

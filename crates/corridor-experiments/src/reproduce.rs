@@ -41,7 +41,8 @@ use crate::scenario_kind::ScenarioKind;
 use crate::staged::OutputTarget;
 use corridor_models::{KinematicBicycle, Plant};
 use corridor_planner::{
-    backend_from_name, backend_names, Formulation, PlanError, PlannerSettings, TrajectoryPlanner,
+    backend_from_name, backend_names, Deadline, Formulation, PlanError, PlannerSettings,
+    TrajectoryPlanner,
 };
 use corridor_sim::closed_loop::PLANT_SUBSTEPS;
 use corridor_sim::output::{summary_markdown, write_atomic, RunRecord, RunSummary};
@@ -270,9 +271,12 @@ pub fn run_scenario(
         world.scenario.name,
         formulation.name()
     );
+    // No deadline: the reproduced numbers depend on the scenario alone, not on the
+    // machine's speed (the summary says so).
     let settings = PlannerSettings::default()
         .with_comfort_weight(comfort_weight)
-        .with_formulation(formulation);
+        .with_formulation(formulation)
+        .with_deadline(Deadline::Off);
     let solver = backend_from_name(backend).map_err(|e| ReproduceError::Backend(e.to_string()))?;
     let mut planner =
         TrajectoryPlanner::<KinematicBicycle>::new(KinematicBicycle::paper(), settings, solver)

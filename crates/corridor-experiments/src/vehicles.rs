@@ -22,7 +22,7 @@ use corridor_models::{
     ConfigError, DynamicBicycle, KinematicBicycle, ModelKind, Plant, VehicleConfig, VehicleModel,
 };
 use corridor_planner::{
-    backend_from_name, Formulation, PlanError, PlannerSettings, TrajectoryPlanner,
+    backend_from_name, Deadline, Formulation, PlanError, PlannerSettings, TrajectoryPlanner,
 };
 use corridor_sim::closed_loop::{ClosedLoop, FullState, Observer, Period, Sensor, PLANT_SUBSTEPS};
 use corridor_sim::output::RunRecord;
@@ -246,9 +246,11 @@ pub fn lateral_accel_of(record: &RunRecord) -> Vec<f64> {
 }
 
 fn settings(formulation: Formulation, comfort_weight: f64) -> PlannerSettings {
+    // Reproducible whatever the machine's speed, like the paper's runs.
     PlannerSettings::default()
         .with_comfort_weight(comfort_weight)
         .with_formulation(formulation)
+        .with_deadline(Deadline::Off)
 }
 
 fn planner_error(label: &str) -> impl Fn(PlanError) -> ReproduceError + '_ {

@@ -70,7 +70,9 @@
 //!
 //! # Deadline
 //!
-//! With [`PlannerSettings::deadline`] set, a step has that wall-clock budget from its call.
+//! A step has a wall-clock budget from its call, by default the control period `dt`
+//! ([`Deadline::ControlPeriod`]; [`Deadline::Budget`] sets another, [`Deadline::Off`] none,
+//! for runs that must not depend on the machine's speed).
 //! Every solve gets what is left of it as its time limit
 //! ([`NlpSolver::set_time_limit`](corridor_nlp::NlpSolver::set_time_limit)); the multi-start
 //! solves share it and are skipped (counted in [`Diagnostics::skipped_starts`]) once it is
@@ -111,4 +113,4 @@ pub type KinematicPlanner = TrajectoryPlanner<corridor_models::KinematicBicycle,
 /// The planner for the dynamic bicycle ([`corridor_models::DynamicBicycle`], 6 states and
 /// 2 controls).
 pub type DynamicPlanner = TrajectoryPlanner<corridor_models::DynamicBicycle, 8>;
-pub use settings::{DrivingMode, Formulation, PlannerSettings, DEFAULT_CORRIDOR_PENALTY};
+pub use settings::{Deadline, DrivingMode, Formulation, PlannerSettings, DEFAULT_CORRIDOR_PENALTY};

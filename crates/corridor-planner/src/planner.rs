@@ -295,7 +295,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         constraints: &dyn ConstraintGenerator,
         plan: &mut Plan,
     ) -> Result<(), PlanError> {
-        let clock = StepClock::start(self.settings.deadline);
+        let clock = StepClock::start(self.settings.step_budget());
         let (z0, state) = self.checked_start(z0)?;
         let callables = Callables {
             desired_speed,

@@ -59,6 +59,20 @@ impl Formulation {
     }
 }
 
+/// How long one planner step may take on the wall clock ([`PlannerSettings::deadline`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Deadline {
+    /// The control period [`PlannerSettings::dt`] (the default): a closed-loop planner must
+    /// hand over its plan before the next period starts.
+    #[default]
+    ControlPeriod,
+    /// A budget of its own (> 0), e.g. the period less the time the rest of the stack needs.
+    Budget(Duration),
+    /// No budget: every step runs to its solver's own end, so a run depends on its inputs
+    /// alone (reproduction, campaigns, tests), not on the machine's speed.
+    Off,
+}
+
 /// Named driving modes (the configurability of the paper's section II-A): each is a set of
 /// cost weights; nothing else needs re-tuning.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -129,15 +143,18 @@ pub struct PlannerSettings {
     /// The paper formulation always uses hard rows (section V literally).
     pub corridor: CorridorConstraint,
     /// Wall-clock budget of one [`step`](crate::TrajectoryPlanner::step), from its call to its
-    /// return (`None`, the default: no budget). Every solve of the step gets what is left of it
-    /// as its time limit ([`NlpSolver::set_time_limit`](corridor_nlp::NlpSolver::set_time_limit));
-    /// multi-start guesses are skipped once it is spent. A step whose budget runs out before a
-    /// solve converges returns the fallback plan with
+    /// return (default [`Deadline::ControlPeriod`]: a plan must be ready before the next period
+    /// is due). Every solve of the step gets what is left of it as its time limit
+    /// ([`NlpSolver::set_time_limit`](corridor_nlp::NlpSolver::set_time_limit)); multi-start
+    /// guesses are skipped once it is spent. A step whose budget runs out before a solve
+    /// converges returns the fallback plan with
     /// [`FallbackReason::Solver(SolveStatus::TimeLimit)`](crate::FallbackReason::Solver) and
     /// [`Diagnostics::deadline_missed`](crate::Diagnostics::deadline_missed) set. The backends
     /// check their limit between iterations (Ipopt) or QPs (SQP), so a step can overrun the
     /// budget by about one iteration plus the fallback's rollout; see the crate docs.
-    pub deadline: Option<Duration>,
+    /// [`Deadline::Off`] makes a run a function of its inputs alone, whatever the machine's
+    /// speed (reproduction, campaigns, tests).
+    pub deadline: Deadline,
     /// Default formulation only: the margin `m` of its speed term, m/s (`>= 0`, default 0;
     /// [`corridor_mpc::SpeedTerm::Directional`]): progress lost to a direction error `D`
     /// then costs `2 m D` more than the same progress lost by braking. Measured with 0.5
@@ -197,7 +214,7 @@ impl Default for PlannerSettings {
             cold_start_min_speed_mps: 0.0,
             lane_return_time_s: Some(3.0),
             corridor: CorridorConstraint::Hard,
-            deadline: None,
+            deadline: Deadline::ControlPeriod,
             directional_margin_mps: 0.0,
             rolled_out_warm_start: true,
             directional_deficit_weight: 0.0,
@@ -253,10 +270,19 @@ impl PlannerSettings {
         self
     }
 
-    /// A per-step wall-clock budget (see [`PlannerSettings::deadline`]).
-    pub fn with_deadline(mut self, deadline: Duration) -> Self {
-        self.deadline = Some(deadline);
+    /// The per-step wall-clock budget (see [`PlannerSettings::deadline`]).
+    pub fn with_deadline(mut self, deadline: Deadline) -> Self {
+        self.deadline = deadline;
         self
+    }
+
+    /// The step's wall-clock budget, `None` without one.
+    pub fn step_budget(&self) -> Option<Duration> {
+        match self.deadline {
+            Deadline::ControlPeriod => Duration::try_from_secs_f64(self.dt).ok(),
+            Deadline::Budget(d) => Some(d),
+            Deadline::Off => None,
+        }
     }
 
     /// Sets [`PlannerSettings::directional_margin_mps`] (m/s).
@@ -339,7 +365,7 @@ impl PlannerSettings {
                 ));
             }
         }
-        if self.deadline.is_some_and(|d| d.is_zero()) {
+        if matches!(self.deadline, Deadline::Budget(d) if d.is_zero()) {
             return Err("deadline must be positive, got 0 s".into());
         }
         let w = &self.weights;

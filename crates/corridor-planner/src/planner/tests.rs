@@ -79,7 +79,9 @@ fn solution_at(
 const PLANNER_TEST_N: usize = 20;
 
 fn plan_with(fake: Fake) -> Plan {
-    let settings = PlannerSettings::default().with_horizon(PLANNER_TEST_N, 0.075);
+    let settings = PlannerSettings::default()
+        .with_horizon(PLANNER_TEST_N, 0.075)
+        .with_deadline(crate::Deadline::Off);
     let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
         KinematicBicycle::paper(),
         settings,
@@ -156,7 +158,9 @@ impl NlpSolver for Failing {
 /// fallback.
 fn braking_fallback(limits: corridor_models::Limits, speed: f64, applied: Option<f64>) -> Plan {
     let car = KinematicBicycle::new(2.67, 2.10, limits).unwrap();
-    let settings = PlannerSettings::default().with_horizon(PLANNER_TEST_N, 0.075);
+    let settings = PlannerSettings::default()
+        .with_horizon(PLANNER_TEST_N, 0.075)
+        .with_deadline(crate::Deadline::Off);
     let mut planner =
         TrajectoryPlanner::<KinematicBicycle>::new(car, settings, Box::new(Failing)).unwrap();
     let road = |x: f64, _y: f64, s: f64| CorridorSample::new(x + s, 4.0, 0.0, 6.0, 6.0);
@@ -276,7 +280,9 @@ fn a_replay_that_leaves_the_corridor_further_than_braking_is_refused() {
     };
     let car = KinematicBicycle::new(2.67, 2.10, limits).unwrap();
     let held = Control::new(2.5, -0.12);
-    let settings = PlannerSettings::default().with_horizon(PLANNER_TEST_N, 0.075);
+    let settings = PlannerSettings::default()
+        .with_horizon(PLANNER_TEST_N, 0.075)
+        .with_deadline(crate::Deadline::Off);
     let solver = OnceThenFail {
         model: car,
         control: held,
@@ -325,7 +331,9 @@ fn a_replay_that_leaves_the_corridor_further_than_braking_is_refused() {
 
 #[test]
 fn step_is_step_model_from_the_api_state() {
-    let settings = PlannerSettings::default().with_horizon(PLANNER_TEST_N, 0.075);
+    let settings = PlannerSettings::default()
+        .with_horizon(PLANNER_TEST_N, 0.075)
+        .with_deadline(crate::Deadline::Off);
     let make = || {
         TrajectoryPlanner::<KinematicBicycle>::new(
             KinematicBicycle::paper(),
@@ -354,7 +362,9 @@ fn step_is_step_model_from_the_api_state() {
 
 #[test]
 fn braking_rollout_survives_a_failing_corridor_and_stays_in_the_limits() {
-    let settings = PlannerSettings::default().with_horizon(PLANNER_TEST_N, 0.075);
+    let settings = PlannerSettings::default()
+        .with_horizon(PLANNER_TEST_N, 0.075)
+        .with_deadline(crate::Deadline::Off);
     let planner = TrajectoryPlanner::<KinematicBicycle>::new(
         KinematicBicycle::paper(),
         settings,
