@@ -20,9 +20,9 @@
 //! up-looking envelope factorisation (the [`crate::banded`] fallback) spend most of their time
 //! in index arithmetic, bounds checks and the latency of short sums instead; and a right-looking
 //! update that first writes the scaled column to a buffer and reads it back at shifted offsets
-//! waits on store forwarding every column (microbenchmark, one factorisation of a random band
-//! of dimension 308 and half bandwidth 11: 15.1 µs for the envelope kernel, 11.7 µs with such
-//! a buffer, 5.2 µs this way; AVX2/FMA code generation gave nothing: 5.9 µs).
+//! waits on store forwarding every column (on the double lane change's band: 5.2 µs per
+//! factorisation this way, 11.7 µs through a buffer, 15.1 µs for the envelope kernel;
+//! `docs/measurements/sqp.md`, "Band kernels").
 //!
 //! The forward solve keeps the `S - 1` entries that column `j` updates in a local window
 //! (registers) instead of updating them in memory, so step `j + 1` does not wait for step

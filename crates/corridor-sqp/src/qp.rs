@@ -485,8 +485,8 @@ impl Qp {
     }
 
     /// Solves the QP with the current data, stopping at `deadline` (`None`: no deadline; a
-    /// Clarabel QP stopped by it is `Failed`; the banded solver, ~40 µs per iteration, is not
-    /// interrupted); on success `d` and the multipliers are set.
+    /// Clarabel QP stopped by it is `Failed`; the banded solver, tens of µs per iteration at
+    /// N = 30, is not interrupted); on success `d` and the multipliers are set.
     pub(crate) fn solve(&mut self, deadline: Option<Instant>) -> QpOutcome {
         self.last_banded = false;
         self.last_guess = false;

@@ -63,49 +63,39 @@ pub struct SqpSettings {
     /// `0` always uses [`SqpSettings::qp_tolerance`]). The QP's error is then a fraction
     /// `qp_forcing` of the step's own linearisation error `O(err^2)`, and termination is
     /// decided on the NLP's KKT error, never on the QP's, so a full SQP still stops only at
-    /// a point meeting [`SqpSettings::tolerance`].
-    ///
-    /// Default 1e-2 (with `qp_tolerance_max` = 1e-6 at the time; now 1e-9, see there). Measured (`corridor bench`, DLC closed
-    /// loop, 320 steps): full SQP's interior-point iterations drop, but its mean SQP
-    /// iterations rise from 2.42 to 2.60 — these MPC problems are nearly quadratic, so one QP
-    /// step often takes the KKT error from 1e-2 to below 1e-8, and then the QP's own error
-    /// decides whether another iteration is needed. RTI's single QP (at `err` ≈ 1e-2, hence
-    /// 1e-6) needs 3 instead of 5 interior-point iterations; its objectives change by about
-    /// 1e-7 relative, a thousand times less than the RTI step's own distance to the optimum.
-    /// (With `0`, full SQP with the Gauss–Newton Hessian on a narrow-corridor DLC step of
-    /// `tests/dlc_step.rs` stalls at the iteration limit with the 1e-6 warm-start floor.)
-    /// Clarabel (fallback) always uses `qp_tolerance`.
+    /// a point meeting [`SqpSettings::tolerance`]. Default 1e-2: fewer interior-point
+    /// iterations per QP at no cost in the solution (measurements:
+    /// `docs/measurements/sqp.md`, "Warm-start floor and tolerance forcing"). Clarabel
+    /// (fallback) always uses `qp_tolerance`.
     pub qp_forcing: f64,
     /// The loosest banded QP tolerance [`SqpSettings::qp_forcing`] may choose (dimensionless,
     /// `> 0`; below `qp_tolerance` it has no effect). Default 1e-9 for full SQP, 1e-6 for
-    /// [`SqpSettings::rti`]. With the planner's rolled-out warm start a step starts at a KKT
-    /// error of about 3e-3, and one QP solved to 1e-9 usually ends the solve: measured
-    /// (`corridor bench`, DLC closed loop, 320 warm steps) 2.21 SQP iterations per step with
-    /// 1e-9 against 2.44 with 1e-6, and 0.53 against 0.60–0.62 ms.
+    /// [`SqpSettings::rti`]: from the planner's rolled-out warm start one QP solved to 1e-9
+    /// usually ends a full SQP solve (`docs/decisions/0011-rolled-out-warm-start.md`).
     pub qp_tolerance_max: f64,
     /// Iteration limit of one QP solve, per QP solver (count, `>= 1`).
     pub qp_max_iterations: u32,
     /// Let Clarabel equilibrate (rescale) each QP before solving it (the elastic QPs always
-    /// are, see `Qp::solve_elastic`). Off by default: on the
-    /// MPC QPs (already scaled by the equality penalty of the convexification) it cost
-    /// interior-point iterations (one DLC step, N = 30: 11 → 7 per RTI QP, 22 → 15 per full
-    /// SQP solve, same solution; `benches/qp_tuning.rs`).
+    /// are, see `Qp::solve_elastic`). Off by default: the MPC QPs are already scaled by the
+    /// convexification's equality penalty, and rescaling them cost interior-point iterations
+    /// (`benches/qp_tuning.rs`; `docs/measurements/sqp.md`, "Clarabel settings").
     pub qp_equilibration: bool,
     /// Which QP solver to use (the elastic QPs always use Clarabel).
     pub qp_solver: QpSolver,
     /// Warm start of the banded QP solver: start each QP from the step `d = 0` and the current
     /// multipliers (in RTI the planner's shifted ones), slacks and inequality multipliers
-    /// raised to this floor (in the QP's units, `> 0`); `None`: CVXOPT's cold start. Measured
-    /// on one DLC step (N = 30, `benches/dlc_step.rs`), interior-point iterations cold → with
-    /// floor 1e-2 / 1e-3 / 1e-4 / 1e-6: RTI 7 → 6 / 5 / 5 / 5, full SQP (2 QPs) 15 → 12 / 11 /
-    /// 10 / 9. Clarabel ignores it.
+    /// raised to this floor (in the QP's units, `> 0`); `None`: CVXOPT's cold start. Default
+    /// `Some(1e-6)`: the fewest iterations without mis-centring a poor warm start
+    /// (`docs/measurements/sqp.md`, "Warm-start floor and tolerance forcing"). Clarabel
+    /// ignores it.
     pub qp_warm_start: Option<f64>,
     /// Before each warm-started banded QP, try the active set its start suggests (the rows
     /// whose multiplier exceeds their slack: the previous iterate's, or in the first QP of an
     /// MPC step the planner's shifted ones): one equality-constrained solve, accepted only if
     /// it passes the interior point's own convergence test, else the interior point runs
-    /// ([`crate::banded::BandedQpSettings::active_set_guess`]). Measured on the DLC closed
-    /// loop (N = 30): see `docs/architecture.md`.
+    /// ([`crate::banded::BandedQpSettings::active_set_guess`]). Default on: in the MPC the
+    /// active set rarely changes between steps, so most QPs take one factorisation
+    /// (`docs/decisions/0003-banded-qp-with-active-set-guess.md`).
     pub qp_active_set_guess: bool,
 }
 

@@ -20,12 +20,10 @@ const S_MAX: f64 = 100.0;
 /// the constraints to `constraint_tolerance`, `|d|_inf <= TINY_STEP (1 + |x|_inf)`, and the
 /// predicted change of the merit function is below the rounding error of evaluating it,
 /// `10 eps (|f| + mu m (1 + |x|_inf + |g|_inf))` (each of the `m` rows of the violation term
-/// carries rounding of the size of the numbers it is computed from). The primal point then moves by almost nothing and the
-/// merit function cannot tell better from worse (its violation term is rounding noise), so the
-/// Armijo test would cut `alpha` to ~1e-7 and with it the multiplier update: measured on a
-/// closed-loop DLC step, the dual error then stalled at 2.9e-8 (tolerance 1e-8) for the
-/// remaining 190 iterations. What such a step brings is the QP's multipliers (compare Ipopt's
-/// `tiny_step_tol`, which takes the full dual step after a tiny primal one).
+/// carries rounding of the size of the numbers it is computed from). Why: there the merit
+/// function cannot tell better from worse, and an Armijo cut of `alpha` would also cut the
+/// multiplier update, which is what such a step brings (compare Ipopt's `tiny_step_tol`;
+/// measured stall: `docs/measurements/sqp.md`, "Tiny steps near a solution").
 const TINY_STEP: f64 = 1e-8;
 /// The convexification probes `rho / 10` once every this many calls (see `convexify`).
 const RHO_PROBE_PERIOD: u32 = 8;
@@ -43,13 +41,11 @@ const ACTIVE_MULTIPLIER: f64 = 1e-6;
 /// the Lagrangian is so on the null space of `J_E`. At a solution where inequality rows bind,
 /// second-order sufficiency only asks for that on the null space of the equality rows *and*
 /// the (strongly) active inequality rows, and the MPC has such solutions: behind a lead car
-/// the gap row binds with a multiplier of ~2e4, the dynamics multipliers grow with it, and
-/// their curvature makes `H` indefinite on the dynamics' null space for every `rho` (measured
-/// on campaign run 1:95), while `H + rho (J_E^T J_E + J_A^T J_A)` with the binding gap,
-/// steering-rate and corridor rows in `A` is positive definite from `rho` ≈ 10–100 units on.
-/// The identity shift `delta I` the convexification fell back to there changes the QP step
-/// away from Newton's, and full SQP converged linearly (the KKT error halving per iteration)
-/// and stopped at the iteration limit on 103 of the run's 173 steps. The term added for
+/// the gap row binds with a large multiplier, the dynamics multipliers grow with it, and
+/// their curvature makes `H` indefinite on the dynamics' null space for every `rho`, while
+/// `H + rho (J_E^T J_E + J_A^T J_A)` with the binding rows in `A` is positive definite; the
+/// identity shift `delta I` would make the step no longer Newton's (linear convergence;
+/// `docs/measurements/sqp.md`, "Full SQP behind a binding lead gap"). The term added for
 /// row `j` is `rho / 2 (J_j d + r_j)^2` with `r_j` the row's violation of that bound (0
 /// inside it, see [`ActiveRows::offset`]), the same exact
 /// augmented-Lagrangian term as for the equality rows: where the QP's solution has row `j`
@@ -202,9 +198,9 @@ impl ActiveRows {
     /// exact offset `g_j - bound_j` would pull the step towards the bound with a force
     /// `rho |g_j - bound_j|`, and with a large `rho` that pull keeps the row at its bound in
     /// the QP's solution, so the row keeps its multiplier and stays in the estimate even where
-    /// the problem's solution leaves it (measured on a keep-out step of
-    /// `tests/sqp_closed_loop.rs`, cold started: the line search failed after 28
-    /// iterations). With the offset 0 the term only penalises `J_j d`, in either direction;
+    /// the problem's solution leaves it (a cold-started keep-out step of
+    /// `tests/sqp_closed_loop.rs` failed its line search that way). With the offset 0 the
+    /// term only penalises `J_j d`, in either direction;
     /// it vanishes as the row's slack does.
     fn offset(&self, j: usize, g: f64) -> f64 {
         let r = g - self.bound[j];
@@ -779,11 +775,8 @@ impl SqpSolver {
 /// with `2 need` as the target) instead of being kept. A penalty that only grows stays at
 /// the largest `need` of the whole solve, and one early iterate can make that huge (a warm
 /// start that violates the dynamics while `rho` is large, a nearly degenerate QP answered
-/// with large multipliers). Measured on campaign run 1:95: `mu` = 3.4e8 against a `need` of
-/// 2.8e5 for the rest of the solve; the merit function was then the violation alone, the
-/// second-order increase of a 1e-7 violation along the step rejected every full step (the
-/// second-order correction did not restore it), and the solve crept on at `alpha` ≈ 5e-4
-/// to the iteration limit.
+/// with large multipliers), after which the merit function is the violation alone and full
+/// steps are rejected (`docs/measurements/sqp.md`, "Full SQP behind a binding lead gap").
 fn penalty_update(mu: f64, need: f64) -> f64 {
     if mu < 1.1 * need + 1e-8 {
         (2.0 * need).max(1e-6)
