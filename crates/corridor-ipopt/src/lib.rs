@@ -75,12 +75,8 @@
 //!   no setter, and its C interface re-initialises everything inside every `IpoptSolve`, so
 //!   creating, solving and freeing a problem per call costs the same as re-solving one
 //!   (measured). An MPC loop therefore just calls [`corridor_nlp::NlpSolver::solve`] every
-//!   step with the new data in its [`corridor_nlp::Nlp`]. Keeping one C++
-//!   `IpoptApplication` and re-solving with `ReOptimizeTNLP` (through a C++ shim) was
-//!   prototyped and measured on the double lane change: only ~8 % fewer instructions per
-//!   solve, because Ipopt 3.11 redoes MUMPS's symbolic analysis in every solve even with
-//!   `warm_start_same_structure`; not adopted (`vendor-notes/ipopt.md`, "Performance on the
-//!   double lane change", also for the MUMPS options measured there).
+//!   step with the new data in its [`corridor_nlp::Nlp`]. Why not a persistent C++
+//!   `IpoptApplication`: `docs/decisions/0016-one-ipopt-problem-per-solve.md`.
 //! - **A process-wide lock** covers each problem's whole life — create, options, solve and
 //!   free. Debian's Ipopt with sequential MUMPS is not thread-safe (two threads crash within
 //!   ~100 solves, sometimes via MUMPS's `MPI_ABORT` with exit status 0), and a lock around
@@ -101,11 +97,12 @@
 //!   reconstructs them from stationarity at the final point (one extra gradient and Jacobian
 //!   evaluation, only when the problem has fixed variables), so warm starts and KKT checks
 //!   stay right.
-//! - **Linear solver.** MUMPS by default. [`LinearSolver::Ldl`] registers corridor-ldl's
-//!   sparse LDLᵀ with Ipopt's HSL loader as MA27 (once per process; the adapter keeps no
-//!   global state — order, pairing and factors live in the arrays Ipopt passes) and sets
-//!   `linear_solver ma27`: ~40 % fewer instructions per double-lane-change solve, opt-in
-//!   because it changes one closed loop of the root tests (`vendor-notes/ipopt.md`).
+//! - **Linear solver.** [`LinearSolver::Ldl`] by default where the linked Ipopt has the HSL
+//!   loader (Debian's 3.11.9 does), else MUMPS. `Ldl` registers corridor-ldl's sparse LDLᵀ
+//!   with Ipopt's HSL loader as MA27 (once per process; the adapter keeps no global state —
+//!   order, pairing and factors live in the arrays Ipopt passes) and sets
+//!   `linear_solver ma27`: ~40 % fewer instructions per double-lane-change solve than MUMPS
+//!   (`docs/decisions/0002-own-ldlt-behind-ma27-hooks.md`).
 //! - **Silence.** `print_level 0`, `sb yes` and `option_file_name ""` by default: nothing
 //!   reaches stdout, and a stray `ipopt.opt` changes nothing.
 //! - **Warm start.** Given multipliers, the solve passes `mult_g`, `mult_x_L`, `mult_x_U`

@@ -28,9 +28,8 @@ pub enum LinearSolver {
     /// (`ma27_pivtol` is its pivot threshold). Needs a linked Ipopt with the HSL loader
     /// (Debian's 3.11.9 has it); refused with the feature `hsl`, where `ma27` is HSL's own.
     /// Static 1×1/2×2 pivots, see the `corridor-ldl` crate docs. The default where available:
-    /// ~40 % fewer instructions per double-lane-change solve than MUMPS, the same iteration
-    /// counts on every test problem, warm median 2.1 instead of 3.0 ms
-    /// (`vendor-notes/ipopt.md`, "corridor-ldl as MA27").
+    /// ~40 % fewer instructions per double-lane-change solve than MUMPS with the same
+    /// iteration counts (`docs/measurements/linear-solvers.md`).
     Ldl,
     /// HSL MA27 (needs an Ipopt built with HSL; feature `hsl`).
     #[cfg(feature = "hsl")]

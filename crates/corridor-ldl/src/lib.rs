@@ -25,13 +25,11 @@
 //!   `|det| ≤ (zero_pivot · max|a_ij|)²`, or an entry of L larger than `1 / pivot_tolerance`
 //!   (default 1e12) ends the factorisation with [`LdlError::Singular`]. Ipopt then
 //!   regularises the matrix and retries. The growth bound is deliberately loose and *not*
-//!   MA27's threshold `CNTL(1)` = 1e-8: with `1/CNTL(1)` = 1e8 as the bound, the curved-road
-//!   following loop of `tests/curved_road.rs` saw ~65 000 such failures on matrices MUMPS
-//!   factorises fine; Ipopt answered each with a larger Hessian regularisation (up to 1e4),
-//!   and 134 of 400 steps hit the iteration cap. With a bound of 1e11…1e14 the loop is the
-//!   same as with MUMPS (all 400 solved, 7 339 vs 7 352 iterations); iterative refinement
-//!   recovers the accuracy that large L entries cost. The Ipopt adapter maps `CNTL(1)` to the
-//!   number of refinement steps instead.
+//!   MA27's threshold `CNTL(1)` = 1e-8: a bound of 1e8 reported matrices singular that MUMPS
+//!   factorises fine, and Ipopt's regularisation then stalled a closed loop; iterative
+//!   refinement recovers the accuracy that large L entries cost
+//!   (`docs/measurements/linear-solvers.md`, "The growth bound of the static pivots"). The
+//!   Ipopt adapter maps `CNTL(1)` to the number of refinement steps instead.
 //! * **Inertia** = the signs of the D blocks (a 2×2 block: `det < 0` → one of each, else both
 //!   with the sign of its trace). By Sylvester's law this is the inertia of the matrix when the
 //!   factorisation succeeds.
