@@ -42,8 +42,8 @@
 //! (`solved:corridor-softened`) while it leaves the corridor by more than
 //! [`CORRIDOR_SOFTENED_FLAG_M`]; a soft plan further out than the car already is, is refused
 //! (the fallback brakes instead). [`Diagnostics::corridor_excess_m`] reports the planned
-//! excess in metres. The default is [`CorridorConstraint::Hard`]; see `docs/architecture.md`,
-//! "Soft corridor", for the measurements behind the choice and the penalty.
+//! excess in metres. The default is [`CorridorConstraint::Hard`]; why, and the penalty:
+//! `docs/decisions/0005-hard-corridor-by-default.md`.
 //!
 //! # Failure policy
 //!
@@ -80,7 +80,7 @@
 //! hard real-time guarantee: the callables, the problem update and the fallback's rollout run
 //! whatever is left, Ipopt checks its limit once per iteration (so it overruns by its
 //! initialisation and at most one iteration), the SQP backend before every QP and at every
-//! interior-point iteration of a QP. Measured overruns are in `docs/architecture.md`.
+//! interior-point iteration of a QP. Measured overruns: `docs/measurements/reliability.md`.
 //!
 //! # Threads
 //!

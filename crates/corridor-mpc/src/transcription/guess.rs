@@ -34,8 +34,8 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
     /// `prev` and `out` must have [`Layout::num_variables`] entries (otherwise nothing is
     /// written and `false` is returned). A rollout outside the state bounds (braking to a
     /// stop: the repeated deceleration would take the speed below zero) or not finite keeps
-    /// the repeated `z_N` (measured: rolling out through the bounds left a blocked-obstacle
-    /// stop of `tests/infeasible_situations.rs` creeping at 0.19 m/s with 45 fallbacks).
+    /// the repeated `z_N` (rolling out through the bounds left the blocked-obstacle stop of
+    /// `tests/infeasible_situations.rs` creeping).
     pub fn shift_guess(&self, prev: &[f64], out: &mut [f64]) -> bool {
         if !self.layout.shift_guess(prev, out) {
             return false;

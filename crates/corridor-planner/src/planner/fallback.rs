@@ -12,23 +12,19 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 /// Fallback: the largest violation of this step's constraints (corridor, user, bounds; in the
 /// constraint's units: m for the corridor, a gap or a stop line) that the previous plan's
 /// remaining controls, re-simulated from the measured state over the horizon, may have and
-/// still be applied instead of braking (1 m). Stale replays of a plan that was optimal some
-/// periods ago miss the new problem towards the horizon's end: by up to 0.43 m on the paper
-/// formulation's following run (Ipopt fails there 32 times in a row; measured), which this
-/// keeps unchanged. A replay that ignores new information — a lead car braking hard, an
-/// obstacle or a stop line that came into view — misses it by metres and is refused. A replay
-/// violating less than braking would is applied anyway — unless it leaves the corridor
-/// further than braking does ([`REPLAY_CORRIDOR_MARGIN_M`]).
+/// still be applied instead of braking (1 m). Why 1 m: a stale replay misses the new problem
+/// towards the horizon's end by decimetres, one that ignores new information (a lead braking
+/// hard, an obstacle that came into view) by metres (`docs/decisions/0014-fallback-plans.md`).
+/// A replay violating less than braking would is applied anyway — unless it leaves the
+/// corridor further than braking does ([`REPLAY_CORRIDOR_MARGIN_M`]).
 pub(super) const PREVIOUS_PLAN_TOLERANCE: f64 = 1.0;
 
 /// Fallback: a replay of the previous plan is refused, whatever [`PREVIOUS_PLAN_TOLERANCE`]
 /// allows, when its rollout leaves this step's corridor by more than the braking rollout
-/// does plus this margin (m, the campaign's 1 cm violation threshold). The corridor is the
-/// road's edge, and a failed solve near it usually means the car can no longer stay inside
-/// (campaign run 1:95: the measured state heading out at 0.29 rad, 0.29 m from the edge, was
-/// infeasible for the planner's own model); replaying the stale plan there kept accelerating
-/// at up to 2.5 m/s² for two periods and took the car 0.123 m outside, where braking from the
-/// first failed step peaks at 0.074 m (re-simulated on the campaign's plant).
+/// does plus this margin (m, the campaign's 1 cm violation threshold; 0.01). Why: the
+/// corridor is the road's edge, and a failed solve near it usually means the car can no
+/// longer stay inside, where a stale plan may still accelerate towards it
+/// (`docs/decisions/0014-fallback-plans.md`).
 pub(super) const REPLAY_CORRIDOR_MARGIN_M: f64 = 0.01;
 
 /// A fallback plan simulated through the model (see `TrajectoryPlanner::rollout`).
