@@ -1,6 +1,6 @@
 //! Measures the largest corridor multiplier of every solved step of the paper's scenarios
 //! with a HARD corridor, the number the soft corridor's exact penalty must exceed
-//! (`PlannerSettings::corridor`, `docs/architecture.md`, "Soft corridor").
+//! (`PlannerSettings::corridor`, `docs/decisions/0005-hard-corridor-by-default.md`).
 //!
 //! Run with `cargo run --release --example corridor_multipliers`. For each scenario, formulation
 //! and comfort weight of `corridor reproduce` it prints the largest `|lambda|` of a corridor row

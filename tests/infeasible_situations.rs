@@ -1,4 +1,4 @@
-//! Infeasible and hard situations in closed loop (issue 6): an obstacle blocking the whole
+//! Infeasible and hard situations in closed loop: an obstacle blocking the whole
 //! corridor, a stop line closer than the braking distance, a lead car braking harder than the
 //! ego can, and a start outside the corridor. In each the planner must say what happened
 //! (plan status), apply its best safe plan, and the closed loop must show it: finite controls

@@ -120,12 +120,12 @@ fn full_sqp_solves_the_binding_gap_steps_ipopt_solves() {
         .count();
     let iterations: usize = both.iter().map(|p| p.sqp_iterations).sum();
     let mean = iterations as f64 / both.len() as f64;
-    // The gap binds on most of the run, so these are not vacuous. Measured: on the commit
-    // before the fix SQP failed on 147 of the 155 steps Ipopt solved (138 at the iteration
-    // limit, mean 184.5 iterations); with it on 66 (64 at the limit, mean 98). The bounds
-    // below sit between the two: this guards the fix, it does not claim that full SQP solves
-    // this regime as reliably as Ipopt (it does not yet: see docs/architecture.md, "Full SQP
-    // behind a binding lead gap").
+    // The gap binds on most of the run, so these are not vacuous. Measured: without the
+    // convexification's stage 2 and the merit-penalty update SQP failed on 147 of the 155 steps
+    // Ipopt solved (138 at the iteration limit, mean 184.5 iterations); with them on 66 (64 at
+    // the limit, mean 98). The bounds below sit between the two: this guards those two, it
+    // does not claim that full SQP solves this regime as reliably as Ipopt (it does not yet:
+    // see docs/measurements/sqp.md, "Full SQP behind a binding lead gap").
     assert!(both.len() >= 140, "Ipopt solved {} steps", both.len());
     assert!(
         sqp_failed.len() * 2 <= both.len(),

@@ -28,7 +28,7 @@
 //! - `run` runs one scenario file (the format of `examples/scenarios/*.toml`), writes
 //!   `<stem>.csv` and `<stem>.summary.json` into DIR (default `runs/`) and prints the metrics.
 //! - `solve` solves one stored MPC problem (a `corridor_mpc::ProblemData` as JSON, e.g. from
-//!   `cargo run -p corridor-nlp --example dlc_problem > problem.json`) and prints the status,
+//!   `cargo run -p corridor-mpc --example dlc_problem > problem.json`) and prints the status,
 //!   iterations, objective, the five cost terms and the KKT residuals.
 //! - `bench` measures the planner on the double lane change (a = 1, N = 30): per-step solve
 //!   time (median, p99, max), iterations and the share of the solve spent in our evaluations,
