@@ -8,12 +8,18 @@
 //!
 //! Each scenario runs in closed loop with Ipopt and with full SQP and must: stay within 5 cm
 //! of the centre line, steer at most 10 deg/s, keep the minimum gap (8 m) to within 1 cm, stay
-//! inside the corridor, and never fall back.
+//! inside the corridor, never fall back, and (except where the lead itself brakes harder than
+//! the comfort deceleration into a stop) keep the applied jerk within the comfort band of the
+//! paper's stop-sign run.
 
 mod common;
 use corridor::sim::{RunRecord, Scenario};
 
 const MIN_GAP_M: f64 = 8.0;
+
+/// The comfort band, m/s³: the largest jerk of the paper's stop-sign run under the default
+/// formulation before its reference speed was jerk-limited (4.46 m/s³; 2.15 m/s³ since).
+const COMFORT_JERK_MPS3: f64 = 4.5;
 
 fn run(toml: &str, backend: &str) -> RunRecord {
     let world = Scenario::from_toml_str(toml)
@@ -23,13 +29,23 @@ fn run(toml: &str, backend: &str) -> RunRecord {
     common::run_backend(&world, backend)
 }
 
-fn check(name: &str, toml: &str) {
-    check_with(name, toml, &["ipopt", "sqp"]);
+/// The largest jerk of the applied controls after the first period, m/s³ (the first is
+/// measured against an acceleration the planner was never told).
+fn jerk_after_the_first_period(r: &RunRecord) -> f64 {
+    r.steps
+        .windows(2)
+        .map(|w| (w[1].control.accel - w[0].control.accel).abs() / r.dt)
+        .fold(0.0, f64::max)
 }
 
-fn check_with(name: &str, toml: &str, backends: &[&str]) {
+fn check(name: &str, toml: &str) {
+    check_with(name, toml, &["ipopt", "sqp"], Some(COMFORT_JERK_MPS3));
+}
+
+fn check_with(name: &str, toml: &str, backends: &[&str], jerk: Option<f64>) {
     for &backend in backends {
-        let m = run(toml, backend).metrics;
+        let r = run(toml, backend);
+        let m = &r.metrics;
         let what = format!("{name} with {backend}: {m:?}");
         assert!(m.max_lateral_error_m <= 0.05, "weaves: {what}");
         assert!(m.max_steering_rate_deg_s <= 10.0, "steers: {what}");
@@ -40,6 +56,10 @@ fn check_with(name: &str, toml: &str, backends: &[&str]) {
             "leaves the corridor: {what}"
         );
         assert_eq!(m.fallbacks, 0, "falls back: {what}");
+        if let Some(band) = jerk {
+            let j = jerk_after_the_first_period(&r);
+            assert!(j <= band, "jerk {j} m/s³: {what}");
+        }
     }
 }
 
@@ -53,9 +73,14 @@ fn behind_a_lead_that_brakes_hard_to_a_crawl_it_brakes_in_its_lane() {
 
 #[test]
 fn in_stop_and_go_traffic_it_stops_and_goes_in_its_lane() {
-    check(
+    // The lead stops braking at 3 m/s², more than the comfort deceleration: the car has to
+    // brake harder than comfort too, and comes to rest without easing off the brake (10 m/s³
+    // in the last 0.3 s; docs/formulation.md).
+    check_with(
         "stop and go",
         include_str!("../examples/scenarios/lead_stop_and_go.toml"),
+        &["ipopt", "sqp"],
+        None,
     );
 }
 
