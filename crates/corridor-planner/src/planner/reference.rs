@@ -8,8 +8,10 @@ use corridor_models::VehicleModel;
 use corridor_mpc::StepData;
 
 /// How far below the desired speed (m/s) a step's reference must be for the longitudinal
-/// stage to count as slowing the vehicle there.
-const REFERENCE_BELOW_DESIRED_MPS: f64 = 1e-3;
+/// stage to count as slowing the vehicle there: less is the lag of the jerk-limited ramp back
+/// to the desired speed after a small speed error (the double lane change at a = 100 keeps
+/// within 0.50 m with this, drifts to 0.65 m with 1e-3).
+const REFERENCE_BELOW_DESIRED_MPS: f64 = 0.05;
 
 /// The sampled horizon as the longitudinal stage reads it.
 struct SampledHorizon<'a> {
