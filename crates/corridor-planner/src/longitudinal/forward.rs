@@ -5,8 +5,9 @@
 //!
 //! 1. **comfortable**: within the comfort jerk of the last acceleration, and from the step's
 //!    end a braking that builds up at the comfort jerk to the comfort deceleration keeps every
-//!    speed limit and stays behind every cap (the last one extrapolated past the horizon), and
-//!    the emergency what-if holds;
+//!    speed limit and stays behind every cap (the last one extrapolated past the horizon, the
+//!    present one braking at the comfort deceleration from now on), and the emergency what-if
+//!    holds;
 //! 2. **over a speed limit** that cannot be met comfortably: brake towards the comfort
 //!    deceleration as fast as the comfort jerk allows, caps and emergency still kept;
 //! 3. **caps need more**: brake harder by the comfort jerk (the comfortable braking what-if

@@ -6,20 +6,25 @@
 //! a stop line or into a bend too tight for the vehicle turns the unreachable part (weighted
 //! 1e3) into an incentive to spend speed sideways: the NLP weaves. Production planners separate
 //! the two questions (path–velocity decomposition); so does this stage. From the corridor
-//! samples, the step's constraints and the vehicle's limits it computes the *fastest speed
-//! profile the vehicle can actually drive along the centre line*:
+//! samples, the step's constraints and the vehicle's limits it computes the fastest speed
+//! profile *a careful driver* would drive along the centre line:
 //!
-//! - **speed limits along the road**: the desired speed, and where the vehicle has a
-//!   lateral-acceleration limit, `sqrt(a_lat,max / |kappa|)` in bends; each limit is
-//!   approached braking at [`ReferenceSpeedSettings::comfort_decel_mps2`], so the profile
-//!   slows *before* a bend, not in it;
+//! - **speed limits along the road**: the desired speed (a wish, approached at
+//!   [`ReferenceSpeedSettings::comfort_decel_mps2`]) and the vehicle's own limits (top speed,
+//!   and `sqrt(a_lat,max / |kappa|)` in bends: met at any braking), so the profile slows
+//!   *before* a bend, not in it;
 //! - **progress caps in time**: at every horizon step `k`, the first arc length at which the
 //!   step's constraints block the whole cross-section of the corridor (a stop line, the gap
 //!   behind a lead, a keep-out circle wider than the road), less
-//!   [`ReferenceSpeedSettings::cap_margin_m`]; the profile stays behind every cap, and from
-//!   every state it reaches it can still brake (comfortably if it can, with the vehicle's
-//!   full braking otherwise) to stay behind every later cap, including the last cap
-//!   extrapolated beyond the horizon at its own speed (a lead keeps driving).
+//!   [`ReferenceSpeedSettings::cap_margin_m`];
+//! - **comfort**: the acceleration changes by at most
+//!   [`ReferenceSpeedSettings::comfort_jerk_mps3`], and from every state a braking that builds
+//!   up at that jerk to the comfort deceleration still keeps every limit and cap, also behind
+//!   a lead that starts braking at the comfort deceleration now (the following distance);
+//! - **safety**: from every state full braking at once stays behind every cap and behind a
+//!   lead that brakes at [`ReferenceSpeedSettings::lead_decel_mps2`] now.
+//!
+//! Where comfort cannot be kept, the profile brakes harder, in tiers (`docs/formulation.md`).
 //!
 //! The result replaces the desired speed in the NLP's speed term. Since the profile is
 //! reachable driving straight along the centre line, and the caps keep it short of the
