@@ -89,8 +89,8 @@ pub enum SpeedTerm {
     /// `m` = [`ProblemData::directional_margin_mps`] (default 0), the progress deficit
     /// `q_k = (P_k + sqrt(P_k² + eps²)) / 2 ~ max(0, P_k)` with `P_k = D_k - e_k` (= `v_des` minus
     /// the progress rate `g v - D`) and its weight `w` =
-    /// [`ProblemData::directional_deficit_weight`] (default 0; the planner's
-    /// `PlannerSettings::directional_deficit_weight`, opt-in). Without `w` the term is flat along "same progress, more speed
+    /// [`ProblemData::directional_deficit_weight`] (default 0; the planner leaves both at 0, its
+    /// longitudinal stage having removed the deficit they were meant to price). Without `w` the term is flat along "same progress, more speed
     /// spent sideways" (`e² + D² + 2|e| D = P²` when `e < 0`), so behind a slower car weaving at
     /// the desired speed costs no more than braking to the lead's; with it that costs
     /// `2 w P D` more, while at the desired speed on a free road (`P ~ D`) a heading error

@@ -17,14 +17,15 @@ pub enum Formulation {
     /// The paper's problem with its closed-loop weaknesses fixed:
     /// - the jerk and steering-change terms also penalise the change from the control applied
     ///   in the previous period to `u_0`, so applied controls do not jump when the plan changes;
-    /// - the speed term is [`SpeedTerm::Directional`] on the velocity the model's dynamics give
-    ///   (direction of travel, not yaw): at least `max((v - v_des)², (progress - v_des)²)`, so
-    ///   neither weaving behind a slower car nor swerving instead of braking can beat driving
-    ///   along the desired direction, on straight or curved roads, while a heading error at the
-    ///   desired speed costs little (lateral manoeuvres stay cheap). The desired direction at
-    ///   step `k` is the corridor heading turned towards the centre line,
-    ///   `psi_c,k - atan(e_k / L_k)` (`e_k` the guessed lateral offset, `L_k` three seconds of
-    ///   travel, at least 5 m; see [`PlannerSettings::lane_return_time_s`]);
+    /// - the speed term tracks the longitudinal stage's reference speed
+    ///   ([`PlannerSettings::reference_speed`], `docs/formulation.md`) instead of the raw
+    ///   desired speed: the fastest speed a careful driver can drive along the corridor within
+    ///   the constraints and the vehicle's limits, so lateral motion has no speed deficit to
+    ///   buy back; it is [`SpeedTerm::Directional`] on the velocity the model's dynamics give
+    ///   (direction of travel, not yaw), the desired direction at step `k` being the corridor
+    ///   heading turned towards the centre line, `psi_c,k - atan(e_k / L_k)` (`e_k` the guessed
+    ///   lateral offset, `L_k` three seconds of travel, at least 5 m; see
+    ///   [`PlannerSettings::lane_return_time_s`]);
     /// - with a nonconvex keep-out constraint near the plan, it also solves from guesses pushed
     ///   to the left and to the right of each obstacle and keeps the best solution (escapes the
     ///   "stop in front of the obstacle" local minimum of a warm start).
@@ -155,17 +156,6 @@ pub struct PlannerSettings {
     /// [`Deadline::Off`] makes a run a function of its inputs alone, whatever the machine's
     /// speed (reproduction, campaigns, tests).
     pub deadline: Deadline,
-    /// Default formulation only: the margin `m` of its speed term, m/s (`>= 0`, default 0;
-    /// [`corridor_mpc::SpeedTerm::Directional`]): progress lost to a direction error `D`
-    /// then costs `2 m D` more than the same progress lost by braking. Measured with 0.5
-    /// (`docs/architecture.md`, "Formulations"): behind a much slower car (8 behind 5 m/s)
-    /// Ipopt's 185 fallbacks of 267 steps become 0 and a bend is followed within 3 cm
-    /// instead of 8, but a heading error costs `(0.1 + m) v theta²` instead of `0.1 v
-    /// theta²`, which narrows the comfort weight's effect on the double lane change (rms
-    /// lateral error 0.005-0.089 m over a = 0.01-100 instead of 0.007-0.29 m) and makes the
-    /// obstacle pass steer harder (71 instead of 44 deg/s); the SQP backend then finds
-    /// another local optimum than Ipopt on some obstacle steps.
-    pub directional_margin_mps: f64,
     /// Warm start: roll the shifted guess's new last state out through the model
     /// ([`corridor_mpc::MpcTranscription::shift_guess`]) instead of repeating the last state
     /// ([`corridor_mpc::Layout::shift_guess`], which violates the last dynamics row by `v dt`,
@@ -177,24 +167,6 @@ pub struct PlannerSettings {
     /// Off, the paper formulation's longitudinal jerk in the DLC sweep is larger
     /// (9.5e-3 against 1.7e-4 m/s³ at a = 0.01): both are solver-level noise.
     pub rolled_out_warm_start: bool,
-    /// Default formulation only: the progress-deficit weight `w` of its speed term
-    /// (dimensionless, `>= 0`, default 0, i.e. off; 0.5 is the measured choice;
-    /// [`corridor_mpc::SpeedTerm::Directional`]). Behind a slower car the rest of the term is
-    /// flat along "same progress along the road, more speed spent sideways", so weaving at
-    /// the desired speed would cost no more than braking to the lead's speed (and saves the
-    /// braking's comfort cost); with `w > 0` a progress deficit `P` makes sideways speed `D`
-    /// cost `2 w P D` more. On a free road (`P ~ 0`) a heading error pays only
-    /// `~ w (eps + D) D` more (`eps` = 0.1 m/s, about +30 % of its cost with 0.5), so lane
-    /// changes are barely stiffened. Measured (`docs/architecture.md`, "Formulations"): 8
-    /// behind 5 m/s on a straight road, 0 gives 171 Ipopt fallbacks in 267 steps, 0.1 a weave
-    /// across the lane, 0.3 and more a straight car; the double lane change's lateral error at
-    /// a = 100 goes from 0.50 to 0.45 m with 0.5. Opt-in because of its side effects on
-    /// a keep-out circle that blocks the whole corridor (hard corridor: with MUMPS 76
-    /// infeasible-solve fallbacks and a stop 13 m short, with corridor-ldl a slow creep
-    /// still at 0.48 m/s after 8 s) and one sampled obstacle step where full SQP and
-    /// Ipopt+MUMPS then find different local optima; and the 8-behind-5 cure holds with
-    /// MUMPS, not with corridor-ldl (which weaves there with 0.5: the loop is on a knife-edge).
-    pub directional_deficit_weight: f64,
     /// Default formulation only: the longitudinal stage ([`crate::longitudinal`]). With it
     /// (the default), the NLP's speed term tracks the fastest speed the vehicle can drive along
     /// the corridor within the constraints and its limits, instead of the raw desired speed;
@@ -215,9 +187,7 @@ impl Default for PlannerSettings {
             lane_return_time_s: Some(3.0),
             corridor: CorridorConstraint::Hard,
             deadline: Deadline::ControlPeriod,
-            directional_margin_mps: 0.0,
             rolled_out_warm_start: true,
-            directional_deficit_weight: 0.0,
             reference_speed: Some(ReferenceSpeedSettings::default()),
         }
     }
@@ -285,21 +255,9 @@ impl PlannerSettings {
         }
     }
 
-    /// Sets [`PlannerSettings::directional_margin_mps`] (m/s).
-    pub fn with_directional_margin(mut self, margin_mps: f64) -> Self {
-        self.directional_margin_mps = margin_mps;
-        self
-    }
-
     /// Sets [`PlannerSettings::rolled_out_warm_start`].
     pub fn with_rolled_out_warm_start(mut self, on: bool) -> Self {
         self.rolled_out_warm_start = on;
-        self
-    }
-
-    /// Sets [`PlannerSettings::directional_deficit_weight`] (dimensionless).
-    pub fn with_directional_deficit_weight(mut self, weight: f64) -> Self {
-        self.directional_deficit_weight = weight;
         self
     }
 
@@ -321,11 +279,6 @@ impl PlannerSettings {
             ("multi_start_margin_m", self.multi_start_margin_m),
             ("feasibility_tolerance", self.feasibility_tolerance),
             ("cold_start_min_speed_mps", self.cold_start_min_speed_mps),
-            ("directional_margin_mps", self.directional_margin_mps),
-            (
-                "directional_deficit_weight",
-                self.directional_deficit_weight,
-            ),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("{name} must be finite and non-negative, got {v}"));

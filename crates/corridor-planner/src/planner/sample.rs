@@ -172,18 +172,6 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         self.data.previous_control = if default { self.last_applied } else { None };
         self.data.weights = self.settings.weights;
         self.data.speed_term = self.settings.formulation.speed_term();
-        // The directional speed term's margin and deficit weight (the paper's term has none).
-        (
-            self.data.directional_margin_mps,
-            self.data.directional_deficit_weight,
-        ) = if default {
-            (
-                self.settings.directional_margin_mps,
-                self.settings.directional_deficit_weight,
-            )
-        } else {
-            (0.0, 0.0)
-        };
         self.data.corridor = self.settings.effective_corridor();
     }
 
