@@ -6,10 +6,9 @@
 //! and comfort weight of `corridor reproduce` it prints the largest `|lambda|` of a corridor row
 //! (cost per metre of the boundary) over the closed loop, and the step where it occurred.
 
+use corridor::backends::Backend;
 use corridor::models::{KinematicBicycle, Plant, VehicleModel};
-use corridor::planner::{
-    backend_from_name, CorridorConstraint, Formulation, PlannerSettings, TrajectoryPlanner,
-};
+use corridor::planner::{CorridorConstraint, Formulation, PlannerSettings, TrajectoryPlanner};
 use corridor::sim::{RoadSpec, Scenario};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -47,7 +46,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
                     model,
                     settings,
-                    backend_from_name("ipopt")?,
+                    Backend::Ipopt.build()?,
                 )?;
                 let periods = (world.scenario.duration_s / dt).round() as usize;
                 let mut z = model.model_state(&world.initial_state());

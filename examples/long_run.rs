@@ -10,23 +10,25 @@
 //! Prints the number of steps, fallbacks by label, the largest distance outside the
 //! corridor, and with a deadline the distribution of `step_time - deadline` (ms).
 
+use corridor::backends::Backend;
 use corridor::models::{KinematicBicycle, Plant, VehicleModel};
-use corridor::planner::{backend_from_name, PlannerSettings, TrajectoryPlanner};
+use corridor::planner::{PlannerSettings, TrajectoryPlanner};
 use corridor::sim::Scenario;
+use corridor::WithBackend;
 use std::collections::BTreeMap;
 use std::process::ExitCode;
 use std::time::Duration;
 
 struct Args {
     steps: usize,
-    backend: String,
+    backend: Backend,
     deadline: Option<Duration>,
 }
 
 fn parse() -> Result<Args, String> {
     let mut args = Args {
         steps: 1000,
-        backend: "ipopt".into(),
+        backend: Backend::Ipopt,
         deadline: None,
     };
     let mut it = std::env::args().skip(1);
@@ -34,7 +36,9 @@ fn parse() -> Result<Args, String> {
         let mut value = || it.next().ok_or(format!("{flag} needs a value"));
         match flag.as_str() {
             "--steps" => args.steps = value()?.parse().map_err(|e| format!("--steps: {e}"))?,
-            "--backend" => args.backend = value()?,
+            "--backend" => {
+                args.backend = value()?.parse().map_err(|e| format!("--backend: {e}"))?
+            }
             "--deadline-ms" => {
                 let ms: f64 = value()?
                     .parse()
@@ -67,11 +71,8 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         ..Default::default()
     };
     let model = KinematicBicycle::paper();
-    let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
-        model,
-        settings,
-        backend_from_name(&args.backend)?,
-    )?;
+    let mut planner =
+        TrajectoryPlanner::<KinematicBicycle>::with_backend(model, settings, args.backend)?;
     let plant = Plant::new(model, 10)?;
     let dt = planner.settings().dt;
     let speed = world.desired_speed();

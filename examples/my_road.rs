@@ -8,9 +8,10 @@
 use corridor::api::{
     Constraint, ConstraintGenerator, CorridorSample, DesiredSpeed, DriveableCorridor, State,
 };
+use corridor::backends::Backend;
 use corridor::models::{KinematicBicycle, Plant, VehicleModel};
-use corridor::planner::{backend_from_name, PlannerSettings};
-use corridor::KinematicPlanner;
+use corridor::planner::PlannerSettings;
+use corridor::{KinematicPlanner, WithBackend};
 
 /// A circular road around `(0, 0)`, driven counter-clockwise.
 struct CircleRoad {
@@ -77,8 +78,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut state = State::new(0.0, -30.0, 0.0, 5.0);
 
     let car = KinematicBicycle::paper();
+    // The backend is a typed choice (or `"ipopt".parse::<Backend>()?` from a name).
     let mut planner =
-        KinematicPlanner::new(car, PlannerSettings::default(), backend_from_name("ipopt")?)?;
+        KinematicPlanner::with_backend(car, PlannerSettings::default(), Backend::Ipopt)?;
     let plant = Plant::new(car, 10)?;
     let dt = planner.settings().dt;
 

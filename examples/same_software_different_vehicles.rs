@@ -12,6 +12,7 @@
 //!
 //! Prints a Markdown table (speeds in m/s, accelerations in m/s², distances in m).
 
+use corridor::backends::Backend;
 use corridor::experiments::vehicles::{
     comparison_markdown, dlc_at, run_mismatch, run_vehicle, COMPARED_VEHICLES,
 };
@@ -20,7 +21,11 @@ use corridor::planner::Formulation;
 use corridor::sim::Scenario;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let backend = std::env::args().nth(1).unwrap_or_else(|| "ipopt".into());
+    let backend: Backend = std::env::args()
+        .nth(1)
+        .as_deref()
+        .unwrap_or("ipopt")
+        .parse()?;
     let mut runs = Vec::new();
     for name in ["double-lane-change", "obstacle"] {
         // The higher-level software: built once per scenario, the same for every vehicle.
@@ -35,7 +40,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 &vehicle,
                 Formulation::Default,
                 1.0,
-                &backend,
+                backend,
                 &mut |_, _| {},
             )?);
         }
@@ -49,7 +54,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             &sedan,
             Formulation::Default,
             1.0,
-            &backend,
+            backend,
             &mut |_, _| {},
         )?);
         runs.push(run_mismatch(
@@ -57,7 +62,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             &sedan,
             Formulation::Default,
             1.0,
-            &backend,
+            backend,
             &mut |_, _| {},
         )?);
     }

@@ -5,6 +5,9 @@
 //! This facade re-exports the workspace's crates:
 //!
 //! - [`api`]: the three callables higher-level software provides, and the data they return.
+//! - [`backends`]: the planner's backends as a typed choice, [`backends::Backend`]
+//!   (`ipopt`, `ipopt-mumps`, `ipopt-ldl` with the cargo feature `ipopt`; `sqp`, `sqp-rti`
+//!   with `sqp`; both default); [`WithBackend`] builds a planner from one in one call.
 //! - [`models`]: vehicle models (kinematic bicycle), RK4, vehicle parameters from TOML.
 //! - [`nlp`]: the NLP interface every backend implements (`Nlp`, `NlpSolver`, `Solution`).
 //! - [`mpc`]: the paper's MPC problem transcribed into an `Nlp` with exact derivatives.
@@ -18,7 +21,10 @@
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
+mod with_backend;
+
 pub use corridor_api as api;
+pub use corridor_backends as backends;
 #[cfg(feature = "plots")]
 pub use corridor_experiments as experiments;
 #[cfg(feature = "ipopt")]
@@ -31,3 +37,4 @@ pub use corridor_sim as sim;
 pub use corridor_sqp as sqp;
 
 pub use corridor_planner::{DynamicPlanner, KinematicPlanner};
+pub use with_backend::{SetupError, WithBackend};

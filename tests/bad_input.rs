@@ -4,20 +4,19 @@
 //! control, and the next step with good input is solved.
 
 use corridor::api::{ApiError, Constraint, CorridorSample, Expr, ExprError, NoConstraints, State};
+use corridor::backends::Backend;
 use corridor::models::{KinematicBicycle, VehicleModel};
-use corridor::planner::{
-    backend_from_name, Plan, PlanError, PlanStatus, PlannerSettings, TrajectoryPlanner,
-};
+use corridor::planner::{Plan, PlanError, PlanStatus, PlannerSettings, TrajectoryPlanner};
 use std::cell::Cell;
 
-const BACKENDS: [&str; 2] = ["ipopt", "sqp"];
+const BACKENDS: [Backend; 2] = [Backend::Ipopt, Backend::Sqp];
 const N: usize = 30;
 
-fn planner(backend: &str) -> TrajectoryPlanner {
+fn planner(backend: Backend) -> TrajectoryPlanner {
     TrajectoryPlanner::new(
         KinematicBicycle::paper(),
         PlannerSettings::default(),
-        backend_from_name(backend).expect("backend"),
+        backend.build().expect("backend"),
     )
     .expect("valid settings")
 }
@@ -50,7 +49,7 @@ fn assert_usable(plan: &Plan, what: &str) {
 
 /// A good step, then `bad` (which must fail with an error `check` accepts), then a good step.
 fn around(
-    backend: &str,
+    backend: Backend,
     what: &str,
     bad: impl FnOnce(&mut TrajectoryPlanner) -> Result<Plan, PlanError>,
     check: impl FnOnce(&PlanError) -> bool,
@@ -215,7 +214,7 @@ fn a_desired_speed_above_the_vehicle_limit_is_clamped_and_reported() {
         // Above the limit from step 11 on: planned as the limit, reported.
         let fast = |_: f64, _: f64, k: usize| if k > 10 { 80.0 } else { 10.0 };
         let plan = p.step(&state(0), &fast, &road, &NoConstraints).unwrap();
-        assert_usable(&plan, b);
+        assert_usable(&plan, b.name());
         let c = plan
             .diagnostics
             .desired_speed_clamped
@@ -235,7 +234,7 @@ fn a_desired_speed_above_the_vehicle_limit_is_clamped_and_reported() {
                 reference_speed: None,
                 ..PlannerSettings::default()
             },
-            backend_from_name(b).expect("backend"),
+            b.build().expect("backend"),
         )
         .expect("valid settings");
         raw.step(&state(0), &fast, &road, &NoConstraints).unwrap();
@@ -243,7 +242,7 @@ fn a_desired_speed_above_the_vehicle_limit_is_clamped_and_reported() {
         assert_eq!(raw.last_problem().steps[9].desired_speed, 10.0);
         // Within the limits: nothing reported.
         let plan = p.step(&state(1), &speed, &road, &NoConstraints).unwrap();
-        assert_usable(&plan, b);
+        assert_usable(&plan, b.name());
         assert_eq!(plan.diagnostics.desired_speed_clamped, None);
     }
 }

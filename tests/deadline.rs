@@ -6,14 +6,13 @@
 mod common;
 
 use corridor::api::{Control, State};
+use corridor::backends::Backend;
 use corridor::models::{KinematicBicycle, Plant, VehicleModel};
 use corridor::nlp::{
     EvalError, EvalHook, Evaluation, Hooked, Multipliers, Nlp, NlpSolver, Solution, SolveStatus,
     SolverError, SolverKind,
 };
-use corridor::planner::{
-    backend_from_name, FallbackReason, Plan, PlanStatus, PlannerSettings, TrajectoryPlanner,
-};
+use corridor::planner::{FallbackReason, Plan, PlanStatus, PlannerSettings, TrajectoryPlanner};
 use corridor::sim::World;
 use std::time::Duration;
 
@@ -66,13 +65,13 @@ impl NlpSolver for SlowProblems {
     }
 }
 
-fn slow_planner(backend: &str, deadline: Option<Duration>) -> TrajectoryPlanner {
+fn slow_planner(backend: Backend, deadline: Option<Duration>) -> TrajectoryPlanner {
     let settings = PlannerSettings {
         deadline,
         ..Default::default()
     };
     let solver = SlowProblems {
-        inner: backend_from_name(backend).unwrap(),
+        inner: backend.build().unwrap(),
         nap: Duration::from_millis(3),
     };
     TrajectoryPlanner::new(KinematicBicycle::paper(), settings, Box::new(solver)).unwrap()
@@ -97,7 +96,7 @@ fn a_tiny_deadline_bounds_a_slow_step() {
     let _serial = one_at_a_time();
     let world = common::world("double-lane-change");
     let deadline = Duration::from_millis(2);
-    for backend in ["ipopt", "sqp"] {
+    for backend in [Backend::Ipopt, Backend::Sqp] {
         let full = first_step(&mut slow_planner(backend, None), &world);
         let d = &full.diagnostics;
         assert!(
@@ -151,7 +150,7 @@ fn multi_start_guesses_are_skipped_once_the_budget_is_spent() {
     let mut free = TrajectoryPlanner::<KinematicBicycle>::new(
         KinematicBicycle::paper(),
         PlannerSettings::default(),
-        backend_from_name("ipopt").unwrap(),
+        Backend::Ipopt.build().unwrap(),
     )
     .unwrap();
     let plant = Plant::new(KinematicBicycle::paper(), 10).unwrap();
@@ -171,7 +170,7 @@ fn multi_start_guesses_are_skipped_once_the_budget_is_spent() {
         z = plant.step(&z, &plan.control, 0.075);
     }
     let (state, t) = found.expect("the obstacle scenario reaches a multi-start step");
-    let mut slow = slow_planner("ipopt", Some(Duration::from_millis(5)));
+    let mut slow = slow_planner(Backend::Ipopt, Some(Duration::from_millis(5)));
     let plan = slow
         .step(
             &state,
@@ -206,14 +205,14 @@ fn the_double_lane_change_under_a_deadline_that_bites_stays_safe() {
     let _serial = one_at_a_time();
     let world = common::world("double-lane-change");
     for (backend, deadline) in [
-        ("ipopt", Duration::from_millis(1)),
-        ("sqp", Duration::from_micros(150)),
+        (Backend::Ipopt, Duration::from_millis(1)),
+        (Backend::Sqp, Duration::from_micros(150)),
     ] {
         let settings = PlannerSettings::default().with_deadline(deadline);
         let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
             KinematicBicycle::paper(),
             settings,
-            backend_from_name(backend).unwrap(),
+            backend.build().unwrap(),
         )
         .unwrap();
         let plant = Plant::new(KinematicBicycle::paper(), 10).unwrap();

@@ -6,10 +6,10 @@
 //! far as physics allows.
 
 use corridor::api::{Constraint, ConstraintGenerator, State};
+use corridor::backends::Backend;
 use corridor::models::{KinematicBicycle, Limits, Plant, VehicleModel};
 use corridor::planner::{
-    backend_from_name, CorridorConstraint, Plan, PlannerSettings, TrajectoryPlanner,
-    DEFAULT_CORRIDOR_PENALTY,
+    CorridorConstraint, Plan, PlannerSettings, TrajectoryPlanner, DEFAULT_CORRIDOR_PENALTY,
 };
 use corridor::sim::{simulate, RunRecord, Scenario, World};
 use std::collections::BTreeMap;
@@ -33,7 +33,7 @@ fn planner(corridor: CorridorConstraint) -> TrajectoryPlanner<KinematicBicycle> 
     TrajectoryPlanner::new(
         KinematicBicycle::paper(),
         settings,
-        backend_from_name("ipopt").expect("ipopt backend"),
+        Backend::Ipopt.build().expect("ipopt backend"),
     )
     .expect("valid settings")
 }

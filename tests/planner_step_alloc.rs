@@ -7,9 +7,10 @@
 //! `step` (by value) is checked to return the same plans.
 
 use corridor::api::{Control, State};
+use corridor::backends::Backend;
 use corridor::models::{KinematicBicycle, Plant, VehicleModel};
 use corridor::mpc::PAPER_DT;
-use corridor::planner::{backend_from_name, Plan, PlannerSettings, TrajectoryPlanner};
+use corridor::planner::{Plan, PlannerSettings, TrajectoryPlanner};
 use corridor::sim::{Scenario, World};
 use corridor_test_problems::alloc_count::{
     thread_allocations as allocations, ThreadCountingAllocator,
@@ -30,15 +31,15 @@ fn dlc() -> World {
         .expect("valid scenario")
 }
 
-fn planner(backend: &str) -> TrajectoryPlanner<KinematicBicycle> {
+fn planner(backend: Backend) -> TrajectoryPlanner<KinematicBicycle> {
     let settings = PlannerSettings::default().with_comfort_weight(1.0);
-    let solver = backend_from_name(backend).expect("the root crate enables the SQP backends");
+    let solver = backend.build().expect("backend builds");
     TrajectoryPlanner::new(KinematicBicycle::paper(), settings, solver).expect("valid settings")
 }
 
 /// Runs the closed loop with `step_into` (one `Plan` reused) and returns the allocations of
 /// every step and the applied controls.
-fn closed_loop_allocations(backend: &str) -> (Vec<usize>, Vec<Control>) {
+fn closed_loop_allocations(backend: Backend) -> (Vec<usize>, Vec<Control>) {
     let world = dlc();
     let mut planner = planner(backend);
     let plant = Plant::new(KinematicBicycle::paper(), 10).expect("plant");
@@ -66,7 +67,7 @@ fn closed_loop_allocations(backend: &str) -> (Vec<usize>, Vec<Control>) {
     (counts, controls)
 }
 
-fn assert_warm_steps_allocate_nothing(backend: &str) {
+fn assert_warm_steps_allocate_nothing(backend: Backend) {
     let (counts, _) = closed_loop_allocations(backend);
     let warm = &counts[WARM_UP..];
     let allocating: Vec<(usize, usize)> = warm
@@ -85,19 +86,19 @@ fn assert_warm_steps_allocate_nothing(backend: &str) {
 
 #[test]
 fn a_warm_full_sqp_planner_step_allocates_nothing() {
-    assert_warm_steps_allocate_nothing("sqp");
+    assert_warm_steps_allocate_nothing(Backend::Sqp);
 }
 
 #[test]
 fn a_warm_rti_planner_step_allocates_nothing() {
-    assert_warm_steps_allocate_nothing("sqp-rti");
+    assert_warm_steps_allocate_nothing(Backend::SqpRti);
 }
 
 /// `step` is `step_into` a fresh plan: the same plans, and exactly the returned plan's three
 /// vectors (states, controls, lateral accelerations) allocated per warm step.
 #[test]
 fn step_by_value_returns_the_same_plans_and_allocates_only_the_plan() {
-    let backend = "sqp";
+    let backend = Backend::Sqp;
     let world = dlc();
     let (_, reference) = closed_loop_allocations(backend);
     let mut planner = planner(backend);

@@ -73,7 +73,9 @@ fn full_sqp_solves_the_binding_gap_steps_ipopt_solves() {
     let factory_log = Arc::clone(&log);
     let factory = move || -> Result<Box<dyn NlpSolver + Send>, String> {
         Ok(Box::new(Shadow {
-            ipopt: corridor::planner::backend_from_name("ipopt").map_err(|e| e.to_string())?,
+            ipopt: corridor::backends::Backend::Ipopt
+                .build()
+                .map_err(|e| e.to_string())?,
             sqp: SqpSolver::new(SqpSettings::default()).map_err(|e| e.to_string())?,
             log: Arc::clone(&factory_log),
         }))

@@ -4,19 +4,20 @@
 
 mod common;
 
+use corridor::backends::Backend;
 use corridor::experiments::compare::{
     closed_loop, compare_problem, planner, sample_steps, SampledRun,
 };
 use corridor::models::KinematicBicycle;
 use corridor::mpc::{KinematicTranscription, ProblemData};
 use corridor::nlp::{Nlp, NlpSolver};
-use corridor::planner::{backend_from_name, Formulation};
+use corridor::planner::Formulation;
 use corridor::sim::World;
 use std::sync::OnceLock;
 
 const SCENARIOS: [&str; 4] = ["double-lane-change", "stop-sign", "following", "obstacle"];
 
-fn run(world: &World, backend: &str, samples: &[usize]) -> SampledRun {
+fn run(world: &World, backend: Backend, samples: &[usize]) -> SampledRun {
     let mut p = planner(backend, Formulation::Default, 1.0).expect("backend");
     closed_loop(world, &mut p, 1.0, samples, &mut |_, _| {}).expect("closed loop runs")
 }
@@ -34,7 +35,7 @@ fn ipopt_runs() -> &'static Vec<(World, SampledRun)> {
             .iter()
             .map(|name| {
                 let world = common::world(name);
-                let cl = run(&world, "ipopt", &sample_steps(periods(&world), 20));
+                let cl = run(&world, Backend::Ipopt, &sample_steps(periods(&world), 20));
                 (world, cl)
             })
             .collect()
@@ -58,7 +59,7 @@ fn full_sqp_drives_like_ipopt(which: impl Fn(&str) -> bool) {
         if !which(name) {
             continue;
         }
-        let sqp = run(world, "sqp", &[]);
+        let sqp = run(world, Backend::Sqp, &[]);
         let (a, b) = (&sqp.record.metrics, &reference.record.metrics);
         assert_eq!(a.fallbacks, 0, "{name}: {:?}", a.status_counts);
         assert!(
@@ -87,7 +88,7 @@ fn full_sqp_drives_like_ipopt(which: impl Fn(&str) -> bool) {
 fn rti_keeps_every_safety_result() {
     for name in SCENARIOS {
         let world = common::world(name);
-        let rti = run(&world, "sqp-rti", &[]);
+        let rti = run(&world, Backend::SqpRti, &[]);
         let m = &rti.record.metrics;
         assert!(
             m.max_corridor_violation_m <= 0.01,
@@ -128,9 +129,9 @@ fn active_set(nlp: &mut KinematicTranscription, x: &[f64], tol: f64) -> Vec<usiz
         .collect()
 }
 
-fn solve(data: &ProblemData, backend: &str) -> (KinematicTranscription, Vec<f64>) {
+fn solve(data: &ProblemData, backend: Backend) -> (KinematicTranscription, Vec<f64>) {
     let mut nlp = KinematicTranscription::new(KinematicBicycle::paper(), data).unwrap();
-    let mut solver = backend_from_name(backend).unwrap();
+    let mut solver = backend.build().unwrap();
     let sol = solver.solve(&mut nlp, None).unwrap();
     assert!(sol.status.is_success(), "{backend}: {:?}", sol.status);
     (nlp, sol.x)
@@ -138,7 +139,7 @@ fn solve(data: &ProblemData, backend: &str) -> (KinematicTranscription, Vec<f64>
 
 #[test]
 fn full_sqp_reaches_ipopts_optimum_on_sampled_steps() {
-    let backends = vec!["ipopt".to_string(), "sqp".to_string()];
+    let backends = vec![Backend::Ipopt, Backend::Sqp];
     let mut active_rows = 0;
     for (world, reference) in ipopt_runs() {
         let name = &world.scenario.name;
@@ -156,8 +157,8 @@ fn full_sqp_reaches_ipopts_optimum_on_sampled_steps() {
             assert!(d <= 1e-6, "{name} step {step}: relative difference {d:e}");
 
             // Same active set: rows within 1e-6 of a bound at both optima.
-            let (mut n1, x1) = solve(data, "ipopt");
-            let (mut n2, x2) = solve(data, "sqp");
+            let (mut n1, x1) = solve(data, Backend::Ipopt);
+            let (mut n2, x2) = solve(data, Backend::Sqp);
             let a1 = active_set(&mut n1, &x1, 1e-6);
             let a2 = active_set(&mut n2, &x2, 1e-6);
             assert_eq!(a1, a2, "{name} step {step}: active sets differ");

@@ -4,19 +4,20 @@
 
 mod common;
 
+use corridor::backends::Backend;
 use corridor::models::{KinematicBicycle, Plant, VehicleModel};
-use corridor::planner::{backend_from_name, PlannerSettings, TrajectoryPlanner};
+use corridor::planner::{PlannerSettings, TrajectoryPlanner};
 use corridor::sim::World;
 
 const STEPS: usize = 40;
 
 /// Every number of every plan of one closed-loop run, as bits.
-fn run(world: &World, backend: &str, comfort: f64) -> Vec<u64> {
+fn run(world: &World, backend: Backend, comfort: f64) -> Vec<u64> {
     let settings = PlannerSettings::default().with_comfort_weight(comfort);
     let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
         KinematicBicycle::paper(),
         settings,
-        backend_from_name(backend).unwrap(),
+        backend.build().unwrap(),
     )
     .unwrap();
     let plant = Plant::new(KinematicBicycle::paper(), 10).unwrap();
@@ -57,7 +58,7 @@ fn jobs() -> Vec<(World, f64)> {
     ]
 }
 
-fn same_in_threads_as_serially(backend: &str) {
+fn same_in_threads_as_serially(backend: Backend) {
     let jobs = jobs();
     let serial: Vec<Vec<u64>> = jobs.iter().map(|(w, a)| run(w, backend, *a)).collect();
     let parallel: Vec<Vec<u64>> = std::thread::scope(|scope| {
@@ -80,10 +81,10 @@ fn same_in_threads_as_serially(backend: &str) {
 
 #[test]
 fn ipopt_planners_in_four_threads_match_serial_runs_bit_for_bit() {
-    same_in_threads_as_serially("ipopt");
+    same_in_threads_as_serially(Backend::Ipopt);
 }
 
 #[test]
 fn sqp_planners_in_four_threads_match_serial_runs_bit_for_bit() {
-    same_in_threads_as_serially("sqp");
+    same_in_threads_as_serially(Backend::Sqp);
 }

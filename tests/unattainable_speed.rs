@@ -11,11 +11,12 @@
 //! inside the corridor, and never fall back.
 
 mod common;
+use corridor::backends::Backend;
 use corridor::sim::{RunRecord, Scenario};
 
 const MIN_GAP_M: f64 = 8.0;
 
-fn run(toml: &str, backend: &str) -> RunRecord {
+fn run(toml: &str, backend: Backend) -> RunRecord {
     let world = Scenario::from_toml_str(toml)
         .expect("scenario parses")
         .world()
@@ -24,10 +25,10 @@ fn run(toml: &str, backend: &str) -> RunRecord {
 }
 
 fn check(name: &str, toml: &str) {
-    check_with(name, toml, &["ipopt", "sqp"]);
+    check_with(name, toml, &[Backend::Ipopt, Backend::Sqp]);
 }
 
-fn check_with(name: &str, toml: &str, backends: &[&str]) {
+fn check_with(name: &str, toml: &str, backends: &[Backend]) {
     for &backend in backends {
         let m = run(toml, backend).metrics;
         let what = format!("{name} with {backend}: {m:?}");
@@ -56,7 +57,7 @@ fn in_stop_and_go_traffic_it_stops_and_goes_in_its_lane() {
     check_with(
         "stop and go",
         include_str!("../examples/scenarios/lead_stop_and_go.toml"),
-        &["ipopt"],
+        &[Backend::Ipopt],
     );
 }
 
@@ -66,7 +67,7 @@ fn in_stop_and_go_traffic_full_sqp_never_falls_back() {
     check_with(
         "stop and go",
         include_str!("../examples/scenarios/lead_stop_and_go.toml"),
-        &["sqp"],
+        &[Backend::Sqp],
     );
 }
 
@@ -105,14 +106,14 @@ fn on_the_cost_lateral_motion_cannot_buy_speed() {
     use corridor::models::KinematicBicycle;
     use corridor::mpc::{MpcTranscription, ProblemData};
     use corridor::nlp::Nlp;
-    use corridor::planner::{backend_from_name, PlannerSettings, TrajectoryPlanner};
+    use corridor::planner::{PlannerSettings, TrajectoryPlanner};
 
     let world = Scenario::from_toml_str(include_str!("../examples/scenarios/slow_lead.toml"))
         .unwrap()
         .world()
         .unwrap();
     let problem = |settings: PlannerSettings| -> ProblemData {
-        let solver = backend_from_name("sqp").unwrap();
+        let solver = Backend::Sqp.build().unwrap();
         let mut planner =
             TrajectoryPlanner::<KinematicBicycle>::new(KinematicBicycle::paper(), settings, solver)
                 .unwrap();

@@ -16,6 +16,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use corridor::api::{CorridorSample, State};
+use corridor::backends::Backend;
 use corridor::experiments::vehicles::{dlc_at, run_mismatch, run_vehicle, VehicleRun};
 use corridor::models::{rk4_step, DynamicBicycle, VehicleConfig, VehicleModel};
 use corridor::mpc::ad::{Dual, Dual2};
@@ -345,7 +346,7 @@ fn run(world: &corridor::sim::World, name: &str) -> VehicleRun {
         &vehicle,
         Formulation::Default,
         1.0,
-        "ipopt",
+        Backend::Ipopt,
         &mut |_, _| {},
     )
     .unwrap()
@@ -465,7 +466,7 @@ fn a_kinematic_planner_on_the_dynamic_plant_predicts_and_tracks_worse() {
             &sedan,
             Formulation::Default,
             1.0,
-            "ipopt",
+            Backend::Ipopt,
             &mut |_, _| {},
         )
         .unwrap();
@@ -474,7 +475,7 @@ fn a_kinematic_planner_on_the_dynamic_plant_predicts_and_tracks_worse() {
             &sedan,
             Formulation::Default,
             1.0,
-            "ipopt",
+            Backend::Ipopt,
             &mut |_, _| {},
         )
         .unwrap();

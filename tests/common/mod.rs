@@ -1,8 +1,9 @@
 //! Shared closed-loop helpers: the paper's scenarios run through the real planner and Ipopt.
 #![allow(dead_code)]
 
+use corridor::backends::Backend;
 use corridor::models::{KinematicBicycle, Plant};
-use corridor::planner::{backend_from_name, Formulation, PlannerSettings, TrajectoryPlanner};
+use corridor::planner::{Formulation, PlannerSettings, TrajectoryPlanner};
 use corridor::sim::{simulate, RunRecord, Scenario, World};
 
 /// The world of a shipped paper scenario.
@@ -18,7 +19,7 @@ pub fn run(world: &World, formulation: Formulation, a: f64) -> RunRecord {
     let settings = PlannerSettings::default()
         .with_comfort_weight(a)
         .with_formulation(formulation);
-    let backend = backend_from_name("ipopt").expect("ipopt backend");
+    let backend = Backend::Ipopt.build().expect("ipopt backend");
     let mut planner =
         TrajectoryPlanner::<KinematicBicycle>::new(KinematicBicycle::paper(), settings, backend)
             .expect("valid settings");
@@ -34,11 +35,11 @@ pub fn run(world: &World, formulation: Formulation, a: f64) -> RunRecord {
     .expect("closed loop runs")
 }
 
-/// Runs `world` in closed loop with the paper's car, backend `backend` (a name
-/// `backend_from_name` knows), the default settings and comfort weight 1.
-pub fn run_backend(world: &World, backend: &str) -> RunRecord {
+/// Runs `world` in closed loop with the paper's car, `backend`, the default settings and
+/// comfort weight 1.
+pub fn run_backend(world: &World, backend: Backend) -> RunRecord {
     let settings = PlannerSettings::default();
-    let solver = backend_from_name(backend).expect("known backend");
+    let solver = backend.build().expect("backend builds");
     let mut planner =
         TrajectoryPlanner::<KinematicBicycle>::new(KinematicBicycle::paper(), settings, solver)
             .expect("valid settings");

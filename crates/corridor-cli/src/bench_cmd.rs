@@ -1,6 +1,7 @@
 //! `corridor bench`.
 
 use crate::{emit, progress_bar, CliError};
+use corridor_backends::Backend;
 use corridor_experiments::bench::{run_bench, BenchConfig, BenchError};
 use corridor_planner::Formulation;
 use corridor_sim::output::write_atomic;
@@ -20,7 +21,7 @@ impl From<BenchError> for CliError {
 
 /// Runs the benchmark, prints its Markdown table and writes the JSON report to `out` if given.
 pub(crate) fn run(
-    backend: &str,
+    backend: Backend,
     formulation: Formulation,
     repeats: usize,
     quick: bool,

@@ -1,6 +1,7 @@
 //! `corridor campaign`: run, shard, spread over local processes, merge, replay.
 
 use crate::{emit, progress_bar, CliError};
+use corridor_backends::Backend;
 use corridor_experiments::campaign::{
     merge, parse_replay, run_campaign, run_case, write_replay_chart, CampaignConfig, CampaignError,
     CampaignReport, Outcome, PlannerCar, Shard,
@@ -57,7 +58,7 @@ fn finish(report: &CampaignReport, out: &Path) -> Result<ExitCode, CliError> {
 pub(crate) struct CampaignOptions<'a> {
     pub runs: u64,
     pub seed: u64,
-    pub backend: &'a str,
+    pub backend: Backend,
     pub out: &'a Path,
     pub shard: Option<&'a str>,
     pub jobs: Option<usize>,
@@ -68,7 +69,7 @@ pub(crate) struct CampaignOptions<'a> {
 }
 
 pub(crate) fn run(o: &CampaignOptions<'_>) -> Result<ExitCode, CliError> {
-    let mut config = CampaignConfig::new(o.seed, o.runs, o.backend);
+    let mut config = CampaignConfig::new(o.seed, o.runs, o.backend.name());
     if let Some(cap) = o.max_duration {
         config = config.with_max_duration(cap);
     }

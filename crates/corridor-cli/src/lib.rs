@@ -96,8 +96,9 @@ mod run_cmd;
 mod solve_cmd;
 
 use clap::{Parser, Subcommand, ValueEnum};
+use corridor_backends::Backend;
 use corridor_experiments::ReproduceError;
-use corridor_planner::{backend_names, Formulation};
+use corridor_planner::Formulation;
 use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -134,8 +135,8 @@ enum Command {
         #[arg(long, value_name = "DIR", default_value = "out")]
         out: PathBuf,
         /// Solver backend.
-        #[arg(long, value_name = "NAME", default_value = "ipopt", value_parser = parse_backend)]
-        backend: String,
+        #[arg(long, value_name = "NAME", default_value = "ipopt")]
+        backend: Backend,
         /// Cap every run's simulated time, in seconds (a quick look; the paper's results need
         /// the full durations: 12 s, 25 s, 40 s, 10 s).
         #[arg(long, value_name = "SECONDS", value_parser = parse_duration,
@@ -162,8 +163,8 @@ enum Command {
         #[arg(long, value_enum, default_value_t = FormulationArg::Default)]
         formulation: FormulationArg,
         /// Solver backend.
-        #[arg(long, value_name = "NAME", default_value = "ipopt", value_parser = parse_backend)]
-        backend: String,
+        #[arg(long, value_name = "NAME", default_value = "ipopt")]
+        backend: Backend,
         /// Output directory for `<stem>.csv` and `<stem>.summary.json` (created if needed).
         #[arg(long, value_name = "DIR", default_value = "runs")]
         out: PathBuf,
@@ -183,8 +184,8 @@ enum Command {
         #[arg(value_name = "PROBLEM.json")]
         problem: PathBuf,
         /// Solver backend.
-        #[arg(long, value_name = "NAME", default_value = "ipopt", value_parser = parse_backend)]
-        backend: String,
+        #[arg(long, value_name = "NAME", default_value = "ipopt")]
+        backend: Backend,
     },
     /// Measure per-step solve times, iterations and evaluation share, warm vs cold, and vs N.
     ///
@@ -196,8 +197,8 @@ enum Command {
     /// Markdown. Compare ratios within one run: machines are noisy.
     Bench {
         /// Solver backend.
-        #[arg(long, value_name = "NAME", default_value = "ipopt", value_parser = parse_backend)]
-        backend: String,
+        #[arg(long, value_name = "NAME", default_value = "ipopt")]
+        backend: Backend,
         /// Planner formulation.
         #[arg(long, value_enum, default_value_t = FormulationArg::Default)]
         formulation: FormulationArg,
@@ -256,8 +257,8 @@ struct CampaignArgs {
     #[arg(long, value_name = "S", default_value_t = 1)]
     seed: u64,
     /// Solver backend.
-    #[arg(long, value_name = "NAME", default_value = "ipopt", value_parser = parse_backend)]
-    backend: String,
+    #[arg(long, value_name = "NAME", default_value = "ipopt")]
+    backend: Backend,
     /// Output directory for campaign.json and campaign.md (created if needed).
     #[arg(long, value_name = "DIR", default_value = "campaign")]
     out: PathBuf,
@@ -348,22 +349,6 @@ impl From<FormulationArg> for Formulation {
             FormulationArg::Paper => Formulation::Paper,
             FormulationArg::Default => Formulation::Default,
         }
-    }
-}
-
-fn parse_backend(name: &str) -> Result<String, String> {
-    let known = backend_names();
-    if known.contains(&name) {
-        Ok(name.to_string())
-    } else if known.is_empty() {
-        Err(format!(
-            "unknown backend `{name}`; this build has none (built without the `ipopt` feature)"
-        ))
-    } else {
-        Err(format!(
-            "unknown backend `{name}`; this build has: {}",
-            known.join(", ")
-        ))
     }
 }
 
@@ -468,7 +453,7 @@ pub fn run(cli: Cli) -> ExitCode {
             backend,
             max_duration,
             vehicle,
-        } => reproduce_cmd::run(&out, &backend, max_duration, vehicle.as_deref()),
+        } => reproduce_cmd::run(&out, backend, max_duration, vehicle.as_deref()),
         Command::Run {
             file,
             comfort_weight,
@@ -480,25 +465,25 @@ pub fn run(cli: Cli) -> ExitCode {
             &file,
             comfort_weight,
             formulation.into(),
-            &backend,
+            backend,
             &out,
             vehicle.as_deref(),
         ),
-        Command::Solve { problem, backend } => solve_cmd::run(&problem, &backend),
+        Command::Solve { problem, backend } => solve_cmd::run(&problem, backend),
         Command::Bench {
             backend,
             formulation,
             repeats,
             quick,
             out,
-        } => bench_cmd::run(&backend, formulation.into(), repeats, quick, out.as_deref()),
+        } => bench_cmd::run(backend, formulation.into(), repeats, quick, out.as_deref()),
         Command::Compare { out, max_duration } => compare_cmd::run(&out, max_duration),
         Command::Campaign(args) => match &args.merge {
             Some(CampaignCommand::Merge { dirs, out }) => campaign_cmd::merge_dirs(dirs, out),
             None => campaign_cmd::run(&campaign_cmd::CampaignOptions {
                 runs: args.runs,
                 seed: args.seed,
-                backend: &args.backend,
+                backend: args.backend,
                 out: &args.out,
                 shard: args.shard.as_deref(),
                 jobs: args.jobs,
@@ -540,8 +525,20 @@ mod tests {
         assert!(parse_repeats("0").is_err());
         assert!(parse_repeats("-1").is_err());
         assert!(parse_repeats("2.5").is_err());
-        let err = parse_backend("nonesuch").unwrap_err();
+        let err = Cli::try_parse_from(["corridor", "solve", "p.json", "--backend", "nonesuch"])
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("nonesuch") && err.contains("ipopt"), "{err}");
-        assert_eq!(parse_backend("sqp").as_deref(), Ok("sqp"));
+        let cli = Cli::try_parse_from(["corridor", "solve", "p.json", "--backend", "sqp"]).unwrap();
+        assert!(
+            matches!(
+                cli.command,
+                Command::Solve {
+                    backend: Backend::Sqp,
+                    ..
+                }
+            ),
+            "{cli:?}"
+        );
     }
 }

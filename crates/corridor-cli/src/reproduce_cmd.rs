@@ -1,6 +1,7 @@
 //! `corridor reproduce`.
 
 use crate::{emit, progress_bar, CliError};
+use corridor_backends::Backend;
 use corridor_experiments::reproduce::{
     reproduce_with_vehicles, ReproducePlan, ReproduceProgress, VehicleOptions,
 };
@@ -13,11 +14,11 @@ use std::time::Instant;
 /// Runs the paper's set (each run capped at `max_duration` s if given) into `out`.
 pub(crate) fn run(
     out: &Path,
-    backend: &str,
+    backend: Backend,
     max_duration: Option<f64>,
     vehicle: Option<&str>,
 ) -> Result<ExitCode, CliError> {
-    let mut plan = ReproducePlan::paper(backend)?;
+    let mut plan = ReproducePlan::paper(backend);
     let vehicles = VehicleOptions {
         vehicle: vehicle.map(crate::load_vehicle).transpose()?,
         comparison: true,

@@ -1,6 +1,7 @@
 //! `corridor run`.
 
 use crate::{emit, progress_bar, CliError};
+use corridor_backends::Backend;
 use corridor_experiments::reproduce::run_scenario;
 use corridor_planner::Formulation;
 use corridor_sim::output::write_atomic;
@@ -14,7 +15,7 @@ pub(crate) fn run(
     file: &Path,
     comfort_weight: f64,
     formulation: Formulation,
-    backend: &str,
+    backend: Backend,
     out: &Path,
     vehicle: Option<&str>,
 ) -> Result<ExitCode, CliError> {

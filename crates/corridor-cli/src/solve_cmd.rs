@@ -1,17 +1,17 @@
 //! `corridor solve`.
 
 use crate::{emit, CliError};
+use corridor_backends::Backend;
 use corridor_models::KinematicBicycle;
 use corridor_mpc::{KinematicTranscription, ProblemData};
 use corridor_nlp::{kkt, Nlp, SolveStatus};
-use corridor_planner::backend_from_name;
 use std::fmt::Write as _;
 use std::path::Path;
 use std::process::ExitCode;
 
 /// Solves the problem stored in `path` with `backend` (the kinematic bicycle with the
 /// paper's parameters). Exit status 0 when the solver converged, 1 when it stopped without.
-pub(crate) fn run(path: &Path, backend: &str) -> Result<ExitCode, CliError> {
+pub(crate) fn run(path: &Path, backend: Backend) -> Result<ExitCode, CliError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| CliError::Input(format!("cannot read {}: {e}", path.display())))?;
     let data: ProblemData = serde_json::from_str(&text).map_err(|e| {
@@ -22,7 +22,9 @@ pub(crate) fn run(path: &Path, backend: &str) -> Result<ExitCode, CliError> {
     })?;
     let mut nlp = KinematicTranscription::new(KinematicBicycle::paper(), &data)
         .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
-    let mut solver = backend_from_name(backend).map_err(|e| CliError::Input(e.to_string()))?;
+    let mut solver = backend
+        .build()
+        .map_err(|e| CliError::Input(e.to_string()))?;
     let solution = solver
         .solve(&mut nlp, None)
         .map_err(|e| CliError::Failed(format!("the solve could not run: {e}")))?;

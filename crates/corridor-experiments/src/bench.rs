@@ -12,21 +12,21 @@
 //! returns a [`BenchReport`] (Markdown via [`BenchReport::markdown`], JSON via serde).
 //!
 //! ```no_run
+//! use corridor_backends::Backend;
 //! use corridor_experiments::bench::{run_bench, BenchConfig};
-//! let report = run_bench(&BenchConfig::full("ipopt"), &mut |_, _| {})?;
+//! let report = run_bench(&BenchConfig::full(Backend::Ipopt), &mut |_, _| {})?;
 //! println!("{}", report.markdown());
 //! # Ok::<(), corridor_experiments::bench::BenchError>(())
 //! ```
 
 use corridor_api::Control;
+use corridor_backends::{Backend, BackendError};
 use corridor_models::{KinematicBicycle, Plant};
 use corridor_mpc::PAPER_DT;
 use corridor_nlp::{
     EvalHook, Evaluation, Hooked, Multipliers, Nlp, NlpSolver, Solution, SolverError, SolverKind,
 };
-use corridor_planner::{
-    backend_from_name, backend_names, Formulation, PlannerSettings, TrajectoryPlanner,
-};
+use corridor_planner::{Formulation, PlannerSettings, TrajectoryPlanner};
 use corridor_sim::closed_loop::{ClosedLoop, Observer, Period, PLANT_SUBSTEPS};
 use corridor_sim::metrics::TimeStats;
 use corridor_sim::run::SimError;
@@ -274,8 +274,8 @@ impl StartMode {
 /// What [`run_bench`] measures.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BenchConfig {
-    /// Backend name (`ipopt`, …; see [`backend_names`]).
-    pub backend: String,
+    /// The backend.
+    pub backend: Backend,
     /// Planner formulation.
     pub formulation: Formulation,
     /// Closed loops per mode (and per horizon); statistics pool every step of every loop.
@@ -293,9 +293,9 @@ pub struct BenchConfig {
 impl BenchConfig {
     /// The full benchmark: 3 repeats, the whole 12 s double lane change, N = 10, 20, 30, 50,
     /// 100 over its first 4 s.
-    pub fn full(backend: &str) -> Self {
+    pub fn full(backend: Backend) -> Self {
         Self {
-            backend: backend.to_string(),
+            backend,
             formulation: Formulation::Default,
             repeats: 3,
             dlc_duration_s: 12.0,
@@ -306,7 +306,7 @@ impl BenchConfig {
     }
 
     /// A quick look (seconds, not a measurement): 1 s runs, N = 10 and 30.
-    pub fn quick(backend: &str) -> Self {
+    pub fn quick(backend: Backend) -> Self {
         Self {
             dlc_duration_s: 1.0,
             horizons: vec![10, 30],
@@ -331,21 +331,8 @@ impl BenchConfig {
     /// Checks the configuration.
     ///
     /// # Errors
-    /// [`BenchError::Backend`] for an unknown backend, [`BenchError::Invalid`] naming the bad
-    /// field.
+    /// [`BenchError::Invalid`] naming the bad field.
     pub fn validate(&self) -> Result<(), BenchError> {
-        let known = backend_names();
-        if !known.contains(&self.backend.as_str()) {
-            return Err(BenchError::Backend(format!(
-                "unknown backend `{}`; this build has: {}",
-                self.backend,
-                if known.is_empty() {
-                    "none (built without the `ipopt` feature)".to_string()
-                } else {
-                    known.join(", ")
-                }
-            )));
-        }
         if self.repeats == 0 {
             return Err(BenchError::Invalid("repeats must be at least 1".into()));
         }
@@ -372,9 +359,9 @@ impl BenchConfig {
 #[derive(Debug, Error)]
 #[non_exhaustive]
 pub enum BenchError {
-    /// Unknown backend, or one that refused its settings.
-    #[error("{0}")]
-    Backend(String),
+    /// The backend refused its settings.
+    #[error(transparent)]
+    Backend(#[from] BackendError),
     /// A bad configuration value.
     #[error("invalid benchmark settings: {0}")]
     Invalid(String),
@@ -622,9 +609,7 @@ fn closed_loop(
         .with_comfort_weight(BENCH_COMFORT_WEIGHT)
         .with_formulation(config.formulation)
         .with_horizon(horizon, PAPER_DT);
-    let backend =
-        backend_from_name(&config.backend).map_err(|e| BenchError::Backend(e.to_string()))?;
-    let (solver, timer) = TimedSolver::new(backend);
+    let (solver, timer) = TimedSolver::new(config.backend.build()?);
     let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
         KinematicBicycle::paper(),
         settings,
@@ -785,7 +770,7 @@ pub fn run_bench(
     let horizons = bench_horizons(config, &mut tick)?;
     Ok(BenchReport {
         scenario: BENCH_SCENARIO.into(),
-        backend: config.backend.clone(),
+        backend: config.backend.to_string(),
         formulation: config.formulation.name().into(),
         comfort_weight: BENCH_COMFORT_WEIGHT,
         dt: PAPER_DT,
@@ -1140,25 +1125,26 @@ mod tests {
 
     #[test]
     fn bad_configurations_are_refused_before_running() {
-        let err = BenchConfig::quick("nope").validate().unwrap_err();
+        // An unknown backend name never becomes a configuration; its error names it.
+        let err = BenchError::from("nope".parse::<Backend>().unwrap_err());
         assert!(
             err.is_input_error() && err.to_string().contains("nope"),
             "{err}"
         );
-        let err = BenchConfig::quick("ipopt").with_repeats(0).validate();
-        if backend_names().contains(&"ipopt") {
+        if let Ok(ipopt) = "ipopt".parse::<Backend>() {
+            let err = BenchConfig::quick(ipopt).with_repeats(0).validate();
             assert!(err.unwrap_err().to_string().contains("repeats"));
-            let mut c = BenchConfig::quick("ipopt");
+            let mut c = BenchConfig::quick(ipopt);
             c.horizons.push(0);
             assert!(c.validate().unwrap_err().to_string().contains("horizons"));
-            c = BenchConfig::quick("ipopt");
+            c = BenchConfig::quick(ipopt);
             c.dlc_duration_s = 0.01;
             assert!(c
                 .validate()
                 .unwrap_err()
                 .to_string()
                 .contains("dlc_duration_s"));
-            assert!(BenchConfig::full("ipopt").validate().is_ok());
+            assert!(BenchConfig::full(ipopt).validate().is_ok());
         }
     }
 }

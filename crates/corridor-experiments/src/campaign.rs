@@ -129,9 +129,10 @@
 //! have cut short — without changing the run.
 
 use corridor_api::State;
+use corridor_backends::Backend;
 use corridor_models::{ConfigError, KinematicBicycle, Limits, Plant};
 use corridor_nlp::NlpSolver;
-use corridor_planner::{backend_from_name, PlannerSettings, TrajectoryPlanner};
+use corridor_planner::{PlannerSettings, TrajectoryPlanner};
 use corridor_sim::closed_loop::{ClosedLoop, Observer, Period, Sensor, PLANT_SUBSTEPS};
 use corridor_sim::output::RunRecord;
 use corridor_sim::plot::{Chart, PlotError, Series};
@@ -1498,7 +1499,10 @@ pub fn run_case(
     deadline_ms: Option<f64>,
 ) -> (Option<RunRecord>, RunResult) {
     run_case_with(case, deadline_ms, &|| {
-        backend_from_name(backend).map_err(|e| e.to_string())
+        backend
+            .parse::<Backend>()
+            .and_then(Backend::build)
+            .map_err(|e| e.to_string())
     })
 }
 
@@ -1981,7 +1985,11 @@ pub fn run_campaign(
         )));
     }
     config.planner_car.check()?;
-    backend_from_name(&config.backend).map_err(|e| CampaignError::Invalid(e.to_string()))?;
+    config
+        .backend
+        .parse::<Backend>()
+        .and_then(Backend::build)
+        .map_err(|e| CampaignError::Invalid(e.to_string()))?;
     let indices: Vec<u64> = match shard {
         Some(sh) => sh.indices(config.runs).collect(),
         None => (0..config.runs).collect(),

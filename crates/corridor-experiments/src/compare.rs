@@ -21,12 +21,11 @@
 //! directory that is absent, empty or a previous `compare` output is replaced.
 
 use crate::staged::OutputTarget;
+use corridor_backends::{Backend, BackendError};
 use corridor_models::{KinematicBicycle, Plant};
 use corridor_mpc::{KinematicTranscription, ProblemData};
 use corridor_nlp::NlpSolver;
-use corridor_planner::{
-    backend_from_name, backend_names, Formulation, PlanError, PlannerSettings, TrajectoryPlanner,
-};
+use corridor_planner::{Formulation, PlanError, PlannerSettings, TrajectoryPlanner};
 use corridor_sim::closed_loop::{ClosedLoop, Observer, Period, PLANT_SUBSTEPS};
 use corridor_sim::metrics::{Metrics, StepRecord, TimeStats};
 use corridor_sim::output::{write_atomic, RunRecord};
@@ -39,10 +38,10 @@ use std::path::{Path, PathBuf};
 use thiserror::Error;
 
 /// The backends compared, in table order.
-pub const BACKENDS: [&str; 3] = ["ipopt", "sqp", "sqp-rti"];
+pub const BACKENDS: [Backend; 3] = [Backend::Ipopt, Backend::Sqp, Backend::SqpRti];
 
 /// The backend whose optimal objective the others are measured against.
-pub const REFERENCE_BACKEND: &str = "ipopt";
+pub const REFERENCE_BACKEND: Backend = Backend::Ipopt;
 
 /// How many MPC steps per scenario are re-solved by every backend for the objective
 /// comparison (fewer when the run has fewer steps).
@@ -56,8 +55,8 @@ pub const MARKER_FILE: &str = ".corridor-compare";
 pub struct ComparePlan {
     /// The scenarios (each run for its `duration_s`).
     pub scenarios: Vec<Scenario>,
-    /// Backend names; must contain [`REFERENCE_BACKEND`].
-    pub backends: Vec<String>,
+    /// The backends, in table order; must contain [`REFERENCE_BACKEND`].
+    pub backends: Vec<Backend>,
     /// The planner formulation of every run.
     pub formulation: Formulation,
     /// Comfort weight `a` of every run.
@@ -72,7 +71,7 @@ impl ComparePlan {
     pub fn paper() -> Self {
         Self {
             scenarios: Scenario::paper(),
-            backends: BACKENDS.iter().map(|b| b.to_string()).collect(),
+            backends: BACKENDS.to_vec(),
             formulation: Formulation::Default,
             comfort_weight: 1.0,
             samples: SAMPLED_STEPS,
@@ -100,7 +99,7 @@ impl ComparePlan {
     /// Checks the plan before anything runs.
     ///
     /// # Errors
-    /// [`CompareError::InvalidPlan`], [`CompareError::Backend`] or [`CompareError::Scenario`].
+    /// [`CompareError::InvalidPlan`] or [`CompareError::Scenario`].
     pub fn validate(&self) -> Result<(), CompareError> {
         if self.scenarios.is_empty() {
             return Err(CompareError::InvalidPlan("no scenarios".into()));
@@ -116,16 +115,7 @@ impl ComparePlan {
                 self.comfort_weight
             )));
         }
-        let known = backend_names();
-        for b in &self.backends {
-            if !known.contains(&b.as_str()) {
-                return Err(CompareError::Backend(format!(
-                    "unknown backend `{b}`; this build has: {}",
-                    known.join(", ")
-                )));
-            }
-        }
-        if !self.backends.iter().any(|b| b == REFERENCE_BACKEND) {
+        if !self.backends.contains(&REFERENCE_BACKEND) {
             return Err(CompareError::InvalidPlan(format!(
                 "the backends must include the reference `{REFERENCE_BACKEND}`"
             )));
@@ -154,16 +144,16 @@ pub enum CompareError {
     /// A scenario is invalid.
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
-    /// A backend is unknown to this build or refused its settings.
-    #[error("{0}")]
-    Backend(String),
+    /// A backend refused its settings.
+    #[error(transparent)]
+    Backend(#[from] BackendError),
     /// A closed-loop run failed.
     #[error("{scenario} on {backend}: {source}")]
     Run {
         /// Scenario name.
         scenario: String,
-        /// Backend name.
-        backend: String,
+        /// The backend.
+        backend: Backend,
         /// What went wrong.
         #[source]
         source: Box<SimError>,
@@ -176,8 +166,8 @@ pub enum CompareError {
         scenario: String,
         /// Step index in the closed loop.
         step: usize,
-        /// Backend name.
-        backend: String,
+        /// The backend.
+        backend: Backend,
         /// What went wrong.
         message: String,
     },
@@ -317,8 +307,8 @@ pub enum CompareProgress<'a> {
     RunStarted {
         /// Scenario name.
         scenario: &'a str,
-        /// Backend name.
-        backend: &'a str,
+        /// The backend.
+        backend: Backend,
     },
     /// A control period finished; `done` of `total` over every closed loop.
     Period {
@@ -354,17 +344,17 @@ pub struct SampledRun {
 /// # Errors
 /// [`CompareError::Backend`] or [`CompareError::InvalidPlan`].
 pub fn planner(
-    backend: &str,
+    backend: Backend,
     formulation: Formulation,
     comfort_weight: f64,
 ) -> Result<TrajectoryPlanner<KinematicBicycle>, CompareError> {
     let settings = PlannerSettings::default()
         .with_comfort_weight(comfort_weight)
         .with_formulation(formulation);
-    let solver = backend_from_name(backend).map_err(|e| CompareError::Backend(e.to_string()))?;
+    let solver = backend.build()?;
     TrajectoryPlanner::new(KinematicBicycle::paper(), settings, solver).map_err(|e| match e {
         PlanError::InvalidSettings(m) => CompareError::InvalidPlan(m),
-        other => CompareError::Backend(other.to_string()),
+        other => CompareError::InvalidPlan(other.to_string()),
     })
 }
 
@@ -432,15 +422,15 @@ pub fn relative_difference(a: f64, b: f64) -> f64 {
     (a - b).abs() / 1f64.max(a.abs()).max(b.abs())
 }
 
-/// Solves a stored MPC problem (the paper's car) with a fresh `backend` made by name, from the
+/// Solves a stored MPC problem (the paper's car) with a freshly built `backend`, from the
 /// problem's own initial guess and without multipliers.
 ///
 /// # Errors
 /// A message when the problem cannot be transcribed or the solve cannot run.
-pub fn solve_problem(data: &ProblemData, backend: &str) -> Result<SampleSolve, String> {
+pub fn solve_problem(data: &ProblemData, backend: Backend) -> Result<SampleSolve, String> {
     let mut nlp =
         KinematicTranscription::new(KinematicBicycle::paper(), data).map_err(|e| e.to_string())?;
-    let mut solver = backend_from_name(backend).map_err(|e| e.to_string())?;
+    let mut solver = backend.build().map_err(|e| e.to_string())?;
     let started = std::time::Instant::now();
     let sol = solver.solve(&mut nlp, None).map_err(|e| e.to_string())?;
     Ok(SampleSolve {
@@ -464,24 +454,24 @@ pub fn compare_problem(
     step: usize,
     t: f64,
     data: &ProblemData,
-    backends: &[String],
+    backends: &[Backend],
 ) -> Result<SampleResult, CompareError> {
     let mut solves = Vec::with_capacity(backends.len());
-    for b in backends {
+    for &b in backends {
         let solve = solve_problem(data, b).map_err(|message| CompareError::Sample {
             scenario: scenario.to_string(),
             step,
-            backend: b.clone(),
+            backend: b,
             message,
         })?;
         solves.push(solve);
     }
     let reference = solves
         .iter()
-        .find(|s| s.backend == REFERENCE_BACKEND && s.success)
+        .find(|s| s.backend == REFERENCE_BACKEND.name() && s.success)
         .map(|s| s.objective);
     for s in &mut solves {
-        if s.backend != REFERENCE_BACKEND && s.success {
+        if s.backend != REFERENCE_BACKEND.name() && s.success {
             s.relative_difference = reference.map(|f| relative_difference(s.objective, f));
         }
     }
@@ -508,7 +498,7 @@ fn iteration_stats(steps: &[StepRecord]) -> IterationStats {
 }
 
 fn difference_stats(samples: &[SampleResult], backend: &str) -> Option<DifferenceStats> {
-    if backend == REFERENCE_BACKEND {
+    if backend == REFERENCE_BACKEND.name() {
         return None;
     }
     let mine: Vec<&SampleSolve> = samples
@@ -566,7 +556,7 @@ pub fn compare(
         let periods = ComparePlan::periods(&world.scenario);
         let wanted = sample_steps(periods, plan.samples);
         let mut loops = Vec::new();
-        for backend in &plan.backends {
+        for &backend in &plan.backends {
             progress(CompareProgress::RunStarted {
                 scenario: &name,
                 backend,
@@ -584,7 +574,7 @@ pub fn compare(
             })
             .map_err(|source| CompareError::Run {
                 scenario: name.clone(),
-                backend: backend.clone(),
+                backend,
                 source: Box::new(source),
             })?;
             loops.push(cl);
@@ -592,7 +582,7 @@ pub fn compare(
         progress(CompareProgress::Sampling { scenario: &name });
         let reference = loops
             .iter()
-            .find(|l| l.record.backend == REFERENCE_BACKEND)
+            .find(|l| l.record.backend == REFERENCE_BACKEND.name())
             .expect("validated: the reference is among the backends");
         let dt = reference.record.dt;
         let samples = reference
@@ -885,19 +875,16 @@ mod tests {
         let plan = ComparePlan::paper();
         assert_eq!(plan.scenarios.len(), 4);
         let mut p = plan.clone();
-        p.backends = vec!["sqp".into()];
-        if backend_names().contains(&"sqp") {
-            assert!(matches!(p.validate(), Err(CompareError::InvalidPlan(_))));
-        }
-        let mut p = plan.clone();
-        p.backends = vec!["ipopt".into(), "nonesuch".into()];
-        let err = p.validate().unwrap_err();
+        p.backends = vec![Backend::Sqp];
+        assert!(matches!(p.validate(), Err(CompareError::InvalidPlan(_))));
+        // An unknown backend name never becomes a plan; its error names it.
+        let err = CompareError::from("nonesuch".parse::<Backend>().unwrap_err());
         assert!(err.is_input_error() && err.to_string().contains("nonesuch"));
         let mut p = plan.clone();
         p.samples = 0;
         assert!(p.validate().is_err());
         let mut p = plan;
-        p.backends = vec!["ipopt".into()];
+        p.backends = vec![Backend::Ipopt];
         p.scenarios.push(p.scenarios[0].clone());
         assert!(p.validate().unwrap_err().to_string().contains("twice"));
     }

@@ -1,5 +1,6 @@
 //! Why a `reproduce` run, a single run or a vehicle comparison could not complete.
 
+use corridor_backends::BackendError;
 use corridor_sim::plot::PlotError;
 use corridor_sim::{ScenarioError, SimError};
 use thiserror::Error;
@@ -14,10 +15,9 @@ pub enum ReproduceError {
     /// A scenario is invalid.
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
-    /// The backend is unknown to this build, or refused its settings (the message lists the
-    /// known backends).
-    #[error("{0}")]
-    Backend(String),
+    /// The backend refused its settings.
+    #[error(transparent)]
+    Backend(#[from] BackendError),
     /// A closed-loop run failed.
     #[error("run `{run}` failed: {source}")]
     Run {

@@ -7,7 +7,8 @@
 //! - [`figures`]: the paper's figures from finished runs, picked by [`ScenarioKind`].
 //! - [`vehicles`]: the same software on different vehicles, model mismatch, their table and
 //!   figure.
-//! - [`compare`]: the backends side by side (`corridor compare`).
+//! - `compare` (features `ipopt` and `sqp`, both default): the backends side by side
+//!   (`corridor compare`).
 //! - [`mod@bench`]: per-step solve times, warm against cold starts, horizon scaling
 //!   (`corridor bench`).
 //! - [`campaign`]: the robustness campaign over random feasible scenarios
@@ -17,6 +18,7 @@
 
 pub mod bench;
 pub mod campaign;
+#[cfg(all(feature = "ipopt", feature = "sqp"))]
 pub mod compare;
 pub mod error;
 pub mod figures;

@@ -24,12 +24,13 @@
 //! carries [`MARKER_FILE`], so a mistyped `--out` cannot delete unrelated files.
 //!
 //! ```no_run
+//! use corridor_backends::Backend;
 //! use corridor_experiments::reproduce::{reproduce, ReproducePlan};
 //! use std::ops::ControlFlow;
 //!
 //! // The paper's set, every run cut to 2 s (a quick look); drop `with_max_duration` for the
 //! // real thing.
-//! let plan = ReproducePlan::paper("ipopt")?.with_max_duration(2.0);
+//! let plan = ReproducePlan::paper(Backend::Ipopt).with_max_duration(2.0);
 //! let output = reproduce(&plan, "out".as_ref(), &mut |_| ControlFlow::Continue(()))?;
 //! println!("{}", output.table);
 //! # Ok::<(), corridor_experiments::ReproduceError>(())
@@ -39,10 +40,9 @@ use crate::error::ReproduceError;
 use crate::figures::{self, FigureRun};
 use crate::scenario_kind::ScenarioKind;
 use crate::staged::OutputTarget;
+use corridor_backends::Backend;
 use corridor_models::{KinematicBicycle, Plant};
-use corridor_planner::{
-    backend_from_name, backend_names, Formulation, PlanError, PlannerSettings, TrajectoryPlanner,
-};
+use corridor_planner::{Formulation, PlanError, PlannerSettings, TrajectoryPlanner};
 use corridor_sim::closed_loop::PLANT_SUBSTEPS;
 use corridor_sim::output::{summary_markdown, write_atomic, RunRecord, RunSummary};
 use corridor_sim::run::{simulate, SimError};
@@ -107,8 +107,8 @@ impl RunSpec {
 pub struct ReproducePlan {
     /// The runs, in the order they are run and tabulated.
     pub runs: Vec<RunSpec>,
-    /// Backend name (see [`corridor_planner::backend_names`]).
-    pub backend: String,
+    /// The backend of every run.
+    pub backend: Backend,
 }
 
 /// The vehicle side of [`reproduce_with_vehicles`]. The default is what [`reproduce`] does:
@@ -129,11 +129,7 @@ impl ReproducePlan {
     /// [`COMFORT_SWEEP`] with the `paper` formulation, then the same with `default`; then
     /// stop sign, following and obstacle at `a = 1`, each `paper` then `default`. The
     /// scenarios are the ones shipped in `examples/scenarios/` ([`Scenario::paper`]).
-    ///
-    /// # Errors
-    /// [`ReproduceError::Backend`] for a backend this build does not have.
-    pub fn paper(backend: &str) -> Result<Self, ReproduceError> {
-        check_backend(backend)?;
+    pub fn paper(backend: Backend) -> Self {
         let scenarios = Scenario::paper();
         let mut runs = Vec::new();
         let lane_change = |s: &&Scenario| matches!(s.road, RoadSpec::DoubleLaneChange { .. });
@@ -157,10 +153,7 @@ impl ReproducePlan {
                 });
             }
         }
-        Ok(Self {
-            runs,
-            backend: backend.to_string(),
-        })
+        Self { runs, backend }
     }
 
     /// The same plan with every run's simulated time capped at `seconds` (for quick looks
@@ -177,17 +170,15 @@ impl ReproducePlan {
         self.runs.iter().map(RunSpec::periods).sum()
     }
 
-    /// Checks the plan before anything runs: at least one run, a known backend, valid
-    /// scenarios, finite non-negative comfort weights, distinct file stems.
+    /// Checks the plan before anything runs: at least one run, valid scenarios, finite
+    /// non-negative comfort weights, distinct file stems.
     ///
     /// # Errors
-    /// [`ReproduceError::InvalidPlan`], [`ReproduceError::Backend`] or
-    /// [`ReproduceError::Scenario`].
+    /// [`ReproduceError::InvalidPlan`] or [`ReproduceError::Scenario`].
     pub fn validate(&self) -> Result<(), ReproduceError> {
         if self.runs.is_empty() {
             return Err(ReproduceError::InvalidPlan("the plan has no runs".into()));
         }
-        check_backend(&self.backend)?;
         let mut stems = BTreeSet::new();
         for run in &self.runs {
             run.scenario.validate()?;
@@ -233,38 +224,22 @@ pub enum ReproduceProgress<'a> {
     Writing,
 }
 
-fn check_backend(name: &str) -> Result<(), ReproduceError> {
-    let known = backend_names();
-    if known.contains(&name) {
-        return Ok(());
-    }
-    Err(ReproduceError::Backend(format!(
-        "unknown backend `{name}`; this build has: {}",
-        if known.is_empty() {
-            "none (built without the `ipopt` feature)".to_string()
-        } else {
-            known.join(", ")
-        }
-    )))
-}
-
 /// Runs `world` once in closed loop: the kinematic bicycle with the paper's parameters as
 /// both the planner's model and the plant ([`PLANT_SUBSTEPS`] RK4 substeps per period),
 /// the paper's cost weighting with comfort weight `comfort_weight`, `formulation`, on
 /// `backend`. `progress` gets `(periods done, periods total)`.
 ///
 /// # Errors
-/// [`ReproduceError::Backend`] for an unknown backend or one that refuses its settings,
+/// [`ReproduceError::Backend`] for a backend that refuses its settings,
 /// [`ReproduceError::InvalidPlan`] for a bad comfort weight, [`ReproduceError::Run`] when the
 /// closed loop fails.
 pub fn run_scenario(
     world: &World,
     formulation: Formulation,
     comfort_weight: f64,
-    backend: &str,
+    backend: Backend,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<RunRecord, ReproduceError> {
-    check_backend(backend)?;
     let label = format!(
         "{}, {}, a = {comfort_weight}",
         world.scenario.name,
@@ -273,14 +248,14 @@ pub fn run_scenario(
     let settings = PlannerSettings::default()
         .with_comfort_weight(comfort_weight)
         .with_formulation(formulation);
-    let solver = backend_from_name(backend).map_err(|e| ReproduceError::Backend(e.to_string()))?;
+    let solver = backend.build()?;
     let mut planner =
         TrajectoryPlanner::<KinematicBicycle>::new(KinematicBicycle::paper(), settings, solver)
             .map_err(|e| match e {
                 PlanError::InvalidSettings(m) => {
                     ReproduceError::InvalidPlan(format!("{label}: {m}"))
                 }
-                other => ReproduceError::Backend(other.to_string()),
+                other => ReproduceError::InvalidPlan(format!("{label}: {other}")),
             })?;
     let plant =
         Plant::new(KinematicBicycle::paper(), PLANT_SUBSTEPS).map_err(|e| ReproduceError::Run {
@@ -372,7 +347,7 @@ pub fn reproduce_with_vehicles(
                 world,
                 run.formulation,
                 run.comfort_weight,
-                &plan.backend,
+                plan.backend,
                 &mut on_period,
             )?,
             Some(vehicle) => {
@@ -381,7 +356,7 @@ pub fn reproduce_with_vehicles(
                     vehicle,
                     run.formulation,
                     run.comfort_weight,
-                    &plan.backend,
+                    plan.backend,
                     &mut on_period,
                 )?
                 .record
@@ -394,7 +369,7 @@ pub fn reproduce_with_vehicles(
     }
     let comparison = if vehicles.comparison {
         let c = crate::vehicles::compare_vehicles(
-            &plan.backend,
+            plan.backend,
             vehicles.comparison_max_duration_s,
             &mut |_| {},
         )?;
@@ -554,9 +529,14 @@ fn summary_document(
 mod tests {
     use super::*;
 
+    /// A backend of this build (the plans below never run).
+    fn backend() -> Backend {
+        Backend::all()[0]
+    }
+
     #[test]
     fn the_paper_plan_has_the_sweep_and_both_formulations() {
-        let plan = ReproducePlan::paper("ipopt").unwrap();
+        let plan = ReproducePlan::paper(backend());
         assert_eq!(plan.runs.len(), 2 * 5 + 3 * 2);
         plan.validate().unwrap();
         let dlc: Vec<_> = plan
@@ -585,32 +565,31 @@ mod tests {
 
     #[test]
     fn shortened_plans_keep_their_runs_and_count_periods() {
-        let plan = ReproducePlan::paper("ipopt")
-            .unwrap()
-            .with_max_duration(1.5);
+        let plan = ReproducePlan::paper(backend()).with_max_duration(1.5);
         assert!(plan.runs.iter().all(|r| r.scenario.duration_s == 1.5));
         assert_eq!(plan.total_periods(), 16 * 20);
     }
 
     #[test]
     fn bad_plans_are_refused_before_running() {
-        let err = ReproducePlan::paper("nope").unwrap_err();
-        assert!(err.to_string().contains("ipopt"), "{err}");
+        // An unknown backend name never becomes a plan; its error lists the known ones.
+        let err = ReproduceError::from("nope".parse::<Backend>().unwrap_err());
+        assert!(err.to_string().contains(backend().name()), "{err}");
         assert!(err.is_input_error());
 
-        let mut plan = ReproducePlan::paper("ipopt").unwrap();
+        let mut plan = ReproducePlan::paper(backend());
         plan.runs[0].comfort_weight = f64::NAN;
         assert!(matches!(
             plan.validate(),
             Err(ReproduceError::InvalidPlan(_))
         ));
 
-        let mut plan = ReproducePlan::paper("ipopt").unwrap();
+        let mut plan = ReproducePlan::paper(backend());
         plan.runs[1] = plan.runs[0].clone();
         let err = plan.validate().unwrap_err();
         assert!(err.to_string().contains("same file"), "{err}");
 
-        let mut plan = ReproducePlan::paper("ipopt").unwrap();
+        let mut plan = ReproducePlan::paper(backend());
         plan.runs.clear();
         assert!(plan.validate().is_err());
     }

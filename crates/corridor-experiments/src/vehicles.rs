@@ -18,12 +18,11 @@
 
 use crate::error::ReproduceError;
 use corridor_api::Control;
+use corridor_backends::Backend;
 use corridor_models::{
     ConfigError, DynamicBicycle, KinematicBicycle, ModelKind, Plant, VehicleConfig, VehicleModel,
 };
-use corridor_planner::{
-    backend_from_name, Formulation, PlanError, PlannerSettings, TrajectoryPlanner,
-};
+use corridor_planner::{Formulation, PlanError, PlannerSettings, TrajectoryPlanner};
 use corridor_sim::closed_loop::{ClosedLoop, FullState, Observer, Period, Sensor, PLANT_SUBSTEPS};
 use corridor_sim::output::RunRecord;
 use corridor_sim::plot::{Chart, PlotError, Series};
@@ -254,7 +253,7 @@ fn settings(formulation: Formulation, comfort_weight: f64) -> PlannerSettings {
 fn planner_error(label: &str) -> impl Fn(PlanError) -> ReproduceError + '_ {
     move |e| match e {
         PlanError::InvalidSettings(m) => ReproduceError::InvalidPlan(format!("{label}: {m}")),
-        other => ReproduceError::Backend(other.to_string()),
+        other => ReproduceError::InvalidPlan(format!("{label}: {other}")),
     }
 }
 
@@ -275,15 +274,15 @@ fn config_error(label: &str, e: ConfigError) -> ReproduceError {
 /// planner), the full plant state as the plan's `z_0`; the paper's cost with comfort weight `comfort_weight`, `formulation`, on `backend`.
 ///
 /// # Errors
-/// [`ReproduceError::Backend`] for an unknown backend, [`ReproduceError::Run`] when the closed
-/// loop fails; [`ReproduceError::InvalidPlan`] for a vehicle whose
-/// model this build cannot run.
+/// [`ReproduceError::Backend`] for a backend that refuses its settings,
+/// [`ReproduceError::Run`] when the closed loop fails; [`ReproduceError::InvalidPlan`] for a
+/// vehicle whose model this build cannot run.
 pub fn run_vehicle(
     world: &World,
     vehicle: &VehicleConfig,
     formulation: Formulation,
     comfort_weight: f64,
-    backend: &str,
+    backend: Backend,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<VehicleRun, ReproduceError> {
     let label = format!(
@@ -292,7 +291,7 @@ pub fn run_vehicle(
         vehicle.label(),
         formulation.name()
     );
-    let solver = backend_from_name(backend).map_err(|e| ReproduceError::Backend(e.to_string()))?;
+    let solver = backend.build()?;
     let limit = vehicle.lateral_accel_limit_mps2();
     let s = settings(formulation, comfort_weight);
     let run_err = |source| ReproduceError::Run {
@@ -364,7 +363,7 @@ pub fn run_mismatch(
     vehicle: &VehicleConfig,
     formulation: Formulation,
     comfort_weight: f64,
-    backend: &str,
+    backend: Backend,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<VehicleRun, ReproduceError> {
     let label = format!(
@@ -374,7 +373,7 @@ pub fn run_mismatch(
         formulation.name()
     );
     let car = DynamicBicycle::from_config(vehicle).map_err(|e| config_error(&label, e))?;
-    let solver = backend_from_name(backend).map_err(|e| ReproduceError::Backend(e.to_string()))?;
+    let solver = backend.build()?;
     let limit = vehicle.lateral_accel_limit_mps2();
     let mut planner = TrajectoryPlanner::<KinematicBicycle, 6>::new(
         car.kinematic_equivalent(),
@@ -561,7 +560,7 @@ pub fn dlc_at(speed: f64) -> World {
 /// # Errors
 /// The first failing run.
 pub fn compare_vehicles(
-    backend: &str,
+    backend: Backend,
     max_duration: Option<f64>,
     progress: &mut dyn FnMut(&str),
 ) -> Result<Comparison, ReproduceError> {

@@ -2,6 +2,7 @@
 //! failed run leaves the previous output as it was and no temporary directory behind, and a
 //! directory that is not a `reproduce` output is never replaced.
 
+use corridor_backends::Backend;
 use corridor_experiments::reproduce::{reproduce, ReproducePlan, ReproduceProgress};
 use corridor_experiments::ReproduceError;
 use corridor_planner::Formulation;
@@ -11,9 +12,7 @@ use std::ops::ControlFlow;
 use std::path::Path;
 
 fn small_plan(formulation: Formulation) -> ReproducePlan {
-    let mut plan = ReproducePlan::paper("ipopt")
-        .unwrap()
-        .with_max_duration(0.3);
+    let mut plan = ReproducePlan::paper(Backend::Ipopt).with_max_duration(0.3);
     plan.runs.retain(|r| {
         r.formulation == formulation && (r.comfort_weight == 1.0 || r.scenario.name == "obstacle")
     });
@@ -166,7 +165,7 @@ speed_mps = 8.0
             formulation: Formulation::Default,
             comfort_weight: 1.0,
         }],
-        backend: "ipopt".into(),
+        backend: Backend::Ipopt,
     };
     let output = reproduce(&plan, &base, &mut go).unwrap();
     assert_eq!(

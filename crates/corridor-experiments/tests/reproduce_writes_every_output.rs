@@ -2,6 +2,7 @@
 //! `summary.json` with one entry per run, `summary.md`, every figure as PNG and SVG, and the
 //! marker listing them — and reports its progress.
 
+use corridor_backends::Backend;
 use corridor_experiments::figures::FIGURES;
 use corridor_experiments::reproduce::{reproduce, ReproducePlan, ReproduceProgress, MARKER_FILE};
 use std::collections::BTreeSet;
@@ -15,9 +16,7 @@ fn a_shortened_paper_plan_writes_everything() {
     let out = base.join("out");
 
     // 0.45 s per run: 6 control periods each.
-    let plan = ReproducePlan::paper("ipopt")
-        .unwrap()
-        .with_max_duration(0.45);
+    let plan = ReproducePlan::paper(Backend::Ipopt).with_max_duration(0.45);
     assert_eq!(plan.runs.len(), 16);
     let mut started = Vec::new();
     let mut last_period = (0, 0);

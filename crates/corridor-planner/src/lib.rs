@@ -10,7 +10,7 @@
 //! let mut planner = KinematicPlanner::new(
 //!     KinematicBicycle::paper(),
 //!     PlannerSettings::default(),
-//!     backend(), // e.g. corridor_planner::backend_from_name("ipopt")
+//!     backend(), // any NlpSolver, e.g. from corridor_backends::Backend::build
 //! )?;
 //! let road = |x: f64, _y: f64, s: f64| CorridorSample::new(x + s, 0.0, 0.0, 2.5, 2.5);
 //! let speed = |_x: f64, _y: f64, _k: usize| 10.0;
@@ -90,13 +90,11 @@
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
-mod backend;
 pub mod longitudinal;
 mod plan;
 mod planner;
 mod settings;
 
-pub use backend::{backend_from_name, backend_names, PLANNER_MAX_ITERATIONS};
 pub use corridor_mpc::CorridorConstraint;
 pub use plan::{
     Diagnostics, FallbackKind, FallbackReason, Plan, PlanError, PlanStatus, SpeedClamp, StartKind,

@@ -1,6 +1,7 @@
 //! Runs one scenario in closed loop and prints its metrics (development aid).
+use corridor_backends::Backend;
 use corridor_models::{KinematicBicycle, Plant};
-use corridor_planner::{backend_from_name, Formulation, PlannerSettings, TrajectoryPlanner};
+use corridor_planner::{Formulation, PlannerSettings, TrajectoryPlanner};
 use corridor_sim::{simulate, Scenario};
 
 fn main() {
@@ -19,7 +20,7 @@ fn main() {
     let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
         KinematicBicycle::paper(),
         settings,
-        backend_from_name("ipopt").unwrap(),
+        Backend::Ipopt.build().unwrap(),
     )
     .unwrap();
     let plant = Plant::new(KinematicBicycle::paper(), 10).unwrap();

@@ -8,15 +8,16 @@
 //! `tests/planner_step_alloc.rs`.
 //!
 //! ```text
-//! cargo run --release -p corridor-sim --features corridor-planner/sqp --example step_allocations [-- BACKEND [PERIODS]]
+//! cargo run --release -p corridor-sim --example step_allocations [-- BACKEND [PERIODS]]
 //! ```
 use corridor_api::{
     Constraint, ConstraintGenerator, CorridorSample, DesiredSpeed, DriveableCorridor, State,
 };
+use corridor_backends::Backend;
 use corridor_models::{KinematicBicycle, Plant, VehicleModel};
 use corridor_mpc::PAPER_DT;
 use corridor_nlp::{Multipliers, Nlp, NlpSolver, Solution, SolverError, SolverKind};
-use corridor_planner::{backend_from_name, Plan, PlannerSettings, TrajectoryPlanner};
+use corridor_planner::{Plan, PlannerSettings, TrajectoryPlanner};
 use corridor_sim::Scenario;
 use corridor_test_problems::alloc_count::{
     thread_allocations as allocations, ThreadCountingAllocator,
@@ -104,18 +105,22 @@ impl<T: ConstraintGenerator> ConstraintGenerator for Counted<'_, T> {
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let backend = args.get(1).map_or("sqp", String::as_str);
+    let backend = match args.get(1).map_or("sqp", String::as_str).parse::<Backend>() {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("{e}");
+            std::process::exit(2);
+        }
+    };
     let periods: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(60);
     let world = Scenario::paper_named("double-lane-change")
         .expect("shipped scenario")
         .world()
         .expect("valid scenario");
     let settings = PlannerSettings::default().with_comfort_weight(1.0);
-    let solver = match backend_from_name(backend) {
+    let solver = match backend.build() {
         Ok(b) => CountedSolver(b),
         Err(e) => {
-            // (`sqp` and `sqp-rti` need the planner's `sqp` feature:
-            // `--features corridor-planner/sqp`.)
             eprintln!("{e}");
             std::process::exit(2);
         }
