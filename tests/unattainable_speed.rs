@@ -13,6 +13,7 @@
 //! paper's stop-sign run.
 
 mod common;
+use corridor::backends::Backend;
 use corridor::sim::{RunRecord, Scenario};
 
 const MIN_GAP_M: f64 = 8.0;
@@ -21,7 +22,7 @@ const MIN_GAP_M: f64 = 8.0;
 /// formulation before its reference speed was jerk-limited (4.46 m/s³; 2.15 m/s³ since).
 const COMFORT_JERK_MPS3: f64 = 4.5;
 
-fn run(toml: &str, backend: &str) -> RunRecord {
+fn run(toml: &str, backend: Backend) -> RunRecord {
     let world = Scenario::from_toml_str(toml)
         .expect("scenario parses")
         .world()
@@ -39,10 +40,15 @@ fn jerk_after_the_first_period(r: &RunRecord) -> f64 {
 }
 
 fn check(name: &str, toml: &str) {
-    check_with(name, toml, &["ipopt", "sqp"], Some(COMFORT_JERK_MPS3));
+    check_with(
+        name,
+        toml,
+        &[Backend::Ipopt, Backend::Sqp],
+        Some(COMFORT_JERK_MPS3),
+    );
 }
 
-fn check_with(name: &str, toml: &str, backends: &[&str], jerk: Option<f64>) {
+fn check_with(name: &str, toml: &str, backends: &[Backend], jerk: Option<f64>) {
     for &backend in backends {
         let r = run(toml, backend);
         let m = &r.metrics;
@@ -79,7 +85,7 @@ fn in_stop_and_go_traffic_it_stops_and_goes_in_its_lane() {
     check_with(
         "stop and go",
         include_str!("../examples/scenarios/lead_stop_and_go.toml"),
-        &["ipopt", "sqp"],
+        &[Backend::Ipopt, Backend::Sqp],
         None,
     );
 }
@@ -119,14 +125,14 @@ fn on_the_cost_lateral_motion_cannot_buy_speed() {
     use corridor::models::KinematicBicycle;
     use corridor::mpc::{MpcTranscription, ProblemData};
     use corridor::nlp::Nlp;
-    use corridor::planner::{backend_from_name, PlannerSettings, TrajectoryPlanner};
+    use corridor::planner::{PlannerSettings, TrajectoryPlanner};
 
     let world = Scenario::from_toml_str(include_str!("../examples/scenarios/slow_lead.toml"))
         .unwrap()
         .world()
         .unwrap();
     let problem = |settings: PlannerSettings| -> ProblemData {
-        let solver = backend_from_name("sqp").unwrap();
+        let solver = Backend::Sqp.build().unwrap();
         let mut planner =
             TrajectoryPlanner::<KinematicBicycle>::new(KinematicBicycle::paper(), settings, solver)
                 .unwrap();

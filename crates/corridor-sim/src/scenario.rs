@@ -347,6 +347,13 @@ const DOUBLE_LANE_CHANGE: &str =
 const STOP_SIGN: &str = include_str!("../../../examples/scenarios/stop_sign.toml");
 const FOLLOWING: &str = include_str!("../../../examples/scenarios/following.toml");
 const OBSTACLE: &str = include_str!("../../../examples/scenarios/obstacle.toml");
+const UNREACHABLE_SPEED: [&str; 5] = [
+    include_str!("../../../examples/scenarios/lead_brakes_to_crawl.toml"),
+    include_str!("../../../examples/scenarios/lead_stop_and_go.toml"),
+    include_str!("../../../examples/scenarios/slow_lead.toml"),
+    include_str!("../../../examples/scenarios/slow_lead_curve.toml"),
+    include_str!("../../../examples/scenarios/lead_brakes_curve.toml"),
+];
 
 impl Scenario {
     /// Parses and validates a scenario from TOML text.
@@ -377,6 +384,18 @@ impl Scenario {
     /// as shipped in `examples/scenarios/`.
     pub fn paper() -> Vec<Scenario> {
         [DOUBLE_LANE_CHANGE, STOP_SIGN, FOLLOWING, OBSTACLE]
+            .iter()
+            .map(|text| {
+                Self::from_toml_str(text).expect("shipped scenario files are valid (tested)")
+            })
+            .collect()
+    }
+
+    /// Scenarios beyond the paper's where the desired speed cannot be reached (a lead that
+    /// brakes to a crawl, stop-and-go, a much slower lead, both in a bend), as shipped in
+    /// `examples/scenarios/`: a careful driver brakes in its lane.
+    pub fn unreachable_speed() -> Vec<Scenario> {
+        UNREACHABLE_SPEED
             .iter()
             .map(|text| {
                 Self::from_toml_str(text).expect("shipped scenario files are valid (tested)")
