@@ -19,7 +19,7 @@
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
-use corridor_nlp::NlpSolver;
+use corridor_nlp::{NlpSolver, SolverError};
 use std::fmt;
 use std::str::FromStr;
 use thiserror::Error;
@@ -50,7 +50,7 @@ pub enum Backend {
 }
 
 /// A backend that could not be chosen or built.
-#[derive(Debug, Error, PartialEq, Eq)]
+#[derive(Clone, Debug, Error, PartialEq)]
 #[non_exhaustive]
 pub enum BackendError {
     /// No backend of this build has that name; `known` lists the ones it has.
@@ -61,13 +61,14 @@ pub enum BackendError {
         /// The known names, comma-separated.
         known: String,
     },
-    /// The backend refused its settings (the message is the backend's).
-    #[error("backend `{backend}` refused its settings: {message}")]
+    /// The backend refused its settings.
+    #[error("backend `{backend}` refused its settings: {source}")]
     InvalidSettings {
-        /// The backend's name.
-        backend: String,
+        /// The backend.
+        backend: Backend,
         /// What it said.
-        message: String,
+        #[source]
+        source: SolverError,
     },
 }
 
@@ -150,12 +151,12 @@ impl Backend {
 }
 
 impl Backend {
-    /// The error of this backend refusing its settings with `error`.
+    /// The error of this backend refusing its settings with `source`.
     #[cfg_attr(not(any(feature = "ipopt", feature = "sqp")), allow(dead_code))]
-    fn refused(self, error: impl fmt::Display) -> BackendError {
+    fn refused(self, source: SolverError) -> BackendError {
         BackendError::InvalidSettings {
-            backend: self.name().to_string(),
-            message: error.to_string(),
+            backend: self,
+            source,
         }
     }
 }

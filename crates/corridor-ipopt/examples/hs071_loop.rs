@@ -33,9 +33,13 @@ fn main() -> Result<(), SolverError> {
         },
         "fast-step" => IpoptSettings::default().with_option("fast_step_computation", "yes"),
         other => {
-            return Err(SolverError::InvalidSettings(format!(
-                "unknown settings preset {other:?}"
-            )))
+            return Err(SolverError::InvalidSettings(
+                corridor_nlp::InvalidSetting::new(
+                    "preset",
+                    format!("{other:?}"),
+                    "unknown settings preset",
+                ),
+            ))
         }
     };
     let mut solver = IpoptSolver::new(settings)?;

@@ -2,7 +2,8 @@
 //! reaches C: Ipopt prints to stdout (and returns FALSE) for an unknown name, a value of the
 //! wrong type, out of range or not among the allowed strings, so none of those may reach it.
 
-use corridor_nlp::SolverError;
+use corridor_nlp::{InvalidSetting, SolverError};
+use std::fmt;
 
 mod table;
 
@@ -15,6 +16,17 @@ pub enum OptionValue {
     Int(i32),
     /// A number option (`bound_push = 1e-4`).
     Num(f64),
+}
+
+impl fmt::Display for OptionValue {
+    /// A string quoted (with its control characters escaped), a number as Rust prints it.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            OptionValue::Str(s) => write!(f, "\"{}\"", s.escape_debug()),
+            OptionValue::Int(v) => write!(f, "{v}"),
+            OptionValue::Num(v) => write!(f, "{v}"),
+        }
+    }
 }
 
 impl From<&str> for OptionValue {
@@ -73,8 +85,13 @@ fn lookup(name: &str) -> Option<&'static Spec> {
     t.binary_search_by(|s| s.name.cmp(name)).ok().map(|i| &t[i])
 }
 
-fn invalid(msg: String) -> SolverError {
-    SolverError::InvalidSettings(msg)
+/// Raw option `name` = `value` refused for `reason`.
+fn invalid(name: &str, value: &OptionValue, reason: impl Into<String>) -> SolverError {
+    SolverError::InvalidSettings(InvalidSetting::new(
+        name.escape_debug().to_string(),
+        value,
+        reason,
+    ))
 }
 
 /// Options [`crate::IpoptSettings`] sets from its typed fields: refused as raw options so a
@@ -186,13 +203,15 @@ pub(crate) fn check_raw(
             }
             _ => String::new(),
         };
-        return Err(invalid(format!(
-            "raw option `{name}` is managed by the typed settings: {why}{extra}"
-        )));
+        return Err(invalid(
+            name,
+            value,
+            format!("the raw option is managed by the typed settings: {why}{extra}"),
+        ));
     }
     if let OptionValue::Str(s) = value {
         if let Some(why) = refused_value(name, s) {
-            return Err(invalid(format!("option `{name}` = \"{s}\" refused: {why}")));
+            return Err(invalid(name, value, format!("refused: {why}")));
         }
     }
     check_known(name, value)
@@ -204,35 +223,39 @@ pub(crate) fn check_known(
     value: &OptionValue,
 ) -> Result<(&'static str, OptionValue), SolverError> {
     if name.contains('\0') {
-        return Err(invalid(format!("option name {name:?} contains a NUL byte")));
+        return Err(invalid(name, value, "the option name contains a NUL byte"));
     }
     let spec = lookup(name).ok_or_else(|| {
-        invalid(format!(
-            "unknown Ipopt option `{name}` (not registered by Ipopt 3.11.9)"
-        ))
+        invalid(
+            name,
+            value,
+            "unknown Ipopt option (not registered by Ipopt 3.11.9)",
+        )
     })?;
     let value = match (spec.kind, value) {
         (Kind::Str(allowed), OptionValue::Str(s)) => {
             if s.contains('\0') {
-                return Err(invalid(format!("value of `{name}` contains a NUL byte")));
+                return Err(invalid(name, value, "the value contains a NUL byte"));
             }
             if !allowed
                 .iter()
                 .any(|a| *a == "*" || a.eq_ignore_ascii_case(s))
             {
-                return Err(invalid(format!(
-                    "\"{s}\" is not a valid value of `{name}` (one of: {})",
-                    allowed.join(", ")
-                )));
+                return Err(invalid(
+                    name,
+                    value,
+                    format!("not a valid value (one of: {})", allowed.join(", ")),
+                ));
             }
             OptionValue::Str(s.clone())
         }
         (Kind::Int(lo, hi), OptionValue::Int(v)) => {
             if lo.is_some_and(|lo| *v < lo) || hi.is_some_and(|hi| *v > hi) {
-                return Err(invalid(format!(
-                    "{v} is out of range for `{name}` ({})",
-                    int_range(lo, hi)
-                )));
+                return Err(invalid(
+                    name,
+                    value,
+                    format!("out of range ({})", int_range(lo, hi)),
+                ));
             }
             OptionValue::Int(*v)
         }
@@ -245,10 +268,11 @@ pub(crate) fn check_known(
             let below = |b: Bound| if b.strict { v <= b.value } else { v < b.value };
             let above = |b: Bound| if b.strict { v >= b.value } else { v > b.value };
             if v.is_nan() || lo.is_some_and(below) || hi.is_some_and(above) {
-                return Err(invalid(format!(
-                    "{v} is out of range for `{name}` ({})",
-                    num_range(lo, hi)
-                )));
+                return Err(invalid(
+                    name,
+                    value,
+                    format!("out of range ({})", num_range(lo, hi)),
+                ));
             }
             OptionValue::Num(v)
         }
@@ -258,9 +282,7 @@ pub(crate) fn check_known(
                 Kind::Int(..) => "an integer",
                 Kind::Num(..) => "a number",
             };
-            return Err(invalid(format!(
-                "option `{name}` takes {want}, got {value:?}"
-            )));
+            return Err(invalid(name, value, format!("the option takes {want}")));
         }
     };
     Ok((spec.name, value))

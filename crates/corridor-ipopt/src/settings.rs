@@ -1,7 +1,7 @@
 //! [`IpoptSettings`]: what the backend tells Ipopt, validated before any of it reaches C.
 
 use crate::options::{self, OptionValue};
-use corridor_nlp::SolverError;
+use corridor_nlp::{InvalidSetting, SolverError};
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -244,20 +244,21 @@ pub(crate) struct ResolvedSettings {
     pub time_limit: Option<Duration>,
 }
 
-fn invalid(msg: impl Into<String>) -> SolverError {
-    SolverError::InvalidSettings(msg.into())
+/// Field `name` = `value` refused for `reason`.
+fn invalid(name: &str, value: impl std::fmt::Display, reason: impl Into<String>) -> SolverError {
+    SolverError::InvalidSettings(InvalidSetting::new(name, value, reason))
 }
 
 fn positive(name: &str, v: f64) -> Result<f64, SolverError> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        Err(invalid(format!("{name} must be finite and > 0, got {v}")))
+        Err(invalid(name, v, "must be finite and > 0"))
     }
 }
 
 fn count(name: &str, v: u32) -> Result<i32, SolverError> {
-    i32::try_from(v).map_err(|_| invalid(format!("{name} = {v} exceeds {}", i32::MAX)))
+    i32::try_from(v).map_err(|_| invalid(name, v, format!("exceeds {}", i32::MAX)))
 }
 
 impl IpoptSettings {
@@ -333,13 +334,15 @@ impl IpoptSettings {
             if v <= 12 {
                 Ok(i32::from(v))
             } else {
-                Err(invalid(format!("{name} must be 0..=12, got {v}")))
+                Err(invalid(name, v, "must be 0..=12"))
             }
         };
         if self.linear_solver == LinearSolver::Ldl && cfg!(feature = "hsl") {
             return Err(invalid(
-                "LinearSolver::Ldl hands Ipopt corridor-ldl as MA27 through the HSL loader; with \
-                 the feature `hsl` the linked Ipopt has HSL's own MA27 (use LinearSolver::Ma27)",
+                "linear_solver",
+                "LinearSolver::Ldl",
+                "hands Ipopt corridor-ldl as MA27 through the HSL loader; with the feature `hsl` \
+                 the linked Ipopt has HSL's own MA27 (use LinearSolver::Ma27)",
             ));
         }
         let mut common = vec![
@@ -392,7 +395,7 @@ impl IpoptSettings {
         ];
         if let Some(limit) = self.time_limit {
             if limit.is_zero() {
-                return Err(invalid("time_limit must be > 0"));
+                return Err(invalid("time_limit", "0 s", "must be > 0"));
             }
         }
         let w = &self.warm_start;
@@ -401,7 +404,7 @@ impl IpoptSettings {
             if v <= 0.5 {
                 Ok(v)
             } else {
-                Err(invalid(format!("{name} must be in (0, 0.5], got {v}")))
+                Err(invalid(name, v, "must be in (0, 0.5]"))
             }
         };
         let cold = vec![opt("mu_init", Num(positive("mu_init", self.mu_init)?))];
@@ -436,11 +439,11 @@ impl IpoptSettings {
         let output_file = match &self.output_file {
             None => None,
             Some(path) => {
-                let s = path.to_str().ok_or_else(|| {
-                    invalid(format!("output_file {} is not valid UTF-8", path.display()))
-                })?;
+                let s = path
+                    .to_str()
+                    .ok_or_else(|| invalid("output_file", path.display(), "is not valid UTF-8"))?;
                 let c = std::ffi::CString::new(s)
-                    .map_err(|_| invalid("output_file contains a NUL byte"))?;
+                    .map_err(|_| invalid("output_file", s.escape_debug(), "contains a NUL byte"))?;
                 Some((c, level("file_print_level", self.file_print_level)?))
             }
         };

@@ -3,7 +3,9 @@
 use crate::options::OptionValue;
 use crate::settings::{IpoptSettings, ResolvedOption};
 use corridor_nlp::{
-    EvalError, Multipliers, Nlp, NlpSolver, Solution, SolveStatus, SolverError, SolverKind,
+    check_bounds, ArgumentMismatch, BackendFailure, BoundKind, Callback, EvalError, Evaluation,
+    InvalidSetting, Matrix, Multipliers, Nlp, NlpSolver, ProblemError, Solution, SolveStatus,
+    SolverError, SolverKind,
 };
 use ipopt_sys as sys;
 use std::cell::Cell;
@@ -36,11 +38,8 @@ struct NestGuard;
 impl NestGuard {
     fn enter() -> Result<Self, SolverError> {
         if IN_SOLVE.with(Cell::get) {
-            return Err(SolverError::Backend(
-                "IpoptSolver::solve called from inside an Ipopt callback (nested solves are \
-                 not supported: Ipopt is not reentrant)"
-                    .into(),
-            ));
+            // Ipopt is not reentrant: a nested solve would deadlock on IPOPT_LOCK.
+            return Err(BackendFailure::Reentered.into());
         }
         IN_SOLVE.with(|c| c.set(true));
         Ok(NestGuard)
@@ -66,11 +65,24 @@ struct COption {
     value: CValue,
 }
 
+impl COption {
+    /// The error of Ipopt refusing this option.
+    fn refused(&self) -> SolverError {
+        let value = match &self.value {
+            CValue::Str(v) => format!("{v:?}"),
+            CValue::Int(v) => v.to_string(),
+            CValue::Num(v) => v.to_string(),
+        };
+        let name = self.name.to_string_lossy();
+        InvalidSetting::new(name, value, "Ipopt refused the option").into()
+    }
+}
+
 fn to_c(options: &[ResolvedOption]) -> Result<Vec<COption>, SolverError> {
-    let nul = |_| SolverError::InvalidSettings("an option contains a NUL byte".into());
     options
         .iter()
         .map(|o| {
+            let nul = |_| InvalidSetting::new(o.name, &o.value, "contains a NUL byte");
             Ok(COption {
                 name: CString::new(o.name).map_err(nul)?,
                 value: match &o.value {
@@ -114,11 +126,13 @@ impl IpoptSolver {
     pub fn new(settings: IpoptSettings) -> Result<Self, SolverError> {
         let r = settings.resolve()?;
         if settings.linear_solver == crate::LinearSolver::Ldl && !cfg!(ipopt_hsl_loader) {
-            return Err(SolverError::InvalidSettings(
-                "LinearSolver::Ldl needs Ipopt's HSL loader (LSL_setMA27, HSLLoader.h), which \
-                 the linked Ipopt does not have"
-                    .into(),
-            ));
+            return Err(InvalidSetting::new(
+                "linear_solver",
+                "LinearSolver::Ldl",
+                "needs Ipopt's HSL loader (LSL_setMA27, HSLLoader.h), which the linked Ipopt \
+                 does not have",
+            )
+            .into());
         }
         Ok(Self {
             common: to_c(&r.common)?,
@@ -160,12 +174,25 @@ impl Default for IpoptSolver {
     }
 }
 
-/// Why a solve's callbacks stopped it.
+/// Why a callback failed.
 #[derive(Debug)]
 enum Failure {
     Eval(EvalError),
     Panic(String),
-    Backend(String),
+    Arguments(ArgumentMismatch),
+}
+
+impl Failure {
+    /// The solve's error for this failure of `callback`.
+    fn into_error(self, callback: Callback) -> SolverError {
+        match self {
+            Failure::Eval(e) => SolverError::Evaluation(e),
+            Failure::Panic(message) => SolverError::CallbackPanic { callback, message },
+            Failure::Arguments(mismatch) => {
+                BackendFailure::CallbackArguments { callback, mismatch }.into()
+            }
+        }
+    }
 }
 
 /// What the callbacks see, at a stable address (a local of [`IpoptSolver::solve`]) passed to
@@ -182,8 +209,9 @@ struct State<'a> {
     jac_nnz: usize,
     hess_rows: Vec<sys::Index>,
     hess_cols: Vec<sys::Index>,
-    /// The first failure; once set, every callback returns FALSE.
-    failure: Option<Failure>,
+    /// The first failure and the callback it happened in; once set, every callback returns
+    /// FALSE.
+    failure: Option<(Callback, Failure)>,
     /// Last iteration number the intermediate callback saw.
     iterations: usize,
     deadline: Option<Instant>,
@@ -209,24 +237,36 @@ fn dims_match(state: &State<'_>, n: sys::Index, m: Option<sys::Index>) -> Result
     if n_ok && m_ok {
         Ok(())
     } else {
-        Err(Failure::Backend(format!(
-            "Ipopt called back with n = {n}, m = {m:?}; the problem has n = {}, m = {}",
-            state.n, state.m
-        )))
+        Err(Failure::Arguments(ArgumentMismatch::Dimensions {
+            n: i64::from(n),
+            m: m.map(i64::from),
+            expected_n: state.n,
+            expected_m: state.m,
+        }))
     }
 }
 
-fn null(what: &str) -> Failure {
-    Failure::Backend(format!("Ipopt passed a null {what} pointer"))
+fn null(argument: &'static str) -> Failure {
+    Failure::Arguments(ArgumentMismatch::NullPointer { argument })
 }
 
-/// Runs a callback body: fails fast once anything failed, catches panics, records failures.
-/// `Ok(false)` returns FALSE to Ipopt without recording a failure (a requested stop).
+/// The failure of Ipopt asking for `asked` nonzeros of `matrix` whose pattern has `expected`.
+fn entries(matrix: Matrix, asked: sys::Index, expected: usize) -> Failure {
+    Failure::Arguments(ArgumentMismatch::Entries {
+        matrix,
+        asked: i64::from(asked),
+        expected,
+    })
+}
+
+/// Runs the body of `callback`: fails fast once anything failed, catches panics, records
+/// failures. `Ok(false)` returns FALSE to Ipopt without recording a failure (a requested
+/// stop).
 ///
 /// # Safety
 /// `user_data` is null or the `State` that [`IpoptSolver::solve`] passed to `IpoptSolve`,
 /// which is alive and not otherwise accessed for the duration of the call.
-unsafe fn run<F>(user_data: sys::UserDataPtr, body: F) -> sys::Bool
+unsafe fn run<F>(user_data: sys::UserDataPtr, callback: Callback, body: F) -> sys::Bool
 where
     F: FnOnce(&mut State<'_>) -> Result<bool, Failure>,
 {
@@ -241,11 +281,11 @@ where
     match catch_unwind(AssertUnwindSafe(|| body(&mut *state))) {
         Ok(Ok(go_on)) => c_bool(go_on),
         Ok(Err(failure)) => {
-            state.failure = Some(failure);
+            state.failure = Some((callback, failure));
             c_bool(false)
         }
         Err(payload) => {
-            state.failure = Some(Failure::Panic(panic_message(payload)));
+            state.failure = Some((callback, Failure::Panic(panic_message(payload))));
             c_bool(false)
         }
     }
@@ -255,7 +295,11 @@ where
 ///
 /// # Safety
 /// `p` is null or points to `len` initialised numbers that stay unchanged during the borrow.
-unsafe fn input<'a>(p: *const sys::Number, len: usize, what: &str) -> Result<&'a [f64], Failure> {
+unsafe fn input<'a>(
+    p: *const sys::Number,
+    len: usize,
+    what: &'static str,
+) -> Result<&'a [f64], Failure> {
     if len == 0 {
         return Ok(&[]);
     }
@@ -275,7 +319,7 @@ unsafe fn input<'a>(p: *const sys::Number, len: usize, what: &str) -> Result<&'a
 unsafe fn output<'a>(
     p: *mut sys::Number,
     len: usize,
-    what: &str,
+    what: &'static str,
 ) -> Result<&'a mut [f64], Failure> {
     if len == 0 {
         return Ok(&mut []);
@@ -324,18 +368,22 @@ unsafe extern "C" fn eval_f(
 ) -> sys::Bool {
     // SAFETY: Ipopt passes back the user_data we gave IpoptSolve.
     unsafe {
-        run(user_data, |s| {
-            dims_match(s, n, None)?;
-            // SAFETY: Ipopt's x has n initialised numbers.
-            let x = input(x, s.n, "x")?;
-            if obj_value.is_null() {
-                return Err(null("obj_value"));
-            }
-            let v = s.nlp.objective(x).map_err(Failure::Eval)?;
-            // SAFETY: obj_value is a valid, non-null out-pointer.
-            obj_value.write(v);
-            Ok(true)
-        })
+        run(
+            user_data,
+            Callback::Evaluation(Evaluation::Objective),
+            |s| {
+                dims_match(s, n, None)?;
+                // SAFETY: Ipopt's x has n initialised numbers.
+                let x = input(x, s.n, "x")?;
+                if obj_value.is_null() {
+                    return Err(null("obj_value"));
+                }
+                let v = s.nlp.objective(x).map_err(Failure::Eval)?;
+                // SAFETY: obj_value is a valid, non-null out-pointer.
+                obj_value.write(v);
+                Ok(true)
+            },
+        )
     }
 }
 
@@ -348,7 +396,7 @@ unsafe extern "C" fn eval_grad_f(
 ) -> sys::Bool {
     // SAFETY: Ipopt passes back our user_data; x has n numbers, grad_f room for n.
     unsafe {
-        run(user_data, |s| {
+        run(user_data, Callback::Evaluation(Evaluation::Gradient), |s| {
             dims_match(s, n, None)?;
             let x = input(x, s.n, "x")?;
             let grad = output(grad_f, s.n, "grad_f")?;
@@ -368,16 +416,20 @@ unsafe extern "C" fn eval_g(
 ) -> sys::Bool {
     // SAFETY: Ipopt passes back our user_data; x has n numbers, g room for m.
     unsafe {
-        run(user_data, |s| {
-            dims_match(s, n, Some(m))?;
-            if s.m == 0 {
-                return Ok(true);
-            }
-            let x = input(x, s.n, "x")?;
-            let g = output(g, s.m, "g")?;
-            s.nlp.constraints(x, g).map_err(Failure::Eval)?;
-            Ok(true)
-        })
+        run(
+            user_data,
+            Callback::Evaluation(Evaluation::Constraints),
+            |s| {
+                dims_match(s, n, Some(m))?;
+                if s.m == 0 {
+                    return Ok(true);
+                }
+                let x = input(x, s.n, "x")?;
+                let g = output(g, s.m, "g")?;
+                s.nlp.constraints(x, g).map_err(Failure::Eval)?;
+                Ok(true)
+            },
+        )
     }
 }
 
@@ -395,13 +447,11 @@ unsafe extern "C" fn eval_jac_g(
     // SAFETY: Ipopt passes back our user_data; structure mode (values null) gives nele_jac
     // writable indices in i_row/j_col; value mode x with n numbers and values with nele_jac.
     unsafe {
-        run(user_data, |s| {
+        run(user_data, Callback::Evaluation(Evaluation::Jacobian), |s| {
             dims_match(s, n, Some(m))?;
             let nele = s.jac_rows.len();
             if usize::try_from(nele_jac) != Ok(nele) {
-                return Err(Failure::Backend(format!(
-                    "Ipopt asked for {nele_jac} Jacobian entries, the problem has {nele}"
-                )));
+                return Err(entries(Matrix::Jacobian, nele_jac, nele));
             }
             if values.is_null() {
                 write_structure(i_row, j_col, &s.jac_rows, &s.jac_cols)?;
@@ -434,13 +484,11 @@ unsafe extern "C" fn eval_h(
 ) -> sys::Bool {
     // SAFETY: as for eval_jac_g; in value mode lambda has m numbers.
     unsafe {
-        run(user_data, |s| {
+        run(user_data, Callback::Evaluation(Evaluation::Hessian), |s| {
             dims_match(s, n, Some(m))?;
             let nele = s.hess_rows.len();
             if usize::try_from(nele_hess) != Ok(nele) {
-                return Err(Failure::Backend(format!(
-                    "Ipopt asked for {nele_hess} Hessian entries, the problem has {nele}"
-                )));
+                return Err(entries(Matrix::Hessian, nele_hess, nele));
             }
             if values.is_null() {
                 write_structure(i_row, j_col, &s.hess_rows, &s.hess_cols)?;
@@ -474,7 +522,7 @@ unsafe extern "C" fn intermediate(
     // SAFETY: Ipopt passes back our user_data. `run` already returns FALSE (stop) once any
     // callback failed, so a failure caught during a line search cannot be lost.
     unsafe {
-        run(user_data, |s| {
+        run(user_data, Callback::Intermediate, |s| {
             s.iterations = usize::try_from(iter_count).unwrap_or(0);
             if s.deadline.is_some_and(|d| Instant::now() >= d) {
                 s.timed_out = true;
@@ -521,51 +569,23 @@ impl Problem {
 }
 
 /// Converts a count or an index to Ipopt's `Index`.
-fn index(v: usize, what: &str) -> Result<sys::Index, SolverError> {
-    sys::Index::try_from(v).map_err(|_| {
-        SolverError::InvalidProblem(format!("{what} = {v} exceeds Ipopt's index range"))
+fn index(value: usize, what: &'static str) -> Result<sys::Index, ProblemError> {
+    sys::Index::try_from(value).map_err(|_| ProblemError::IndexRange {
+        what,
+        value,
+        max: sys::Index::MAX.unsigned_abs().into(),
     })
 }
 
-fn check_finite(v: &[f64], what: &str) -> Result<(), SolverError> {
-    match v.iter().position(|x| !x.is_finite()) {
-        Some(i) => Err(SolverError::InvalidProblem(format!(
-            "{what}[{i}] = {} is not finite",
-            v[i]
-        ))),
+/// Checks that the initial point is finite.
+fn check_initial_point(x: &[f64]) -> Result<(), ProblemError> {
+    match x.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(ProblemError::InitialPoint {
+            index,
+            value: x[index],
+        }),
         None => Ok(()),
     }
-}
-
-fn check_bounds(lo: &[f64], hi: &[f64], what: &str) -> Result<(), SolverError> {
-    for (i, (l, u)) in lo.iter().zip(hi).enumerate() {
-        if l.is_nan() || u.is_nan() || l > u || *l == f64::INFINITY || *u == f64::NEG_INFINITY {
-            return Err(SolverError::InvalidProblem(format!(
-                "{what} bounds [{l}, {u}] at {i} are not an interval"
-            )));
-        }
-    }
-    Ok(())
-}
-
-fn check_warm(w: &Multipliers, n: usize, m: usize) -> Result<(), SolverError> {
-    let bad = |msg: String| Err(SolverError::InvalidWarmStart(msg));
-    for (v, want, what) in [
-        (&w.g, m, "g"),
-        (&w.x_lower, n, "x_lower"),
-        (&w.x_upper, n, "x_upper"),
-    ] {
-        if v.len() != want {
-            return bad(format!(
-                "multipliers.{what} has length {}, expected {want}",
-                v.len()
-            ));
-        }
-        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-            return bad(format!("multipliers.{what}[{i}] = {} is not finite", v[i]));
-        }
-    }
-    Ok(())
 }
 
 /// Pointer to a slice's data for C, null when empty (Ipopt treats NULL as "not given").
@@ -597,29 +617,26 @@ fn map_status(
         A::Maximum_CpuTime_Exceeded => SolveStatus::TimeLimit,
         A::Invalid_Number_Detected => SolveStatus::InvalidNumber,
         A::Not_Enough_Degrees_Of_Freedom => {
-            return Err(SolverError::InvalidProblem(
-                "too few degrees of freedom (more equality constraints than free variables)".into(),
-            ))
+            return Err(ProblemError::TooFewDegreesOfFreedom { status: code.0 }.into())
         }
         A::Invalid_Problem_Definition => {
-            return Err(SolverError::InvalidProblem(
-                "Ipopt rejected the problem definition".into(),
-            ))
+            return Err(ProblemError::Rejected { status: code.0 }.into())
         }
         A::Invalid_Option => {
-            return Err(SolverError::InvalidSettings(
-                "Ipopt rejected an option at initialisation".into(),
-            ))
+            return Err(InvalidSetting::new(
+                "options",
+                "(as set)",
+                format!(
+                    "Ipopt rejected an option at initialisation (ApplicationReturnStatus {})",
+                    code.0
+                ),
+            )
+            .into())
         }
         A::Unrecoverable_Exception
         | A::NonIpopt_Exception_Thrown
         | A::Insufficient_Memory
-        | A::Internal_Error => {
-            return Err(SolverError::Backend(format!(
-                "Ipopt failed internally (ApplicationReturnStatus {})",
-                code.0
-            )))
-        }
+        | A::Internal_Error => return Err(BackendFailure::Internal { status: code.0 }.into()),
         // 3.14's Maximum_WallTime_Exceeded, when linked against a 3.14 build.
         other if other.0 == -5 => SolveStatus::TimeLimit,
         other => SolveStatus::Other(other.0),
@@ -681,22 +698,23 @@ impl NlpSolver for IpoptSolver {
         warm: Option<&Multipliers>,
     ) -> Result<Solution, SolverError> {
         let started = Instant::now();
-        let invalid = |msg: String| SolverError::InvalidProblem(msg);
-
         // --- Everything is checked before C sees it. ---
         let (n, m) = (nlp.num_variables(), nlp.num_constraints());
         if n == 0 {
-            return Err(invalid("Ipopt needs at least one variable".into()));
+            return Err(ProblemError::NoVariables.into());
         }
         let n_c = index(n, "number of variables")?;
         let m_c = index(m, "number of constraints")?;
         let jac = nlp.jacobian_pattern();
         if jac.nrows() != m || jac.ncols() != n {
-            return Err(invalid(format!(
-                "Jacobian pattern is {}x{}, the problem has m = {m}, n = {n}",
-                jac.nrows(),
-                jac.ncols()
-            )));
+            return Err(ProblemError::PatternShape {
+                matrix: Matrix::Jacobian,
+                rows: jac.nrows(),
+                cols: jac.ncols(),
+                expected_rows: m,
+                expected_cols: n,
+            }
+            .into());
         }
         let jac_nnz = jac.nnz();
         let mut jac_rows = Vec::with_capacity(jac_nnz.max(1));
@@ -711,19 +729,25 @@ impl NlpSolver for IpoptSolver {
         }
         let hess = nlp.hessian_pattern();
         if hess.nrows() != n || hess.ncols() != n {
-            return Err(invalid(format!(
-                "Hessian pattern is {}x{}, the problem has n = {n}",
-                hess.nrows(),
-                hess.ncols()
-            )));
+            return Err(ProblemError::PatternShape {
+                matrix: Matrix::Hessian,
+                rows: hess.nrows(),
+                cols: hess.ncols(),
+                expected_rows: n,
+                expected_cols: n,
+            }
+            .into());
         }
         let mut hess_rows = Vec::with_capacity(hess.nnz());
         let mut hess_cols = Vec::with_capacity(hess.nnz());
         for (k, (r, c)) in hess.iter().enumerate() {
             if r < c {
-                return Err(invalid(format!(
-                    "Hessian entry {k} at ({r}, {c}) is above the diagonal (lower triangle only)"
-                )));
+                return Err(ProblemError::HessianAboveDiagonal {
+                    entry: k,
+                    row: r,
+                    col: c,
+                }
+                .into());
             }
             hess_rows.push(index(r, "Hessian row")?);
             hess_cols.push(index(c, "Hessian column")?);
@@ -733,16 +757,16 @@ impl NlpSolver for IpoptSolver {
 
         let (mut x_l, mut x_u) = (vec![0.0; n], vec![0.0; n]);
         nlp.variable_bounds(&mut x_l, &mut x_u);
-        check_bounds(&x_l, &x_u, "variable")?;
+        check_bounds(BoundKind::Variable, &x_l, &x_u)?;
         let (mut g_l, mut g_u) = (vec![0.0; m], vec![0.0; m]);
         nlp.constraint_bounds(&mut g_l, &mut g_u);
-        check_bounds(&g_l, &g_u, "constraint")?;
+        check_bounds(BoundKind::Constraint, &g_l, &g_u)?;
         let mut x = vec![0.0; n];
         nlp.initial_point(&mut x);
-        check_finite(&x, "initial point")?;
+        check_initial_point(&x)?;
         let (mut mult_g, mut mult_x_l, mut mult_x_u) = match warm {
             Some(w) => {
-                check_warm(w, n, m)?;
+                w.check(n, m)?;
                 (w.g.clone(), w.x_lower.clone(), w.x_upper.clone())
             }
             None => (vec![0.0; m], vec![0.0; n], vec![0.0; n]),
@@ -775,9 +799,11 @@ impl NlpSolver for IpoptSolver {
         if self.settings.linear_solver == crate::LinearSolver::Ldl {
             crate::ma27::register();
             if !crate::ma27::available() {
-                return Err(SolverError::Backend(
-                    "Ipopt's HSL loader does not report MA27 after LSL_setMA27".into(),
-                ));
+                return Err(BackendFailure::LinearSolverMissing {
+                    solver: "MA27",
+                    reason: "Ipopt's HSL loader does not report it after LSL_setMA27",
+                }
+                .into());
             }
         }
         // SAFETY: the bound arrays have n and m entries (Ipopt copies them); the sizes and
@@ -801,8 +827,7 @@ impl NlpSolver for IpoptSolver {
             )
         };
         let problem = Problem {
-            raw: NonNull::new(raw)
-                .ok_or_else(|| SolverError::Backend("CreateIpoptProblem returned NULL".into()))?,
+            raw: NonNull::new(raw).ok_or(BackendFailure::ProblemNotCreated)?,
             _lock: lock,
         };
         let phase = if warm.is_some() {
@@ -812,19 +837,19 @@ impl NlpSolver for IpoptSolver {
         };
         for o in self.common.iter().chain(phase) {
             if !problem.add(o) {
-                return Err(SolverError::InvalidSettings(format!(
-                    "Ipopt refused option {:?}",
-                    o.name
-                )));
+                return Err(o.refused());
             }
         }
         if let Some((path, level)) = &self.output_file {
             // SAFETY: live problem; path is a NUL-terminated CString Ipopt only reads.
             let ok = unsafe { sys::OpenIpoptOutputFile(raw, path.as_ptr() as _, *level) };
             if ok == c_bool(false) {
-                return Err(SolverError::InvalidSettings(format!(
-                    "Ipopt cannot open the output file {path:?}"
-                )));
+                return Err(InvalidSetting::new(
+                    "output_file",
+                    format!("{path:?}"),
+                    "Ipopt cannot open the file",
+                )
+                .into());
             }
         }
         // SAFETY: live problem; `intermediate` matches Intermediate_CB.
@@ -856,12 +881,8 @@ impl NlpSolver for IpoptSolver {
             timed_out,
             ..
         } = state;
-        if let Some(failure) = failure {
-            return Err(match failure {
-                Failure::Eval(e) => SolverError::Evaluation(e),
-                Failure::Panic(msg) => SolverError::CallbackPanic(msg),
-                Failure::Backend(msg) => SolverError::Backend(msg),
-            });
+        if let Some((callback, failure)) = failure {
+            return Err(failure.into_error(callback));
         }
         let status = map_status(code, timed_out)?;
         // Multipliers of absent bounds (Ipopt: beyond ±1e19) are zero by convention.

@@ -5,7 +5,7 @@ mod common;
 
 use common::{faulty, Fault, Hs071};
 use corridor_ipopt::IpoptSolver;
-use corridor_nlp::{NlpSolver, SolverError};
+use corridor_nlp::{Callback, Evaluation, NlpSolver, SolverError};
 
 fn quiet_panics() {
     // The panics below are expected; keep their default report off the test output.
@@ -20,8 +20,10 @@ fn panic_is_a_typed_error_and_the_solver_stays_usable() {
         let mut nlp = faulty(Fault::Panic, from);
         nlp.hook.once = true; // one panic only: a lost failure would let the solve "succeed"
         match solver.solve(&mut nlp, None) {
-            Err(SolverError::CallbackPanic(msg)) => {
-                assert!(msg.contains(&format!("evaluation {from}")), "{msg}")
+            Err(SolverError::CallbackPanic { callback, message }) => {
+                assert_eq!(callback, Callback::Evaluation(Evaluation::Objective));
+                // The panic's own message, passed on unchanged.
+                assert!(message.contains(&format!("evaluation {from}")), "{message}")
             }
             other => panic!("panic at evaluation {from}: expected CallbackPanic, got {other:?}"),
         }

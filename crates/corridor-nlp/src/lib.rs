@@ -4,7 +4,10 @@
 //! - [`Nlp`]: a smooth NLP `min f(x) s.t. g_L <= g(x) <= g_U, x_L <= x <= x_U` with exact
 //!   first and second derivatives in sparse triplet form.
 //! - [`NlpSolver`]: what a backend (Ipopt, SQP) implements, so callers choose a backend by
-//!   value at run time; a solve ends in a [`Solution`] with a [`SolveStatus`].
+//!   value at run time; a solve ends in a [`Solution`] with a [`SolveStatus`], or, when it
+//!   could not run, in a [`SolverError`] whose reasons are typed ([`ProblemError`],
+//!   [`InvalidSetting`], [`WarmStartError`], the [`Callback`] that panicked,
+//!   [`BackendFailure`] with the backend's native status code where it has one).
 //! - [`Hooked`]: forwards every call to another [`Nlp`] with an [`EvalHook`] around each
 //!   evaluation (timing, injected faults, slowness in tests).
 //! - [`kkt`]: first-order optimality residuals of a solution, for checking any backend.
@@ -23,15 +26,18 @@
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
+mod error;
 mod hooked;
 pub mod kkt;
 mod problem;
 mod solver;
 mod sparsity;
 
+pub use error::{
+    check_bounds, ArgumentMismatch, BackendFailure, BoundKind, Callback, InvalidSetting, Matrix,
+    MultiplierVector, ProblemError, SolverError, WarmStartError,
+};
 pub use hooked::{EvalHook, Evaluation, Hooked};
 pub use problem::{EvalError, Nlp};
-pub use solver::{
-    earlier_limit, Multipliers, NlpSolver, Solution, SolveStatus, SolverError, SolverKind,
-};
+pub use solver::{earlier_limit, Multipliers, NlpSolver, Solution, SolveStatus, SolverKind};
 pub use sparsity::{SparsityError, SparsityPattern};

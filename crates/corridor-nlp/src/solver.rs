@@ -1,8 +1,7 @@
 //! The [`NlpSolver`] trait that every backend implements, and what a solve returns.
 
-use crate::{EvalError, Nlp};
+use crate::{MultiplierVector, Nlp, SolverError, WarmStartError};
 use std::time::Duration;
-use thiserror::Error;
 
 /// How a solve that ran ended. A termination is a status, not an error: only
 /// [`SolveStatus::Solved`] and [`SolveStatus::Acceptable`] mean the point is optimal;
@@ -40,6 +39,8 @@ pub enum SolveStatus {
     NumericalError,
     /// Any other backend-specific termination; the code is the backend's own.
     Other(i32),
+    /// No solve has written this solution yet ([`Solution::empty`]).
+    NotSolved,
 }
 
 impl SolveStatus {
@@ -58,10 +59,11 @@ impl SolveStatus {
 
     /// The status's name in reports: its variant in lower case (`solved`, `acceptable`,
     /// `maxiterations`, `timelimit`, `other(3)`, …), and `step_taken` for
-    /// [`SolveStatus::StepTaken`].
+    /// [`SolveStatus::StepTaken`], `not_solved` for [`SolveStatus::NotSolved`].
     pub fn label(self) -> String {
         match self {
             SolveStatus::StepTaken => "step_taken".into(),
+            SolveStatus::NotSolved => "not_solved".into(),
             other => format!("{other:?}").to_lowercase(),
         }
     }
@@ -99,6 +101,36 @@ impl Multipliers {
             x_upper: vec![0.0; n],
         }
     }
+
+    /// Checks that these multipliers fit a problem with `n` variables and `m` constraints
+    /// and are finite (what a backend checks before a warm start).
+    ///
+    /// # Errors
+    /// [`WarmStartError`] for the first vector of the wrong length or with a non-finite
+    /// entry (in the order `g`, `x_lower`, `x_upper`).
+    pub fn check(&self, n: usize, m: usize) -> Result<(), WarmStartError> {
+        for (v, expected, vector) in [
+            (&self.g, m, MultiplierVector::G),
+            (&self.x_lower, n, MultiplierVector::XLower),
+            (&self.x_upper, n, MultiplierVector::XUpper),
+        ] {
+            if v.len() != expected {
+                return Err(WarmStartError::Length {
+                    vector,
+                    len: v.len(),
+                    expected,
+                });
+            }
+            if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+                return Err(WarmStartError::NonFinite {
+                    vector,
+                    index,
+                    value: v[index],
+                });
+            }
+        }
+        Ok(())
+    }
 }
 
 /// What a solve returns: the last iterate, whatever the status.
@@ -122,10 +154,10 @@ pub struct Solution {
 
 impl Solution {
     /// A solution with empty vectors, to be filled by [`NlpSolver::solve_into`] (its status is
-    /// [`SolveStatus::Other`]`(0)` until then: nothing was solved).
+    /// [`SolveStatus::NotSolved`] until then).
     pub fn empty() -> Self {
         Self {
-            status: SolveStatus::Other(0),
+            status: SolveStatus::NotSolved,
             x: Vec::new(),
             objective: f64::NAN,
             g: Vec::new(),
@@ -134,30 +166,6 @@ impl Solution {
             solve_time: Duration::ZERO,
         }
     }
-}
-
-/// A solve could not run, or was corrupted by a failing callback.
-#[derive(Debug, Error)]
-#[non_exhaustive]
-pub enum SolverError {
-    /// The problem is malformed (dimensions, bounds, patterns, start point).
-    #[error("invalid problem: {0}")]
-    InvalidProblem(String),
-    /// The settings are invalid or cannot work with this build of the backend.
-    #[error("invalid settings: {0}")]
-    InvalidSettings(String),
-    /// The warm-start data has the wrong size or holds non-finite numbers.
-    #[error("invalid warm start: {0}")]
-    InvalidWarmStart(String),
-    /// An evaluation of the problem failed during the solve.
-    #[error("evaluation failed during the solve: {0}")]
-    Evaluation(#[from] EvalError),
-    /// A problem callback panicked; the panic was caught and the solve stopped.
-    #[error("a problem callback panicked: {0}")]
-    CallbackPanic(String),
-    /// The backend itself failed (e.g. the C library refused to create the problem).
-    #[error("backend failure: {0}")]
-    Backend(String),
 }
 
 /// A backend that solves an [`Nlp`]: Ipopt, SQP, … chosen by value at run time.

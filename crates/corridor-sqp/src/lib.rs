@@ -86,6 +86,7 @@ mod chol;
 mod qp;
 mod settings;
 mod solver;
+mod tracked;
 
 pub use settings::{HessianMode, QpSolver, SqpSettings};
 pub use solver::{SolveReport, SqpSolver};

@@ -1,6 +1,6 @@
 //! [`SqpSettings`]: a plain struct with defaults, validated before a solve runs.
 
-use corridor_nlp::SolverError;
+use corridor_nlp::{InvalidSetting, SolverError};
 use std::time::Duration;
 
 /// Which Hessian the QP subproblems use.
@@ -176,54 +176,55 @@ impl SqpSettings {
     /// # Errors
     /// [`SolverError::InvalidSettings`] naming the first bad field.
     pub fn validate(&self) -> Result<(), SolverError> {
-        let bad = |field: &str, value: String| {
-            Err(SolverError::InvalidSettings(format!(
-                "{field} = {value} is out of range"
+        let bad = |field: &str, value: &dyn std::fmt::Display, allowed: &str| {
+            Err(SolverError::InvalidSettings(InvalidSetting::new(
+                field,
+                value,
+                format!("out of range (allowed: {allowed})"),
             )))
         };
         let positive = |x: f64| x.is_finite() && x > 0.0;
+        const POSITIVE: &str = "finite and > 0";
         if !positive(self.tolerance) {
-            return bad("tolerance", self.tolerance.to_string());
+            return bad("tolerance", &self.tolerance, POSITIVE);
         }
         if !(positive(self.acceptable_tolerance) && self.acceptable_tolerance >= self.tolerance) {
             return bad(
                 "acceptable_tolerance",
-                self.acceptable_tolerance.to_string(),
+                &self.acceptable_tolerance,
+                "finite and >= tolerance",
             );
         }
         if !positive(self.constraint_tolerance) {
-            return bad(
-                "constraint_tolerance",
-                self.constraint_tolerance.to_string(),
-            );
+            return bad("constraint_tolerance", &self.constraint_tolerance, POSITIVE);
         }
         if self.max_iterations == 0 {
-            return bad("max_iterations", "0".into());
+            return bad("max_iterations", &self.max_iterations, ">= 1");
         }
         if !(self.armijo > 0.0 && self.armijo < 0.5) {
-            return bad("armijo", self.armijo.to_string());
+            return bad("armijo", &self.armijo, "in (0, 0.5)");
         }
         if !(self.backtrack > 0.0 && self.backtrack < 1.0) {
-            return bad("backtrack", self.backtrack.to_string());
+            return bad("backtrack", &self.backtrack, "in (0, 1)");
         }
         if !(self.min_step > 0.0 && self.min_step < 1.0) {
-            return bad("min_step", self.min_step.to_string());
+            return bad("min_step", &self.min_step, "in (0, 1)");
         }
         if !positive(self.qp_tolerance) {
-            return bad("qp_tolerance", self.qp_tolerance.to_string());
+            return bad("qp_tolerance", &self.qp_tolerance, POSITIVE);
         }
         if !(self.qp_forcing.is_finite() && self.qp_forcing >= 0.0) {
-            return bad("qp_forcing", self.qp_forcing.to_string());
+            return bad("qp_forcing", &self.qp_forcing, "finite and >= 0");
         }
         if !positive(self.qp_tolerance_max) {
-            return bad("qp_tolerance_max", self.qp_tolerance_max.to_string());
+            return bad("qp_tolerance_max", &self.qp_tolerance_max, POSITIVE);
         }
         if self.qp_max_iterations == 0 {
-            return bad("qp_max_iterations", "0".into());
+            return bad("qp_max_iterations", &self.qp_max_iterations, ">= 1");
         }
         if let Some(floor) = self.qp_warm_start {
             if !positive(floor) {
-                return bad("qp_warm_start", floor.to_string());
+                return bad("qp_warm_start", &floor, POSITIVE);
             }
         }
         Ok(())

@@ -3,7 +3,11 @@
 
 use crate::qp::{Qp, QpOutcome, Shape};
 use crate::settings::{HessianMode, SqpSettings};
-use corridor_nlp::{Multipliers, Nlp, NlpSolver, Solution, SolveStatus, SolverError, SolverKind};
+use crate::tracked::Tracked;
+use corridor_nlp::{
+    check_bounds, BackendFailure, BoundKind, Matrix, Multipliers, Nlp, NlpSolver, ProblemError,
+    Solution, SolveStatus, SolverError, SolverKind,
+};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::{Duration, Instant};
 
@@ -650,42 +654,26 @@ impl SqpSolver {
     ) -> Result<(usize, usize), SolverError> {
         let n = nlp.num_variables();
         let m = nlp.num_constraints();
-        let jp = nlp.jacobian_pattern();
-        if jp.nrows() != m || jp.ncols() != n {
-            return Err(SolverError::InvalidProblem(format!(
-                "Jacobian pattern is {}x{}, the problem has {m} constraints and {n} variables",
-                jp.nrows(),
-                jp.ncols()
-            )));
-        }
+        let shape = |matrix, p: &corridor_nlp::SparsityPattern, expected_rows| {
+            if p.nrows() == expected_rows && p.ncols() == n {
+                return Ok(());
+            }
+            Err(ProblemError::PatternShape {
+                matrix,
+                rows: p.nrows(),
+                cols: p.ncols(),
+                expected_rows,
+                expected_cols: n,
+            })
+        };
+        shape(Matrix::Jacobian, nlp.jacobian_pattern(), m)?;
         let hp = nlp.hessian_pattern();
-        if hp.nrows() != n || hp.ncols() != n || hp.iter().any(|(r, c)| r < c) {
-            return Err(SolverError::InvalidProblem(format!(
-                "Hessian pattern must be a lower-triangular {n}x{n} pattern"
-            )));
+        shape(Matrix::Hessian, hp, n)?;
+        if let Some((entry, (row, col))) = hp.iter().enumerate().find(|(_, (r, c))| r < c) {
+            return Err(ProblemError::HessianAboveDiagonal { entry, row, col }.into());
         }
         if let Some(w) = warm {
-            for (what, len, want) in [
-                ("g", w.g.len(), m),
-                ("x_lower", w.x_lower.len(), n),
-                ("x_upper", w.x_upper.len(), n),
-            ] {
-                if len != want {
-                    return Err(SolverError::InvalidWarmStart(format!(
-                        "multipliers `{what}` have {len} entries, expected {want}"
-                    )));
-                }
-            }
-            if w.g
-                .iter()
-                .chain(&w.x_lower)
-                .chain(&w.x_upper)
-                .any(|v| !v.is_finite())
-            {
-                return Err(SolverError::InvalidWarmStart(
-                    "multipliers hold NaN or infinity".into(),
-                ));
-            }
+            w.check(n, m)?;
         }
         Ok((n, m))
     }
@@ -711,20 +699,8 @@ impl SqpSolver {
         };
         nlp.variable_bounds(&mut xl, &mut xu);
         nlp.constraint_bounds(&mut gl, &mut gu);
-        for (i, (&l, &u)) in xl.iter().zip(&xu).enumerate() {
-            if l.is_nan() || u.is_nan() || l > u || l == f64::INFINITY || u == f64::NEG_INFINITY {
-                return Err(SolverError::InvalidProblem(format!(
-                    "variable {i} has bounds [{l}, {u}]"
-                )));
-            }
-        }
-        for (j, (&l, &u)) in gl.iter().zip(&gu).enumerate() {
-            if l.is_nan() || u.is_nan() || l > u || l == f64::INFINITY || u == f64::NEG_INFINITY {
-                return Err(SolverError::InvalidProblem(format!(
-                    "constraint {j} has bounds [{l}, {u}]"
-                )));
-            }
-        }
+        check_bounds(BoundKind::Variable, &xl, &xu)?;
+        check_bounds(BoundKind::Constraint, &gl, &gu)?;
         let (jp, hp) = (nlp.jacobian_pattern(), nlp.hessian_pattern());
         let reuse = self
             .work
@@ -735,17 +711,15 @@ impl SqpSolver {
             self.work = Some(Workspace::new(shape, n, m, &gl, &gu, &self.settings));
         }
         let Some(w) = self.work.as_mut() else {
-            return Err(SolverError::Backend("workspace missing".into()));
+            return Err(BackendFailure::WorkspaceMissing.into());
         };
         w.xl = xl;
         w.xu = xu;
         w.gl = gl;
         w.gu = gu;
         nlp.initial_point(&mut w.x);
-        if let Some((i, v)) = w.x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(SolverError::InvalidProblem(format!(
-                "initial point entry {i} is not finite ({v})"
-            )));
+        if let Some((index, &value)) = w.x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(ProblemError::InitialPoint { index, value }.into());
         }
         for i in 0..n {
             w.x[i] = w.x[i].max(w.xl[i]).min(w.xu[i]);
@@ -866,7 +840,7 @@ impl SqpSolver {
         let settings = self.settings.clone();
         let report = &mut self.report;
         let Some(w) = self.work.as_mut() else {
-            return Err(SolverError::Backend("workspace missing".into()));
+            return Err(BackendFailure::WorkspaceMissing.into());
         };
         let limit = corridor_nlp::earlier_limit(settings.time_limit, self.extra_time_limit);
         let t_prep = Instant::now();
@@ -1201,19 +1175,21 @@ impl NlpSolver for SqpSolver {
         self.report = SolveReport::default();
         let (n, m) = Self::check_problem(nlp, warm)?;
         self.prepare(nlp, n, m, warm)?;
-        let outcome = catch_unwind(AssertUnwindSafe(|| self.run(nlp, start)));
+        let mut tracked = Tracked::new(nlp);
+        let outcome = catch_unwind(AssertUnwindSafe(|| self.run(&mut tracked, start)));
         let outcome = match outcome {
             Ok(result) => result?,
             Err(payload) => {
                 // The workspace may be half-written: drop it.
                 self.work = None;
-                return Err(SolverError::CallbackPanic(corridor_api::panic_message(
-                    &*payload,
-                )));
+                return Err(SolverError::CallbackPanic {
+                    callback: tracked.callback(),
+                    message: corridor_api::panic_message(&*payload),
+                });
             }
         };
         let Some(w) = self.work.as_ref() else {
-            return Err(SolverError::Backend("workspace missing".into()));
+            return Err(BackendFailure::WorkspaceMissing.into());
         };
         fn fill(dst: &mut Vec<f64>, src: &[f64]) {
             dst.clear();

@@ -7,7 +7,7 @@ use crate::plan::{FallbackKind, PlanStatus};
 use corridor_api::{CorridorSample, NoConstraints};
 use corridor_models::{rk4_step, NU};
 use corridor_mpc::Layout;
-use corridor_nlp::{Nlp, SolverError, SolverKind};
+use corridor_nlp::{Nlp, ProblemError, SolverError, SolverKind};
 use std::time::Duration;
 
 /// What the fake real-time iteration does to the start point before returning it.
@@ -146,7 +146,7 @@ impl NlpSolver for Failing {
         _nlp: &mut dyn Nlp,
         _warm: Option<&Multipliers>,
     ) -> Result<Solution, SolverError> {
-        Err(SolverError::InvalidProblem("test: no solve".into()))
+        Err(SolverError::InvalidProblem(ProblemError::NoVariables))
     }
 }
 
@@ -245,7 +245,7 @@ impl NlpSolver for OnceThenFail {
     ) -> Result<Solution, SolverError> {
         self.solves += 1;
         if self.solves > 1 {
-            return Err(SolverError::InvalidProblem("test: no solve".into()));
+            return Err(SolverError::InvalidProblem(ProblemError::NoVariables));
         }
         let mut x = vec![0.0; nlp.num_variables()];
         nlp.initial_point(&mut x);
