@@ -2,7 +2,7 @@
 
 use corridor_backends::{Backend, BackendError};
 use corridor_models::VehicleModel;
-use corridor_planner::{PlanError, PlannerSettings, TrajectoryPlanner};
+use corridor_planner::{PlannerSettings, SettingsError, TrajectoryPlanner};
 use thiserror::Error;
 
 /// A planner could not be built from a backend choice.
@@ -13,8 +13,8 @@ pub enum SetupError {
     #[error(transparent)]
     Backend(#[from] BackendError),
     /// The planner refused its settings.
-    #[error(transparent)]
-    Planner(#[from] PlanError),
+    #[error("invalid planner settings: {0}")]
+    Settings(#[from] SettingsError),
 }
 
 /// Builds a planner from a [`Backend`] choice, so that choosing a backend by value (or by
@@ -39,7 +39,7 @@ pub trait WithBackend: Sized {
     ///
     /// # Errors
     /// [`SetupError::Backend`] when the backend refuses its settings,
-    /// [`SetupError::Planner`] when the planner refuses `settings`.
+    /// [`SetupError::Settings`] when the planner refuses `settings`.
     fn with_backend(
         model: Self::Model,
         settings: PlannerSettings,

@@ -26,7 +26,7 @@ use corridor_mpc::PAPER_DT;
 use corridor_nlp::{
     EvalHook, Evaluation, Hooked, Multipliers, Nlp, NlpSolver, Solution, SolverError, SolverKind,
 };
-use corridor_planner::{Formulation, PlannerSettings, TrajectoryPlanner};
+use corridor_planner::{Formulation, PlannerSettings, SettingsError, TrajectoryPlanner};
 use corridor_sim::closed_loop::{ClosedLoop, Observer, Period, PLANT_SUBSTEPS};
 use corridor_sim::metrics::TimeStats;
 use corridor_sim::run::SimError;
@@ -365,6 +365,15 @@ pub enum BenchError {
     /// A bad configuration value.
     #[error("invalid benchmark settings: {0}")]
     Invalid(String),
+    /// The planner refused its settings for a loop.
+    #[error("{run}: invalid planner settings: {source}")]
+    Settings {
+        /// Which loop (mode and horizon).
+        run: String,
+        /// The setting refused.
+        #[source]
+        source: SettingsError,
+    },
     /// A closed loop failed (the planner refused its input; a fallback plan is not a failure).
     #[error("{run}: {source}")]
     Run {
@@ -379,7 +388,10 @@ pub enum BenchError {
 impl BenchError {
     /// Whether the error is the caller's (bad backend or configuration) rather than a failed run.
     pub fn is_input_error(&self) -> bool {
-        matches!(self, BenchError::Backend(_) | BenchError::Invalid(_))
+        matches!(
+            self,
+            BenchError::Backend(_) | BenchError::Invalid(_) | BenchError::Settings { .. }
+        )
     }
 }
 
@@ -615,7 +627,10 @@ fn closed_loop(
         settings,
         Box::new(solver),
     )
-    .map_err(|e| BenchError::Invalid(format!("{label}: {e}")))?;
+    .map_err(|source| BenchError::Settings {
+        run: label.clone(),
+        source,
+    })?;
     let plant =
         Plant::new(KinematicBicycle::paper(), PLANT_SUBSTEPS).map_err(|e| BenchError::Run {
             run: label.clone(),

@@ -25,7 +25,7 @@ use corridor_backends::{Backend, BackendError};
 use corridor_models::{KinematicBicycle, Plant};
 use corridor_mpc::{KinematicTranscription, ProblemData};
 use corridor_nlp::NlpSolver;
-use corridor_planner::{Formulation, PlanError, PlannerSettings, TrajectoryPlanner};
+use corridor_planner::{Formulation, PlannerSettings, SettingsError, TrajectoryPlanner};
 use corridor_sim::closed_loop::{ClosedLoop, Observer, Period, PLANT_SUBSTEPS};
 use corridor_sim::metrics::{Metrics, StepRecord, TimeStats};
 use corridor_sim::output::{write_atomic, RunRecord};
@@ -147,6 +147,9 @@ pub enum CompareError {
     /// A backend refused its settings.
     #[error(transparent)]
     Backend(#[from] BackendError),
+    /// The planner refused its settings.
+    #[error("invalid planner settings: {0}")]
+    Settings(#[from] SettingsError),
     /// A closed-loop run failed.
     #[error("{scenario} on {backend}: {source}")]
     Run {
@@ -195,6 +198,7 @@ impl CompareError {
             CompareError::InvalidPlan(_)
                 | CompareError::Scenario(_)
                 | CompareError::Backend(_)
+                | CompareError::Settings(_)
                 | CompareError::OutputDirectory { .. }
         )
     }
@@ -342,7 +346,7 @@ pub struct SampledRun {
 /// paper's weighting with `comfort_weight`, `formulation`, on `backend`.
 ///
 /// # Errors
-/// [`CompareError::Backend`] or [`CompareError::InvalidPlan`].
+/// [`CompareError::Backend`] or [`CompareError::Settings`].
 pub fn planner(
     backend: Backend,
     formulation: Formulation,
@@ -352,10 +356,11 @@ pub fn planner(
         .with_comfort_weight(comfort_weight)
         .with_formulation(formulation);
     let solver = backend.build()?;
-    TrajectoryPlanner::new(KinematicBicycle::paper(), settings, solver).map_err(|e| match e {
-        PlanError::InvalidSettings(m) => CompareError::InvalidPlan(m),
-        other => CompareError::InvalidPlan(other.to_string()),
-    })
+    Ok(TrajectoryPlanner::new(
+        KinematicBicycle::paper(),
+        settings,
+        solver,
+    )?)
 }
 
 /// Watches a comparison run: the backend's own time per step and the stored problems of

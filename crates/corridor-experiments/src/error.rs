@@ -1,6 +1,7 @@
 //! Why a `reproduce` run, a single run or a vehicle comparison could not complete.
 
 use corridor_backends::BackendError;
+use corridor_planner::SettingsError;
 use corridor_sim::plot::PlotError;
 use corridor_sim::{ScenarioError, SimError};
 use thiserror::Error;
@@ -18,6 +19,15 @@ pub enum ReproduceError {
     /// The backend refused its settings.
     #[error(transparent)]
     Backend(#[from] BackendError),
+    /// The planner refused its settings for a run.
+    #[error("run `{run}`: invalid planner settings: {source}")]
+    Settings {
+        /// The run's label.
+        run: String,
+        /// The setting refused.
+        #[source]
+        source: SettingsError,
+    },
     /// A closed-loop run failed.
     #[error("run `{run}` failed: {source}")]
     Run {
@@ -56,6 +66,7 @@ impl ReproduceError {
             ReproduceError::InvalidPlan(_)
                 | ReproduceError::Scenario(_)
                 | ReproduceError::Backend(_)
+                | ReproduceError::Settings { .. }
                 | ReproduceError::OutputDirectory { .. }
         )
     }

@@ -42,7 +42,7 @@ use crate::scenario_kind::ScenarioKind;
 use crate::staged::OutputTarget;
 use corridor_backends::Backend;
 use corridor_models::{KinematicBicycle, Plant};
-use corridor_planner::{Formulation, PlanError, PlannerSettings, TrajectoryPlanner};
+use corridor_planner::{Formulation, PlannerSettings, TrajectoryPlanner};
 use corridor_sim::closed_loop::PLANT_SUBSTEPS;
 use corridor_sim::output::{summary_markdown, write_atomic, RunRecord, RunSummary};
 use corridor_sim::run::{simulate, SimError};
@@ -231,7 +231,7 @@ pub enum ReproduceProgress<'a> {
 ///
 /// # Errors
 /// [`ReproduceError::Backend`] for a backend that refuses its settings,
-/// [`ReproduceError::InvalidPlan`] for a bad comfort weight, [`ReproduceError::Run`] when the
+/// [`ReproduceError::Settings`] for a bad comfort weight, [`ReproduceError::Run`] when the
 /// closed loop fails.
 pub fn run_scenario(
     world: &World,
@@ -251,11 +251,9 @@ pub fn run_scenario(
     let solver = backend.build()?;
     let mut planner =
         TrajectoryPlanner::<KinematicBicycle>::new(KinematicBicycle::paper(), settings, solver)
-            .map_err(|e| match e {
-                PlanError::InvalidSettings(m) => {
-                    ReproduceError::InvalidPlan(format!("{label}: {m}"))
-                }
-                other => ReproduceError::InvalidPlan(format!("{label}: {other}")),
+            .map_err(|source| ReproduceError::Settings {
+                run: label.clone(),
+                source,
             })?;
     let plant =
         Plant::new(KinematicBicycle::paper(), PLANT_SUBSTEPS).map_err(|e| ReproduceError::Run {

@@ -22,7 +22,7 @@ use corridor_backends::Backend;
 use corridor_models::{
     ConfigError, DynamicBicycle, KinematicBicycle, ModelKind, Plant, VehicleConfig, VehicleModel,
 };
-use corridor_planner::{Formulation, PlanError, PlannerSettings, TrajectoryPlanner};
+use corridor_planner::{Formulation, PlannerSettings, SettingsError, TrajectoryPlanner};
 use corridor_sim::closed_loop::{ClosedLoop, FullState, Observer, Period, Sensor, PLANT_SUBSTEPS};
 use corridor_sim::output::RunRecord;
 use corridor_sim::plot::{Chart, PlotError, Series};
@@ -250,10 +250,10 @@ fn settings(formulation: Formulation, comfort_weight: f64) -> PlannerSettings {
         .with_formulation(formulation)
 }
 
-fn planner_error(label: &str) -> impl Fn(PlanError) -> ReproduceError + '_ {
-    move |e| match e {
-        PlanError::InvalidSettings(m) => ReproduceError::InvalidPlan(format!("{label}: {m}")),
-        other => ReproduceError::InvalidPlan(format!("{label}: {other}")),
+fn planner_error(label: &str) -> impl Fn(SettingsError) -> ReproduceError + '_ {
+    move |source| ReproduceError::Settings {
+        run: label.to_string(),
+        source,
     }
 }
 

@@ -94,11 +94,12 @@ pub mod longitudinal;
 mod plan;
 mod planner;
 mod settings;
+mod settings_error;
 
 pub use corridor_mpc::CorridorConstraint;
 pub use plan::{
     Diagnostics, FallbackKind, FallbackReason, Plan, PlanError, PlanStatus, SpeedClamp, StartKind,
-    CORRIDOR_SOFTENED_FLAG_M,
+    UnusableSolve, CORRIDOR_SOFTENED_FLAG_M,
 };
 pub use planner::TrajectoryPlanner;
 
@@ -110,3 +111,4 @@ pub type KinematicPlanner = TrajectoryPlanner<corridor_models::KinematicBicycle,
 /// 2 controls).
 pub type DynamicPlanner = TrajectoryPlanner<corridor_models::DynamicBicycle, 8>;
 pub use settings::{DrivingMode, Formulation, PlannerSettings, DEFAULT_CORRIDOR_PENALTY};
+pub use settings_error::{AllowedRange, SettingsError};

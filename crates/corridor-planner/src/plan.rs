@@ -1,18 +1,24 @@
 //! What a planner step returns.
 
+use crate::settings_error::SettingsError;
 use corridor_api::{ApiError, Control, State};
 use corridor_mpc::{CostTerms, DataError};
-use corridor_nlp::SolveStatus;
+use corridor_nlp::{EvalError, SolveStatus, SolverError};
 use std::time::Duration;
 use thiserror::Error;
 
 /// Why a step applied a fallback plan instead of a fresh optimal one.
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum FallbackReason {
     /// The solver stopped without converging (iteration or time limit, infeasible, …).
     Solver(SolveStatus),
-    /// The solver could not run or a callback failed; the message says what happened.
-    SolverError(String),
+    /// The solver could not run or a callback failed (labelled `solver-error`).
+    SolverError(SolverError),
+    /// The planner could not use or check what a solve returned (labelled `solver-error`).
+    Unusable(UnusableSolve),
+    /// No solve was attempted (labelled `solver-error`).
+    NoSolve,
     /// A solution was refused for violating a constraint by this much (in the constraint's
     /// units): the solver reported success but the point violates a constraint beyond the
     /// feasibility tolerance, a soft-corridor plan leaves the corridor further than the car
@@ -20,6 +26,30 @@ pub enum FallbackReason {
     /// `constraint-violation` (the solver's own local-infeasibility status is
     /// `Solver(SolveStatus::Infeasible)`, labelled `infeasible`).
     Infeasible(f64),
+}
+
+/// Why the planner could not use what a solve returned.
+#[derive(Clone, Debug, Error, PartialEq)]
+#[non_exhaustive]
+pub enum UnusableSolve {
+    /// The start guess could not be handed to the transcription.
+    #[error("the start guess was refused: {0}")]
+    Guess(DataError),
+    /// The returned point has a NaN or infinite entry.
+    #[error("the solver returned a non-finite point")]
+    NonFinitePoint,
+    /// A real-time iteration's point has the wrong length.
+    #[error("the real-time iteration's point has {len} entries, the problem {expected}")]
+    PointLength {
+        /// Its length.
+        len: usize,
+        /// The problem's number of variables.
+        expected: usize,
+    },
+    /// Evaluating the problem at the returned point failed (checking it, or rolling out a
+    /// real-time iteration's plan).
+    #[error("checking the returned point failed: {0}")]
+    Evaluation(EvalError),
 }
 
 /// Which safe plan a fallback applied.
@@ -62,6 +92,10 @@ pub enum PlanStatus {
         /// What was applied.
         kind: FallbackKind,
     },
+    /// No step has written this plan yet ([`Plan::default`], before
+    /// [`TrajectoryPlanner::step_into`](crate::TrajectoryPlanner::step_into)). Not a plan to
+    /// apply.
+    NotRun,
 }
 
 impl PlanStatus {
@@ -75,13 +109,16 @@ impl PlanStatus {
         matches!(self, PlanStatus::CorridorSoftened { .. })
     }
 
-    /// A short label (`solved`, `acceptable`, `step_taken`, `solved:corridor-softened`,
-    /// `fallback-previous:maxiterations`, `fallback-braking:infeasible` — the solver found the
-    /// problem locally infeasible —, `fallback-braking:constraint-violation` — a solution was
-    /// refused for violating a constraint, see [`FallbackReason::Infeasible`] —, …).
+    /// A short label (`not-run`, `solved`, `acceptable`, `step_taken`,
+    /// `solved:corridor-softened`, `fallback-previous:maxiterations`,
+    /// `fallback-braking:infeasible` — the solver found the problem locally infeasible —,
+    /// `fallback-braking:constraint-violation` — a solution was refused for violating a
+    /// constraint, see [`FallbackReason::Infeasible`] —, `fallback-braking:solver-error` — the
+    /// solver could not run, or its point could not be used —, …).
     pub fn label(&self) -> String {
         let solved = |s: &SolveStatus| s.label();
         match self {
+            PlanStatus::NotRun => "not-run".into(),
             PlanStatus::Optimal(s) => solved(s),
             PlanStatus::CorridorSoftened { status, .. } => {
                 format!("{}:corridor-softened", solved(status))
@@ -93,7 +130,9 @@ impl PlanStatus {
                 };
                 let reason = match reason {
                     FallbackReason::Solver(s) => s.label(),
-                    FallbackReason::SolverError(_) => "solver-error".into(),
+                    FallbackReason::SolverError(_)
+                    | FallbackReason::Unusable(_)
+                    | FallbackReason::NoSolve => "solver-error".into(),
                     // Not "infeasible": that is the solver's own status (`Solver(Infeasible)`).
                     FallbackReason::Infeasible(_) => "constraint-violation".into(),
                 };
@@ -158,14 +197,11 @@ pub struct Diagnostics {
 }
 
 impl Default for Diagnostics {
-    /// Nothing planned yet: status `Fallback { reason: SolverError(""), kind: Braking }`
-    /// (no message, so no allocation), zero counts and times, NaN objective and violations.
+    /// Nothing planned yet: status [`PlanStatus::NotRun`], zero counts and times, NaN
+    /// objective and violations.
     fn default() -> Self {
         Self {
-            status: PlanStatus::Fallback {
-                reason: FallbackReason::SolverError(String::new()),
-                kind: FallbackKind::Braking,
-            },
+            status: PlanStatus::NotRun,
             iterations: 0,
             step_time: Duration::ZERO,
             solve_time: Duration::ZERO,
@@ -246,7 +282,7 @@ pub enum PlanError {
     },
     /// The settings are invalid.
     #[error("invalid planner settings: {0}")]
-    InvalidSettings(String),
+    InvalidSettings(#[from] SettingsError),
 }
 
 #[cfg(test)]

@@ -21,6 +21,7 @@ mod warm_start;
 use crate::longitudinal::SpeedProfile;
 use crate::plan::{FallbackReason, Plan, PlanError};
 use crate::settings::PlannerSettings;
+use crate::settings_error::SettingsError;
 use corridor_api::{ConstraintGenerator, Control, DesiredSpeed, DriveableCorridor, State};
 use corridor_models::{KinematicBicycle, VehicleModel};
 use corridor_mpc::{DataError, MpcTranscription, ProblemData};
@@ -134,13 +135,14 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
     /// A planner for vehicle `model` with `settings`, solving with `solver`.
     ///
     /// # Errors
-    /// [`PlanError::InvalidSettings`] when the settings are invalid.
+    /// [`SettingsError`] naming the first invalid setting (it converts into
+    /// [`PlanError::InvalidSettings`]).
     pub fn new(
         model: M,
         settings: PlannerSettings,
         solver: Box<dyn NlpSolver + Send>,
-    ) -> Result<Self, PlanError> {
-        settings.validate().map_err(PlanError::InvalidSettings)?;
+    ) -> Result<Self, SettingsError> {
+        settings.validate()?;
         let data = ProblemData {
             dt: settings.dt,
             initial_state: State::default(),
@@ -319,7 +321,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                     None if summary.skipped_starts > 0 => {
                         FallbackReason::Solver(SolveStatus::TimeLimit)
                     }
-                    None => FallbackReason::SolverError("no solve attempted".into()),
+                    None => FallbackReason::NoSolve,
                 };
                 *plan = self.fallback(&z0, corridor, reason, &summary, &clock);
             }

@@ -1,6 +1,7 @@
 //! Planner settings, formulations and driving modes.
 
 use crate::longitudinal::ReferenceSpeedSettings;
+use crate::settings_error::{AllowedRange, SettingsError};
 use corridor_mpc::{CorridorConstraint, CostWeights, SpeedTerm, PAPER_DT, PAPER_HORIZON};
 use std::time::Duration;
 
@@ -280,17 +281,15 @@ impl PlannerSettings {
     /// Checks the settings.
     ///
     /// # Errors
-    /// A message naming the bad field.
-    pub fn validate(&self) -> Result<(), String> {
-        if self.horizon == 0 || self.horizon > 10_000 {
-            return Err(format!(
-                "horizon must be in 1..=10000, got {}",
-                self.horizon
-            ));
-        }
-        if !(self.dt.is_finite() && self.dt > 0.0) {
-            return Err(format!("dt must be finite and positive, got {}", self.dt));
-        }
+    /// [`SettingsError`] naming the first bad field, its value and its allowed range.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        use AllowedRange::{NonNegative, Positive};
+        let horizons = AllowedRange::Count {
+            min: 1,
+            max: 10_000,
+        };
+        horizons.check("horizon", self.horizon as f64)?;
+        Positive.check("dt", self.dt)?;
         for (name, v) in [
             ("multi_start_margin_m", self.multi_start_margin_m),
             ("feasibility_tolerance", self.feasibility_tolerance),
@@ -301,46 +300,23 @@ impl PlannerSettings {
                 self.directional_deficit_weight,
             ),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("{name} must be finite and non-negative, got {v}"));
-            }
+            NonNegative.check(name, v)?;
         }
-        if let Some(t) = self
-            .lane_return_time_s
-            .filter(|t| !(t.is_finite() && *t > 0.0))
-        {
-            return Err(format!(
-                "lane_return_time_s must be finite and positive, got {t}"
-            ));
+        if let Some(t) = self.lane_return_time_s {
+            Positive.check("lane_return_time_s", t)?;
         }
         if let CorridorConstraint::Soft { penalty } = self.corridor {
-            if !(penalty.is_finite() && penalty > 0.0) {
-                return Err(format!(
-                    "corridor penalty must be finite and positive, got {penalty}"
-                ));
-            }
+            Positive.check("corridor.penalty", penalty)?;
         }
         if let Some(r) = self.reference_speed {
-            if !(r.comfort_decel_mps2.is_finite() && r.comfort_decel_mps2 > 0.0) {
-                return Err(format!(
-                    "reference_speed.comfort_decel_mps2 must be finite and positive, got {}",
-                    r.comfort_decel_mps2
-                ));
+            Positive.check("reference_speed.comfort_decel_mps2", r.comfort_decel_mps2)?;
+            if let Some(d) = r.lead_decel_mps2 {
+                Positive.check("reference_speed.lead_decel_mps2", d)?;
             }
-            if let Some(d) = r.lead_decel_mps2.filter(|d| !(d.is_finite() && *d > 0.0)) {
-                return Err(format!(
-                    "reference_speed.lead_decel_mps2 must be finite and positive, got {d}"
-                ));
-            }
-            if !(r.cap_margin_m.is_finite() && r.cap_margin_m >= 0.0) {
-                return Err(format!(
-                    "reference_speed.cap_margin_m must be finite and non-negative, got {}",
-                    r.cap_margin_m
-                ));
-            }
+            NonNegative.check("reference_speed.cap_margin_m", r.cap_margin_m)?;
         }
-        if self.deadline.is_some_and(|d| d.is_zero()) {
-            return Err("deadline must be positive, got 0 s".into());
+        if let Some(d) = self.deadline {
+            Positive.check("deadline", d.as_secs_f64())?;
         }
         let w = &self.weights;
         for (name, v) in [
@@ -350,9 +326,7 @@ impl PlannerSettings {
             ("weights.steering", w.steering),
             ("weights.accel", w.accel),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("{name} must be finite and non-negative, got {v}"));
-            }
+            NonNegative.check(name, v)?;
         }
         Ok(())
     }

@@ -4,10 +4,15 @@
 
 use super::solve::Attempt;
 use super::TrajectoryPlanner;
-use crate::plan::{FallbackReason, StartKind, CORRIDOR_SOFTENED_FLAG_M};
+use crate::plan::{FallbackReason, StartKind, UnusableSolve, CORRIDOR_SOFTENED_FLAG_M};
 use corridor_api::{Control, State};
 use corridor_models::{rk4_step, VehicleModel};
-use corridor_nlp::{Nlp, Solution, SolveStatus, SolverKind};
+use corridor_nlp::{EvalError, Nlp, Solution, SolveStatus, SolverKind};
+
+/// The fallback reason of an evaluation failing while a returned point is checked.
+fn unusable(e: EvalError) -> FallbackReason {
+    FallbackReason::Unusable(UnusableSolve::Evaluation(e))
+}
 
 /// Real-time iteration: the largest nonlinear residual of the initial-state and dynamics rows
 /// (m, rad, m/s) after the one QP step for the step to be used at all.
@@ -128,7 +133,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         let start = attempt.start;
         let sol = match attempt.result {
             Ok(sol) => sol,
-            Err(message) => return Verdict::refused(FallbackReason::SolverError(message), None),
+            Err(reason) => return Verdict::refused(reason, None),
         };
         let rti = self.solver.kind() == SolverKind::RealTimeIteration;
         if rti && sol.status == SolveStatus::StepTaken {
@@ -189,7 +194,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         match t.corridor_excess(w) {
             Ok((excess, _)) if excess <= start_excess + CORRIDOR_SOFTENED_FLAG_M => Ok(()),
             Ok((excess, _)) => Err(FallbackReason::Infeasible(excess)),
-            Err(e) => Err(FallbackReason::SolverError(e.to_string())),
+            Err(e) => Err(unusable(e)),
         }
     }
 
@@ -206,9 +211,10 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         let t = self.transcription.as_mut().expect("transcribed above");
         let m = t.layout().num_constraints();
         if sol.x.len() != t.layout().num_variables() {
-            return Err(FallbackReason::SolverError(
-                "RTI step of the wrong length".into(),
-            ));
+            return Err(FallbackReason::Unusable(UnusableSolve::PointLength {
+                len: sol.x.len(),
+                expected: t.layout().num_variables(),
+            }));
         }
         // (The planner's buffers: no allocation once they have the problem's size.)
         let sc = &mut self.scratch;
@@ -218,8 +224,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         }
         let (lower, upper, g) = (&mut sc.lower, &mut sc.upper, &mut sc.g);
         t.constraint_bounds(lower, upper);
-        t.constraints(&sol.x, g)
-            .map_err(|e| FallbackReason::SolverError(e.to_string()))?;
+        t.constraints(&sol.x, g).map_err(unusable)?;
         let layout = t.layout();
         let residual = layout
             .initial_rows()
@@ -250,12 +255,9 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         if violation.is_nan() || violation > RTI_SAFETY_TOLERANCE {
             return Err(FallbackReason::Infeasible(violation));
         }
-        sol.objective = t
-            .objective(&sol.x)
-            .map_err(|e| FallbackReason::SolverError(e.to_string()))?;
+        sol.objective = t.objective(&sol.x).map_err(unusable)?;
         sol.g.resize(m, 0.0);
-        t.constraints(&sol.x, &mut sol.g)
-            .map_err(|e| FallbackReason::SolverError(e.to_string()))?;
+        t.constraints(&sol.x, &mut sol.g).map_err(unusable)?;
         Ok((sol, violation))
     }
 }

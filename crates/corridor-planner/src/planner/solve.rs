@@ -3,7 +3,7 @@
 
 use super::warm_start::GuessSource;
 use super::TrajectoryPlanner;
-use crate::plan::StartKind;
+use crate::plan::{FallbackReason, StartKind, UnusableSolve};
 use crate::settings::Formulation;
 use corridor_api::State;
 use corridor_models::VehicleModel;
@@ -16,7 +16,7 @@ pub(super) struct Attempt {
     /// The guess it started from.
     pub(super) start: StartKind,
     /// The backend's solution, or why there is none (the backend's error, a non-finite point).
-    pub(super) result: Result<Solution, String>,
+    pub(super) result: Result<Solution, FallbackReason>,
     /// Wall time of the solve, including handing it the guess.
     pub(super) solve_time: Duration,
 }
@@ -168,7 +168,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         if let Err(e) = t.set_initial_guess(guess) {
             return Attempt {
                 start,
-                result: Err(e.to_string()),
+                result: Err(FallbackReason::Unusable(UnusableSolve::Guess(e))),
                 solve_time: started.elapsed(),
             };
         }
@@ -181,14 +181,14 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             Ok(()) => Ok(out),
             Err(e) => {
                 self.spare_solutions.push(out);
-                Err(e.to_string())
+                Err(FallbackReason::SolverError(e))
             }
         };
         let result = result.and_then(|s| {
             if s.x.iter().all(|v| v.is_finite()) {
                 Ok(s)
             } else {
-                Err("solver returned a non-finite point".into())
+                Err(FallbackReason::Unusable(UnusableSolve::NonFinitePoint))
             }
         });
         Attempt {

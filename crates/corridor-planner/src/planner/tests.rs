@@ -179,6 +179,65 @@ fn braking_fallback(limits: corridor_models::Limits, speed: f64, applied: Option
 }
 
 #[test]
+fn a_failing_solve_is_a_fallback_carrying_the_solver_error() {
+    let plan = braking_fallback(corridor_models::Limits::PAPER, 10.0, None);
+    assert_eq!(
+        plan.diagnostics.status,
+        PlanStatus::Fallback {
+            reason: FallbackReason::SolverError(SolverError::InvalidProblem(
+                ProblemError::NoVariables
+            )),
+            kind: FallbackKind::Braking,
+        }
+    );
+    assert_eq!(
+        plan.diagnostics.status.label(),
+        "fallback-braking:solver-error"
+    );
+}
+
+#[test]
+fn a_plan_no_step_has_written_is_not_run() {
+    let plan = Plan::default();
+    assert_eq!(plan.diagnostics.status, PlanStatus::NotRun);
+    assert!(!plan.diagnostics.status.is_fallback());
+    assert_eq!(plan.diagnostics.status.label(), "not-run");
+}
+
+#[test]
+fn bad_settings_name_the_field_value_and_range() {
+    let settings = PlannerSettings::default().with_horizon(0, 0.075);
+    let err = TrajectoryPlanner::<KinematicBicycle>::new(
+        KinematicBicycle::paper(),
+        settings,
+        Box::new(Failing),
+    )
+    .unwrap_err();
+    assert_eq!(
+        err,
+        crate::SettingsError::new(
+            "horizon",
+            0.0,
+            crate::AllowedRange::Count {
+                min: 1,
+                max: 10_000
+            }
+        )
+    );
+    let settings = PlannerSettings {
+        deadline: Some(Duration::ZERO),
+        ..PlannerSettings::default()
+    };
+    let err = TrajectoryPlanner::<KinematicBicycle>::new(
+        KinematicBicycle::paper(),
+        settings,
+        Box::new(Failing),
+    )
+    .unwrap_err();
+    assert_eq!((err.field, err.value), ("deadline", 0.0));
+}
+
+#[test]
 fn the_braking_fallback_respects_the_steering_rate_limit() {
     let rate = 0.3;
     let limits = corridor_models::Limits {
