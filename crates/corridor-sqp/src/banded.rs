@@ -76,6 +76,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::band::{Band, MAX_STRIDE};
+use crate::envelope::Envelope;
 use thiserror::Error;
 
 /// Why a [`BandedQp`] could not be built or run.
@@ -185,138 +186,12 @@ pub enum BandedQpStatus {
     NumericalError,
 }
 
-/// Lower envelope storage: row `i` holds columns `first[i]..i` (strictly below the
-/// diagonal) contiguously from `start[i]` in `values`; the diagonal follows at
-/// `values[lower_len..]` (one array, so that an entry is added by its index alone).
-#[derive(Clone, Debug)]
-struct Profile {
-    first: Vec<usize>,
-    start: Vec<usize>,
-    /// Entries strictly below the diagonal (the start of the diagonal in `values`).
-    lower_len: usize,
-    values: Vec<f64>,
-}
-
-impl Profile {
-    fn new(dim: usize, entries: &[(usize, usize)]) -> Self {
-        let mut first: Vec<usize> = (0..dim).collect();
-        for &(r, c) in entries {
-            first[r] = first[r].min(c);
-        }
-        let mut start = Vec::with_capacity(dim + 1);
-        let mut len = 0;
-        for (i, &f) in first.iter().enumerate() {
-            start.push(len);
-            len += i - f;
-        }
-        start.push(len);
-        Self {
-            first,
-            start,
-            lower_len: len,
-            values: vec![0.0; len + dim],
-        }
-    }
-
-    /// Entries of the lower envelope, diagonal included.
-    fn len(&self) -> usize {
-        self.values.len()
-    }
-
-    /// The half bandwidth: the largest `r - c` in the envelope.
-    fn bandwidth(&self) -> usize {
-        self.first
-            .iter()
-            .enumerate()
-            .map(|(i, &f)| i - f)
-            .max()
-            .unwrap_or(0)
-    }
-
-    /// Storage index of `(r, c)`, `r >= c`, inside the envelope.
-    fn index(&self, r: usize, c: usize) -> usize {
-        if r == c {
-            self.lower_len + r
-        } else {
-            self.start[r] + (c - self.first[r])
-        }
-    }
-
-    /// `LDL^T` in place; `sign[i]` is the expected sign of pivot `i`. Pivots with the wrong
-    /// sign or below `tiny` in size become `sign * replace`. Returns how many were replaced,
-    /// `None` on a non-finite pivot.
-    fn factor(&mut self, sign: &[f64], tiny: f64, replace: f64) -> Option<usize> {
-        let mut replaced = 0;
-        let (lower, diag) = self.values.split_at_mut(self.lower_len);
-        let n = diag.len();
-        for i in 0..n {
-            let fi = self.first[i];
-            let ri = self.start[i];
-            let len_i = i - fi;
-            // Row i holds s_j = L_ij D_j while it is computed.
-            for j in fi..i {
-                let fj = self.first[j];
-                let k0 = fi.max(fj);
-                let rj = self.start[j];
-                let mut s = lower[ri + (j - fi)];
-                let (a, b) = (
-                    &lower[ri + (k0 - fi)..ri + (j - fi)],
-                    &lower[rj + (k0 - fj)..rj + (j - fj)],
-                );
-                s -= a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-                lower[ri + (j - fi)] = s;
-            }
-            let mut d = diag[i];
-            for t in 0..len_i {
-                let s = lower[ri + t];
-                let l = s / diag[fi + t];
-                lower[ri + t] = l;
-                d -= s * l;
-            }
-            if !d.is_finite() {
-                return None;
-            }
-            if d * sign[i] < tiny {
-                d = sign[i] * replace;
-                replaced += 1;
-            }
-            diag[i] = d;
-        }
-        Some(replaced)
-    }
-
-    /// Solves `L D L^T v = r` in place (`v.len()` at least the dimension).
-    fn solve(&self, v: &mut [f64]) {
-        let (lower, diag) = self.values.split_at(self.lower_len);
-        let n = diag.len();
-        for i in 0..n {
-            let fi = self.first[i];
-            let ri = self.start[i];
-            let row = &lower[ri..ri + (i - fi)];
-            let s: f64 = row.iter().zip(&v[fi..i]).map(|(l, x)| l * x).sum();
-            v[i] -= s;
-        }
-        for i in 0..n {
-            v[i] /= diag[i];
-        }
-        for i in (0..n).rev() {
-            let fi = self.first[i];
-            let ri = self.start[i];
-            let vi = v[i];
-            let row = &lower[ri..ri + (i - fi)];
-            for (x, l) in v[fi..i].iter_mut().zip(row) {
-                *x -= l * vi;
-            }
-        }
-    }
-}
-
 /// The KKT factorisation: dense band storage with a constant-stride kernel ([`Band`]) when
-/// the band is not much larger than the envelope, the envelope ([`Profile`]) otherwise.
+/// the band is not much larger than the envelope, the [`Envelope`] otherwise.
 #[derive(Clone, Debug)]
 enum Kkt {
     Band(Band),
-    Profile(Profile),
+    Envelope(Envelope),
 }
 
 impl Kkt {
@@ -324,14 +199,14 @@ impl Kkt {
     fn values(&mut self) -> &mut [f64] {
         match self {
             Kkt::Band(b) => &mut b.values,
-            Kkt::Profile(p) => &mut p.values,
+            Kkt::Envelope(e) => e.values_mut(),
         }
     }
 
     fn len(&self) -> usize {
         match self {
             Kkt::Band(b) => b.len(),
-            Kkt::Profile(p) => p.len(),
+            Kkt::Envelope(e) => e.len(),
         }
     }
 
@@ -339,14 +214,14 @@ impl Kkt {
     fn index(&self, r: usize, c: usize) -> usize {
         match self {
             Kkt::Band(b) => b.index(r, c),
-            Kkt::Profile(p) => p.index(r, c),
+            Kkt::Envelope(e) => e.index(r, c),
         }
     }
 
     fn factor(&mut self, sign: &[f64], tiny: f64, replace: f64) -> Option<usize> {
         match self {
             Kkt::Band(b) => b.factor(sign, tiny, replace),
-            Kkt::Profile(p) => p.factor(sign, tiny, replace),
+            Kkt::Envelope(e) => e.ldl(sign, tiny, replace),
         }
     }
 
@@ -354,7 +229,7 @@ impl Kkt {
     fn solve(&self, v: &mut [f64]) {
         match self {
             Kkt::Band(b) => b.solve(v),
-            Kkt::Profile(p) => p.solve(v),
+            Kkt::Envelope(e) => e.ldl_solve(v),
         }
     }
 }
@@ -666,7 +541,7 @@ impl BandedQp {
                 }
             }
         }
-        let profile = Profile::new(dim, &entries);
+        let profile = Envelope::new(dim, entries);
         let envelope = profile.len();
         let bandwidth = profile.bandwidth();
         let limit = settings
@@ -686,7 +561,7 @@ impl BandedQp {
             Some(band) if !force_profile && (band.len() <= 2 * envelope || dim <= 64) => {
                 Kkt::Band(band)
             }
-            _ => Kkt::Profile(profile),
+            _ => Kkt::Envelope(profile),
         };
         let mut p_idx = Vec::with_capacity(p_rowval.len());
         let mut ae_idx = vec![None; a_rowval.len()];
@@ -1592,7 +1467,7 @@ mod tests {
         let (band, st_band) = setup(30, false, false);
         let (profile, st_profile) = setup(30, false, true);
         assert!(matches!(band.kkt, Kkt::Band(_)));
-        assert!(matches!(profile.kkt, Kkt::Profile(_)));
+        assert!(matches!(profile.kkt, Kkt::Envelope(_)));
         assert_eq!(st_band, BandedQpStatus::Solved);
         assert_eq!(st_profile, BandedQpStatus::Solved);
         assert_eq!(band.iterations(), profile.iterations());
@@ -1610,7 +1485,7 @@ mod tests {
     #[test]
     fn an_arrow_envelope_takes_the_envelope_kernel() {
         let (arrow, st) = setup(40, true, false);
-        assert!(matches!(arrow.kkt, Kkt::Profile(_)));
+        assert!(matches!(arrow.kkt, Kkt::Envelope(_)));
         assert_eq!(st, BandedQpStatus::Solved);
         // Same structure without the arrow: the band kernel.
         let (plain, _) = setup(40, false, false);

@@ -82,7 +82,7 @@
 
 mod band;
 pub mod banded;
-mod chol;
+mod envelope;
 mod qp;
 mod settings;
 mod solver;

@@ -14,7 +14,7 @@
 //! solver takes exactly the same `P`, `A`, `q`, `b` and cone split (equality rows first).
 
 use crate::banded::{BandedQp, BandedQpSettings, BandedQpStatus};
-use crate::chol::Envelope;
+use crate::envelope::Envelope;
 use crate::settings::{QpSolver, SqpSettings};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -388,7 +388,7 @@ impl Qp {
         for (&idx, &v) in self.p_to_env.iter().zip(&self.p_val) {
             self.env.add(idx, v);
         }
-        self.env.factor(threshold)
+        self.env.cholesky(threshold)
     }
 
     /// Largest `|H_ii|` and largest `(J_E^T J_E)_ii` (for scaling the regularisation).
