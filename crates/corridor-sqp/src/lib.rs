@@ -82,10 +82,11 @@
 
 mod band;
 pub mod banded;
-mod chol;
+mod envelope;
 mod qp;
 mod settings;
 mod solver;
+mod tracked;
 
 pub use settings::{HessianMode, QpSolver, SqpSettings};
 pub use solver::{SolveReport, SqpSolver};

@@ -7,7 +7,7 @@ use crate::plan::{FallbackKind, PlanStatus};
 use corridor_api::{CorridorSample, NoConstraints};
 use corridor_models::{rk4_step, NU};
 use corridor_mpc::Layout;
-use corridor_nlp::{Nlp, SolverError, SolverKind};
+use corridor_nlp::{Nlp, ProblemError, SolverError, SolverKind};
 use std::time::Duration;
 
 /// What the fake real-time iteration does to the start point before returning it.
@@ -148,7 +148,7 @@ impl NlpSolver for Failing {
         _nlp: &mut dyn Nlp,
         _warm: Option<&Multipliers>,
     ) -> Result<Solution, SolverError> {
-        Err(SolverError::InvalidProblem("test: no solve".into()))
+        Err(SolverError::InvalidProblem(ProblemError::NoVariables))
     }
 }
 
@@ -180,6 +180,65 @@ fn braking_fallback(limits: corridor_models::Limits, speed: f64, applied: Option
         }
     ));
     plan
+}
+
+#[test]
+fn a_failing_solve_is_a_fallback_carrying_the_solver_error() {
+    let plan = braking_fallback(corridor_models::Limits::PAPER, 10.0, None);
+    assert_eq!(
+        plan.diagnostics.status,
+        PlanStatus::Fallback {
+            reason: FallbackReason::SolverError(SolverError::InvalidProblem(
+                ProblemError::NoVariables
+            )),
+            kind: FallbackKind::Braking,
+        }
+    );
+    assert_eq!(
+        plan.diagnostics.status.label(),
+        "fallback-braking:solver-error"
+    );
+}
+
+#[test]
+fn a_plan_no_step_has_written_is_not_run() {
+    let plan = Plan::default();
+    assert_eq!(plan.diagnostics.status, PlanStatus::NotRun);
+    assert!(!plan.diagnostics.status.is_fallback());
+    assert_eq!(plan.diagnostics.status.label(), "not-run");
+}
+
+#[test]
+fn bad_settings_name_the_field_value_and_range() {
+    let settings = PlannerSettings::default().with_horizon(0, 0.075);
+    let err = TrajectoryPlanner::<KinematicBicycle>::new(
+        KinematicBicycle::paper(),
+        settings,
+        Box::new(Failing),
+    )
+    .unwrap_err();
+    assert_eq!(
+        err,
+        crate::SettingsError::new(
+            "horizon",
+            0.0,
+            crate::AllowedRange::Count {
+                min: 1,
+                max: 10_000
+            }
+        )
+    );
+    let settings = PlannerSettings {
+        deadline: crate::Deadline::Budget(Duration::ZERO),
+        ..PlannerSettings::default()
+    };
+    let err = TrajectoryPlanner::<KinematicBicycle>::new(
+        KinematicBicycle::paper(),
+        settings,
+        Box::new(Failing),
+    )
+    .unwrap_err();
+    assert_eq!((err.field, err.value), ("deadline", 0.0));
 }
 
 #[test]
@@ -249,7 +308,7 @@ impl NlpSolver for OnceThenFail {
     ) -> Result<Solution, SolverError> {
         self.solves += 1;
         if self.solves > 1 {
-            return Err(SolverError::InvalidProblem("test: no solve".into()));
+            return Err(SolverError::InvalidProblem(ProblemError::NoVariables));
         }
         let mut x = vec![0.0; nlp.num_variables()];
         nlp.initial_point(&mut x);
