@@ -21,11 +21,23 @@ fn reproduce_writes_everything_and_prints_the_table() {
         Some(0),
         "stdout: {stdout}\nstderr: {stderr}"
     );
-    // The table: header, separator, 16 runs.
+    // Two tables, each a header (the separator does not start with "| ") and its runs: the
+    // paper's 16, then the 5 scenarios beyond the paper with both formulations.
     let rows: Vec<&str> = stdout.lines().filter(|l| l.starts_with("| ")).collect();
-    assert_eq!(rows.len(), 1 + 16, "{stdout}");
+    assert_eq!(rows.len(), 1 + 16 + 1 + 10, "{stdout}");
     assert!(rows[0].contains("max lat. err (m)"));
-    for name in ["double-lane-change", "stop-sign", "following", "obstacle"] {
+    assert!(stdout.contains("### Beyond the paper"), "{stdout}");
+    for name in [
+        "double-lane-change",
+        "stop-sign",
+        "following",
+        "obstacle",
+        "lead-brakes-to-crawl",
+        "lead-stop-and-go",
+        "slow-lead",
+        "slow-lead-curve",
+        "lead-brakes-curve",
+    ] {
         assert!(rows
             .iter()
             .any(|r| r.starts_with(&format!("| {name} | paper"))));
@@ -33,7 +45,7 @@ fn reproduce_writes_everything_and_prints_the_table() {
             .iter()
             .any(|r| r.starts_with(&format!("| {name} | default"))));
     }
-    assert!(stderr.contains("16 runs"), "{stderr}");
+    assert!(stderr.contains("26 runs"), "{stderr}");
     for file in [
         "summary.json",
         "summary.md",
