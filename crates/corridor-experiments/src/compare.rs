@@ -25,7 +25,7 @@ use corridor_backends::{Backend, BackendError};
 use corridor_models::{KinematicBicycle, Plant};
 use corridor_mpc::{KinematicTranscription, ProblemData};
 use corridor_nlp::NlpSolver;
-use corridor_planner::{Deadline, Formulation, PlannerSettings, SettingsError, TrajectoryPlanner};
+use corridor_planner::{Formulation, PlannerSettings, SettingsError, TrajectoryPlanner};
 use corridor_sim::closed_loop::{ClosedLoop, Observer, Period, PLANT_SUBSTEPS};
 use corridor_sim::metrics::{Metrics, StepRecord, TimeStats};
 use corridor_sim::output::{write_atomic, RunRecord};
@@ -353,10 +353,7 @@ pub fn planner(
     comfort_weight: f64,
 ) -> Result<TrajectoryPlanner<KinematicBicycle>, CompareError> {
     // Solvers are compared on the same problems: no deadline cuts a slow one short.
-    let settings = PlannerSettings::default()
-        .with_comfort_weight(comfort_weight)
-        .with_formulation(formulation)
-        .with_deadline(Deadline::Off);
+    let settings = crate::reproducible_settings(formulation, comfort_weight);
     let solver = backend.build()?;
     Ok(TrajectoryPlanner::new(
         KinematicBicycle::paper(),

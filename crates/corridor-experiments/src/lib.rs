@@ -30,3 +30,16 @@ pub mod vehicles;
 pub use error::ReproduceError;
 pub use reproduce::{reproduce, reproduce_with_vehicles, ReproducePlan, RunSpec, VehicleOptions};
 pub use scenario_kind::ScenarioKind;
+
+/// The planner settings of every experiment: `formulation` with comfort weight `a`, and no
+/// deadline, so that the numbers depend on the scenario alone, not on the machine's speed
+/// (the reports say so).
+pub(crate) fn reproducible_settings(
+    formulation: corridor_planner::Formulation,
+    comfort_weight: f64,
+) -> corridor_planner::PlannerSettings {
+    corridor_planner::PlannerSettings::default()
+        .with_comfort_weight(comfort_weight)
+        .with_formulation(formulation)
+        .with_deadline(corridor_planner::Deadline::Off)
+}

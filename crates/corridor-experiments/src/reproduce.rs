@@ -42,7 +42,7 @@ use crate::scenario_kind::ScenarioKind;
 use crate::staged::OutputTarget;
 use corridor_backends::Backend;
 use corridor_models::{KinematicBicycle, Plant};
-use corridor_planner::{Deadline, Formulation, PlannerSettings, TrajectoryPlanner};
+use corridor_planner::{Formulation, PlannerSettings, TrajectoryPlanner};
 use corridor_sim::closed_loop::PLANT_SUBSTEPS;
 use corridor_sim::output::{summary_markdown, write_atomic, RunRecord, RunSummary};
 use corridor_sim::run::{simulate, SimError};
@@ -262,12 +262,7 @@ pub fn run_scenario(
         world.scenario.name,
         formulation.name()
     );
-    // No deadline: the reproduced numbers depend on the scenario alone, not on the
-    // machine's speed (the summary says so).
-    let settings = PlannerSettings::default()
-        .with_comfort_weight(comfort_weight)
-        .with_formulation(formulation)
-        .with_deadline(Deadline::Off);
+    let settings = crate::reproducible_settings(formulation, comfort_weight);
     let solver = backend.build()?;
     let mut planner =
         TrajectoryPlanner::<KinematicBicycle>::new(KinematicBicycle::paper(), settings, solver)

@@ -22,7 +22,7 @@ use corridor_backends::Backend;
 use corridor_models::{
     ConfigError, DynamicBicycle, KinematicBicycle, ModelKind, Plant, VehicleConfig, VehicleModel,
 };
-use corridor_planner::{Deadline, Formulation, PlannerSettings, SettingsError, TrajectoryPlanner};
+use corridor_planner::{Formulation, SettingsError, TrajectoryPlanner};
 use corridor_sim::closed_loop::{ClosedLoop, FullState, Observer, Period, Sensor, PLANT_SUBSTEPS};
 use corridor_sim::output::RunRecord;
 use corridor_sim::plot::{Chart, PlotError, Series};
@@ -244,14 +244,6 @@ pub fn lateral_accel_of(record: &RunRecord) -> Vec<f64> {
     out
 }
 
-fn settings(formulation: Formulation, comfort_weight: f64) -> PlannerSettings {
-    // Reproducible whatever the machine's speed, like the paper's runs.
-    PlannerSettings::default()
-        .with_comfort_weight(comfort_weight)
-        .with_formulation(formulation)
-        .with_deadline(Deadline::Off)
-}
-
 fn planner_error(label: &str) -> impl Fn(SettingsError) -> ReproduceError + '_ {
     move |source| ReproduceError::Settings {
         run: label.to_string(),
@@ -295,7 +287,7 @@ pub fn run_vehicle(
     );
     let solver = backend.build()?;
     let limit = vehicle.lateral_accel_limit_mps2();
-    let s = settings(formulation, comfort_weight);
+    let s = crate::reproducible_settings(formulation, comfort_weight);
     let run_err = |source| ReproduceError::Run {
         run: label.clone(),
         source,
@@ -379,7 +371,7 @@ pub fn run_mismatch(
     let limit = vehicle.lateral_accel_limit_mps2();
     let mut planner = TrajectoryPlanner::<KinematicBicycle, 6>::new(
         car.kinematic_equivalent(),
-        settings(formulation, comfort_weight),
+        crate::reproducible_settings(formulation, comfort_weight),
         solver,
     )
     .map_err(planner_error(&label))?;
