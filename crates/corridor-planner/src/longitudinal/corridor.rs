@@ -34,6 +34,16 @@ pub(super) struct Limits {
     hard: f64,
 }
 
+impl Limits {
+    /// The limit `which`, m/s.
+    fn get(&self, which: Limit) -> f64 {
+        match which {
+            Limit::Desired => self.desired,
+            Limit::Hard => self.hard,
+        }
+    }
+}
+
 /// Which of the [`Limits`] a check is against.
 #[derive(Clone, Copy, Debug)]
 pub(super) enum Limit {
@@ -190,12 +200,10 @@ impl SpeedProfile {
 
     /// The speed limit `which` (with its braking envelope) at arc length `s`, m/s.
     pub(super) fn limit_at(&self, s: f64, which: Limit) -> f64 {
-        let (pick, decel) = match which {
-            Limit::Desired => (
-                (|l: &Limits| l.desired) as fn(&Limits) -> f64,
-                self.comfort_decel,
-            ),
-            Limit::Hard => ((|l: &Limits| l.hard) as fn(&Limits) -> f64, self.full_decel),
+        let pick = |l: &Limits| l.get(which);
+        let decel = match which {
+            Limit::Desired => self.comfort_decel,
+            Limit::Hard => self.full_decel,
         };
         let i = self.stations.partition_point(|st| st.s <= s);
         if i == 0 || i >= self.stations.len() {

@@ -151,10 +151,8 @@ impl SpeedProfile {
         let b = Braking::new(k.s, k.v, a, comfort.decel, comfort.jerk);
         let t1 = self.times[i];
         let slack = 0.5 * comfort.decel.max(-a) * self.dt_max * self.dt_max;
-        for j in i + 1..self.caps.len() {
-            if self.caps[j].is_finite() && b.at(self.times[j] - t1).0 + slack > self.caps[j] {
-                return false;
-            }
+        if !self.behind_later_caps(i, &b, slack) {
+            return false;
         }
         // A lead may start braking now as a careful driver would: a comfortable braking must
         // still stay behind it. Past the horizon, the last cap goes on as it moves at its end.
@@ -184,15 +182,15 @@ impl SpeedProfile {
         if !cap.is_finite() {
             return true;
         }
-        let (t1, d) = (self.times[i], self.full_decel);
+        let d = self.full_decel;
+        // Full braking at once: no build-up.
+        let full = Braking::new(k.s, k.v, 0.0, d, f64::INFINITY);
         // (Plus the most a last, clamped step to rest can add to the continuous stop.)
         let slack = 0.5 * d * self.dt_max * self.dt_max;
-        let braking = |tau: f64| braked(k.s, k.v, d, tau) + slack;
-        for j in i + 1..self.caps.len() {
-            if braking(self.times[j] - t1) > self.caps[j] {
-                return false;
-            }
+        if !self.behind_later_caps(i, &full, slack) {
+            return false;
         }
+        let braking = |tau: f64| full.at(tau).0 + slack;
         let (rate, b) = (self.cap_rate(i), self.lead_decel.max(self.cap_decel(i)));
         let lead = |tau: f64| braked(cap, rate, b, tau);
         // Both are piecewise quadratic in tau; samples up to the later stop resolve the
@@ -202,6 +200,13 @@ impl SpeedProfile {
             let tau = tau_end * j as f64 / BRAKING_SAMPLES as f64;
             braking(tau) <= lead(tau) + 1e-9
         })
+    }
+
+    /// Whether braking `b`, started at the end of step index `i`, stays `slack` (m) behind
+    /// every later step's cap.
+    fn behind_later_caps(&self, i: usize, b: &Braking, slack: f64) -> bool {
+        let t1 = self.times[i];
+        (i + 1..self.caps.len()).all(|j| b.at(self.times[j] - t1).0 + slack <= self.caps[j])
     }
 
     /// How fast the cap of step index `i` moves, m/s (≥ 0): towards the next step's cap, or
