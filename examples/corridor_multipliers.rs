@@ -1,6 +1,6 @@
 //! Measures the largest corridor multiplier of every solved step of the paper's scenarios
 //! with a HARD corridor, the number the soft corridor's exact penalty must exceed
-//! (`PlannerSettings::corridor`, `docs/decisions/0005-hard-corridor-by-default.md`).
+//! (`CarefulOptions::corridor`, `docs/decisions/0005-hard-corridor-by-default.md`).
 //!
 //! Run with `cargo run --release --example corridor_multipliers`. For each scenario, formulation
 //! and comfort weight of `corridor reproduce` it prints the largest `|lambda|` of a corridor row
@@ -8,7 +8,7 @@
 
 use corridor::backends::Backend;
 use corridor::models::{KinematicBicycle, Plant, VehicleModel};
-use corridor::planner::{CorridorConstraint, Formulation, PlannerSettings, TrajectoryPlanner};
+use corridor::planner::{Formulation, PlannerSettings, TrajectoryPlanner};
 use corridor::sim::{RoadSpec, Scenario};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -36,12 +36,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         } else {
             &[1.0]
         };
-        for formulation in [Formulation::Paper, Formulation::Default] {
+        for formulation in [Formulation::Paper, Formulation::default()] {
             for &a in comforts {
                 let settings = PlannerSettings::default()
                     .with_comfort_weight(a)
-                    .with_formulation(formulation)
-                    .with_corridor(CorridorConstraint::Hard);
+                    .with_formulation(formulation); // hard corridor rows in both
                 let dt = settings.dt;
                 let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
                     model,

@@ -38,7 +38,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             runs.push(run_vehicle(
                 &world,
                 &vehicle,
-                Formulation::Default,
+                Formulation::default(),
                 1.0,
                 backend,
                 &mut |_, _| {},
@@ -52,7 +52,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         runs.push(run_vehicle(
             &world,
             &sedan,
-            Formulation::Default,
+            Formulation::default(),
             1.0,
             backend,
             &mut |_, _| {},
@@ -60,7 +60,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         runs.push(run_mismatch(
             &world,
             &sedan,
-            Formulation::Default,
+            Formulation::default(),
             1.0,
             backend,
             &mut |_, _| {},

@@ -6,7 +6,9 @@
 use corridor::api::{ApiError, Constraint, CorridorSample, Expr, ExprError, NoConstraints, State};
 use corridor::backends::Backend;
 use corridor::models::{KinematicBicycle, VehicleModel};
-use corridor::planner::{Plan, PlanError, PlanStatus, PlannerSettings, TrajectoryPlanner};
+use corridor::planner::{
+    CarefulOptions, Formulation, Plan, PlanError, PlanStatus, PlannerSettings, TrajectoryPlanner,
+};
 use std::cell::Cell;
 
 const BACKENDS: [Backend; 2] = [Backend::Ipopt, Backend::Sqp];
@@ -230,10 +232,10 @@ fn a_desired_speed_above_the_vehicle_limit_is_clamped_and_reported() {
         // Without the stage the problem holds the clamped desired speed itself.
         let mut raw: TrajectoryPlanner = TrajectoryPlanner::new(
             KinematicBicycle::paper(),
-            PlannerSettings {
+            PlannerSettings::default().with_formulation(Formulation::Careful(CarefulOptions {
                 reference_speed: None,
-                ..PlannerSettings::default()
-            },
+                ..CarefulOptions::default()
+            })),
             b.build().expect("backend"),
         )
         .expect("valid settings");

@@ -43,7 +43,7 @@ detect_distance_m = 15.0
 kind = "stop_line"
 s_m = 40.0
 "#,
-        Formulation::Default,
+        Formulation::default(),
     );
     let m = &run.metrics;
     assert!(
@@ -91,7 +91,7 @@ min_gap_m = 8.0
     .unwrap()
     .world()
     .unwrap();
-    let run = common::run(&world, Formulation::Default, 1.0);
+    let run = common::run(&world, Formulation::default(), 1.0);
     let m = &run.metrics;
     assert!(m.min_gap_m.unwrap() >= 8.0 - 0.01, "gap {:?}", m.min_gap_m);
     assert!(

@@ -79,7 +79,7 @@ fn paper_formulation_trades_accuracy_for_comfort() {
 
 #[test]
 fn default_formulation_trades_accuracy_for_comfort() {
-    let m = sweep(Formulation::Default);
+    let m = sweep(Formulation::default());
     // Below a = 1 the default tracks the centre line to within a centimetre and the lateral
     // error no longer orders by a (sub-millimetre differences); from there on it grows
     // strictly.

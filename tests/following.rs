@@ -7,7 +7,7 @@ use corridor::planner::Formulation;
 fn default_formulation_keeps_the_gap_without_weaving() {
     let world = common::world("following");
     assert!(world.scenario.duration_s >= 30.0);
-    let run = common::run(&world, Formulation::Default, 1.0);
+    let run = common::run(&world, Formulation::default(), 1.0);
     let m = &run.metrics;
     let (_, min_gap) = world.lead_s(0.0).unwrap();
     assert!(

@@ -9,7 +9,8 @@ use corridor::api::{Constraint, ConstraintGenerator, State};
 use corridor::backends::Backend;
 use corridor::models::{KinematicBicycle, Limits, Plant, VehicleModel};
 use corridor::planner::{
-    CorridorConstraint, Plan, PlannerSettings, TrajectoryPlanner, DEFAULT_CORRIDOR_PENALTY,
+    CarefulOptions, CorridorConstraint, Formulation, Plan, PlannerSettings, TrajectoryPlanner,
+    DEFAULT_CORRIDOR_PENALTY,
 };
 use corridor::sim::{simulate, RunRecord, Scenario, World};
 use std::collections::BTreeMap;
@@ -29,8 +30,9 @@ fn world(toml: &str) -> World {
 }
 
 fn planner(corridor: CorridorConstraint) -> TrajectoryPlanner<KinematicBicycle> {
+    let careful = CarefulOptions::default().with_corridor(corridor);
     let settings = PlannerSettings::default()
-        .with_corridor(corridor)
+        .with_formulation(Formulation::Careful(careful))
         .with_deadline(corridor::planner::Deadline::Off);
     TrajectoryPlanner::new(
         KinematicBicycle::paper(),

@@ -6,7 +6,7 @@ use corridor::planner::Formulation;
 #[test]
 fn default_formulation_passes_the_obstacle_and_returns_to_the_lane() {
     let world = common::world("obstacle");
-    let run = common::run(&world, Formulation::Default, 1.0);
+    let run = common::run(&world, Formulation::default(), 1.0);
     let m = &run.metrics;
     let circle = world.obstacles()[0];
     assert!(

@@ -18,7 +18,7 @@ use std::sync::OnceLock;
 const SCENARIOS: [&str; 4] = ["double-lane-change", "stop-sign", "following", "obstacle"];
 
 fn run(world: &World, backend: Backend, samples: &[usize]) -> SampledRun {
-    let mut p = planner(backend, Formulation::Default, 1.0).expect("backend");
+    let mut p = planner(backend, Formulation::default(), 1.0).expect("backend");
     closed_loop(world, &mut p, 1.0, samples, &mut |_, _| {}).expect("closed loop runs")
 }
 

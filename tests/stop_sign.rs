@@ -54,5 +54,5 @@ fn paper_formulation_stops_smoothly_behind_the_line() {
 
 #[test]
 fn default_formulation_stops_smoothly_behind_the_line() {
-    check(Formulation::Default);
+    check(Formulation::default());
 }

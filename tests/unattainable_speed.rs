@@ -125,7 +125,7 @@ fn on_the_cost_lateral_motion_cannot_buy_speed() {
     use corridor::models::KinematicBicycle;
     use corridor::mpc::{MpcTranscription, ProblemData};
     use corridor::nlp::Nlp;
-    use corridor::planner::{PlannerSettings, TrajectoryPlanner};
+    use corridor::planner::{CarefulOptions, Formulation, PlannerSettings, TrajectoryPlanner};
 
     let world = Scenario::from_toml_str(include_str!("../examples/scenarios/slow_lead.toml"))
         .unwrap()
@@ -148,10 +148,12 @@ fn on_the_cost_lateral_motion_cannot_buy_speed() {
         planner.last_problem().clone()
     };
     let with_stage = problem(PlannerSettings::default());
-    let raw = problem(PlannerSettings {
-        reference_speed: None,
-        ..PlannerSettings::default()
-    });
+    let raw = problem(
+        PlannerSettings::default().with_formulation(Formulation::Careful(CarefulOptions {
+            reference_speed: None,
+            ..CarefulOptions::default()
+        })),
+    );
     // The reference brakes: it is below the desired 15 m/s by the horizon's end.
     let v_ref: Vec<f64> = with_stage.steps.iter().map(|s| s.desired_speed).collect();
     assert!(*v_ref.last().unwrap() < 14.0, "{v_ref:?}");

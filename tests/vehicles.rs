@@ -344,7 +344,7 @@ fn run(world: &corridor::sim::World, name: &str) -> VehicleRun {
     run_vehicle(
         world,
         &vehicle,
-        Formulation::Default,
+        Formulation::default(),
         1.0,
         Backend::Ipopt,
         &mut |_, _| {},
@@ -464,7 +464,7 @@ fn a_kinematic_planner_on_the_dynamic_plant_predicts_and_tracks_worse() {
         let matched = run_vehicle(
             &world,
             &sedan,
-            Formulation::Default,
+            Formulation::default(),
             1.0,
             Backend::Ipopt,
             &mut |_, _| {},
@@ -473,7 +473,7 @@ fn a_kinematic_planner_on_the_dynamic_plant_predicts_and_tracks_worse() {
         let mismatch = run_mismatch(
             &world,
             &sedan,
-            Formulation::Default,
+            Formulation::default(),
             1.0,
             Backend::Ipopt,
             &mut |_, _| {},

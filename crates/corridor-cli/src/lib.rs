@@ -347,7 +347,7 @@ impl From<FormulationArg> for Formulation {
     fn from(f: FormulationArg) -> Self {
         match f {
             FormulationArg::Paper => Formulation::Paper,
-            FormulationArg::Default => Formulation::Default,
+            FormulationArg::Default => Formulation::default(),
         }
     }
 }

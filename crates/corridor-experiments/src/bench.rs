@@ -296,7 +296,7 @@ impl BenchConfig {
     pub fn full(backend: Backend) -> Self {
         Self {
             backend,
-            formulation: Formulation::Default,
+            formulation: Formulation::default(),
             repeats: 3,
             dlc_duration_s: 12.0,
             horizons: BENCH_HORIZONS.to_vec(),

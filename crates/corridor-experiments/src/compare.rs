@@ -72,7 +72,7 @@ impl ComparePlan {
         Self {
             scenarios: Scenario::paper(),
             backends: BACKENDS.to_vec(),
-            formulation: Formulation::Default,
+            formulation: Formulation::default(),
             comfort_weight: 1.0,
             samples: SAMPLED_STEPS,
         }

@@ -56,7 +56,9 @@ use std::path::{Path, PathBuf};
 pub const COMFORT_SWEEP: [f64; 5] = [0.01, 0.1, 1.0, 10.0, 100.0];
 
 /// Both formulations, in the order they are run and tabulated.
-pub const FORMULATIONS: [Formulation; 2] = [Formulation::Paper, Formulation::Default];
+pub fn formulations() -> [Formulation; 2] {
+    [Formulation::Paper, Formulation::default()]
+}
 
 /// The file that marks a directory as a `reproduce` output (and lists what was written).
 pub const MARKER_FILE: &str = ".corridor-reproduce";
@@ -134,7 +136,7 @@ impl ReproducePlan {
         let mut runs = Vec::new();
         let lane_change = |s: &&Scenario| matches!(s.road, RoadSpec::DoubleLaneChange { .. });
         for scenario in scenarios.iter().filter(lane_change) {
-            for formulation in FORMULATIONS {
+            for formulation in formulations() {
                 for a in COMFORT_SWEEP {
                     runs.push(RunSpec {
                         scenario: scenario.clone(),
@@ -145,7 +147,7 @@ impl ReproducePlan {
             }
         }
         for scenario in scenarios.iter().filter(|s| !lane_change(s)) {
-            for formulation in FORMULATIONS {
+            for formulation in formulations() {
                 runs.push(RunSpec {
                     scenario: scenario.clone(),
                     formulation,
@@ -162,7 +164,7 @@ impl ReproducePlan {
     pub fn paper_and_beyond(backend: Backend) -> Self {
         let mut plan = Self::paper(backend);
         for scenario in Scenario::unreachable_speed() {
-            for formulation in FORMULATIONS {
+            for formulation in formulations() {
                 plan.runs.push(RunSpec {
                     scenario: scenario.clone(),
                     formulation,
@@ -587,7 +589,7 @@ mod tests {
             .map(|r| (r.formulation, r.comfort_weight))
             .collect();
         assert_eq!(dlc.len(), 10);
-        for f in FORMULATIONS {
+        for f in formulations() {
             for a in COMFORT_SWEEP {
                 assert!(dlc.contains(&(f, a)), "{f:?} a = {a}");
             }

@@ -581,7 +581,7 @@ pub fn compare_vehicles(
             runs.push(run_vehicle(
                 world,
                 &vehicle,
-                Formulation::Default,
+                Formulation::default(),
                 1.0,
                 backend,
                 &mut |_, _| {},
@@ -596,7 +596,7 @@ pub fn compare_vehicles(
         runs.push(run_vehicle(
             &world,
             &sedan,
-            Formulation::Default,
+            Formulation::default(),
             1.0,
             backend,
             &mut |_, _| {},
@@ -604,7 +604,7 @@ pub fn compare_vehicles(
         runs.push(run_mismatch(
             &world,
             &sedan,
-            Formulation::Default,
+            Formulation::default(),
             1.0,
             backend,
             &mut |_, _| {},

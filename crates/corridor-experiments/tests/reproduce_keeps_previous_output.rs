@@ -55,7 +55,7 @@ fn failures_leave_the_previous_output_intact() {
 
     // Cancelled during the second run: nothing changes, nothing is left over.
     let mut started = 0;
-    let err = reproduce(&small_plan(Formulation::Default), &out, &mut |p| {
+    let err = reproduce(&small_plan(Formulation::default()), &out, &mut |p| {
         if let ReproduceProgress::RunStarted { .. } = p {
             started += 1;
         }
@@ -71,7 +71,7 @@ fn failures_leave_the_previous_output_intact() {
     assert_eq!(entries(&base), 1);
 
     // Cancelled while writing: the files were not staged yet; same result.
-    let err = reproduce(&small_plan(Formulation::Default), &out, &mut |p| {
+    let err = reproduce(&small_plan(Formulation::default()), &out, &mut |p| {
         if p == ReproduceProgress::Writing {
             ControlFlow::Break(())
         } else {
@@ -84,7 +84,7 @@ fn failures_leave_the_previous_output_intact() {
     assert_eq!(entries(&base), 1);
 
     // An invalid run in the plan: refused before anything runs.
-    let mut bad = small_plan(Formulation::Default);
+    let mut bad = small_plan(Formulation::default());
     bad.runs[1].scenario.duration_s = -1.0;
     let err = reproduce(&bad, &out, &mut go).unwrap_err();
     assert!(err.is_input_error(), "{err}");
@@ -92,7 +92,7 @@ fn failures_leave_the_previous_output_intact() {
     assert_eq!(contents(&out), before);
 
     // A successful run replaces the whole directory: the old runs' files are gone.
-    let second = small_plan(Formulation::Default);
+    let second = small_plan(Formulation::default());
     reproduce(&second, &out, &mut go).unwrap();
     let after = contents(&out);
     assert!(after.contains_key("double-lane-change_default_a1.csv"));
@@ -162,7 +162,7 @@ speed_mps = 8.0
     let plan = ReproducePlan {
         runs: vec![corridor_experiments::RunSpec {
             scenario: Scenario::from_toml_str(text).unwrap(),
-            formulation: Formulation::Default,
+            formulation: Formulation::default(),
             comfort_weight: 1.0,
         }],
         backend: Backend::Ipopt,

@@ -36,7 +36,7 @@
 //! that is safe to apply, flagged [`PlanStatus::Fallback`]: the previous plan's remaining
 //! controls when they still fit this step's constraints, else braking at the limit while
 //! steering towards the corridor's centre line. With
-//! [`PlannerSettings::corridor`] = [`CorridorConstraint::Soft`] the corridor rows get an
+//! [`CarefulOptions::corridor`] = [`CorridorConstraint::Soft`] the corridor rows get an
 //! exact L1 penalty, so a car that is outside the corridor (or cannot stay inside) still gets an
 //! optimal plan back into it, flagged [`PlanStatus::CorridorSoftened`]
 //! (`solved:corridor-softened`) while it leaves the corridor by more than
@@ -99,6 +99,7 @@ mod settings;
 mod settings_error;
 
 pub use corridor_mpc::CorridorConstraint;
+pub use longitudinal::ReferenceSpeedSettings;
 pub use plan::{
     Diagnostics, FallbackKind, FallbackReason, Plan, PlanError, PlanStatus, SpeedClamp, StartKind,
     UnusableSolve, CORRIDOR_SOFTENED_FLAG_M,
@@ -112,5 +113,8 @@ pub type KinematicPlanner = TrajectoryPlanner<corridor_models::KinematicBicycle,
 /// The planner for the dynamic bicycle ([`corridor_models::DynamicBicycle`], 6 states and
 /// 2 controls).
 pub type DynamicPlanner = TrajectoryPlanner<corridor_models::DynamicBicycle, 8>;
-pub use settings::{Deadline, DrivingMode, Formulation, PlannerSettings, DEFAULT_CORRIDOR_PENALTY};
+pub use settings::{
+    CarefulOptions, Deadline, DrivingMode, Formulation, PlannerSettings, DEFAULT_CORRIDOR_PENALTY,
+    FORMULATION_NAMES,
+};
 pub use settings_error::{AllowedRange, SettingsError};

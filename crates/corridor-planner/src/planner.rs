@@ -152,7 +152,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             weights: settings.weights,
             speed_term: settings.formulation.speed_term(),
             initial_guess: None,
-            corridor: settings.effective_corridor(),
+            corridor: settings.formulation.corridor(),
             directional_margin_mps: 0.0,
             directional_deficit_weight: 0.0,
         };

@@ -6,58 +6,165 @@ use corridor_mpc::{CorridorConstraint, CostWeights, SpeedTerm, PAPER_DT, PAPER_H
 use std::time::Duration;
 
 /// The default soft-corridor penalty `rho`, cost per metre of slack per step (see
-/// [`PlannerSettings::corridor`]).
+/// [`CarefulOptions::corridor`]).
 pub const DEFAULT_CORRIDOR_PENALTY: f64 = 1e4;
 
-/// Which MPC formulation the planner solves.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+/// Which MPC formulation the planner solves, with the options of that formulation.
+///
+/// ```
+/// use corridor_planner::{CarefulOptions, Formulation, PlannerSettings};
+/// let paper = PlannerSettings::default().with_formulation(Formulation::Paper);
+/// assert_eq!(paper.formulation.name(), "paper");
+/// // The careful formulation without its longitudinal stage:
+/// let raw = Formulation::Careful(CarefulOptions { reference_speed: None, ..Default::default() });
+/// assert_eq!(raw.name(), "default");
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Formulation {
-    /// The paper's section V literally: speed term `(v_k - v_des,k)²`, the first control free
-    /// of the previously applied one, one start (the previous solution shifted).
+    /// The paper's section V literally: speed term `(v_k - v_des,k)²`, hard corridor rows, the
+    /// first control free of the previously applied one, one start (the previous solution
+    /// shifted). For reproducing the paper; it has no options.
     Paper,
-    /// The paper's problem with its closed-loop weaknesses fixed:
+    /// The paper's problem with its closed-loop weaknesses fixed, as a careful driver would
+    /// want it (named `default` on the command line and in reports, being the formulation a
+    /// planner uses unless told otherwise; `docs/formulation.md`):
     /// - the jerk and steering-change terms also penalise the change from the control applied
     ///   in the previous period to `u_0`, so applied controls do not jump when the plan changes;
     /// - the speed term tracks the longitudinal stage's reference speed
-    ///   ([`PlannerSettings::reference_speed`], `docs/formulation.md`) instead of the raw
-    ///   desired speed: the fastest speed a careful driver can drive along the corridor within
-    ///   the constraints and the vehicle's limits, so lateral motion has no speed deficit to
-    ///   buy back; it is [`SpeedTerm::Directional`] on the velocity the model's dynamics give
-    ///   (direction of travel, not yaw), the desired direction at step `k` being the corridor
-    ///   heading turned towards the centre line, `psi_c,k - atan(e_k / L_k)` (`e_k` the guessed
-    ///   lateral offset, `L_k` three seconds of travel, at least 5 m; see
-    ///   [`PlannerSettings::lane_return_time_s`]);
+    ///   ([`CarefulOptions::reference_speed`]) instead of the raw desired speed: the fastest
+    ///   speed a careful driver can drive along the corridor within the constraints and the
+    ///   vehicle's limits, so lateral motion has no speed deficit to buy back; it is
+    ///   [`SpeedTerm::Directional`] on the velocity the model's dynamics give, towards the
+    ///   corridor heading turned to the centre line ([`CarefulOptions::lane_return_time_s`]);
     /// - with a nonconvex keep-out constraint near the plan, it also solves from guesses pushed
     ///   to the left and to the right of each obstacle and keeps the best solution (escapes the
     ///   "stop in front of the obstacle" local minimum of a warm start).
-    #[default]
-    Default,
+    Careful(CarefulOptions),
 }
 
+impl Default for Formulation {
+    /// [`Formulation::Careful`] with its default options.
+    fn default() -> Self {
+        Formulation::Careful(CarefulOptions::default())
+    }
+}
+
+/// The names [`Formulation::from_name`] accepts.
+pub const FORMULATION_NAMES: [&str; 2] = ["paper", "default"];
+
 impl Formulation {
-    /// `"paper"` or `"default"`.
-    pub fn name(self) -> &'static str {
+    /// `"paper"` or `"default"` (the careful formulation).
+    pub fn name(&self) -> &'static str {
         match self {
             Formulation::Paper => "paper",
-            Formulation::Default => "default",
+            Formulation::Careful(_) => "default",
         }
     }
 
-    /// The formulation called `name` (`paper` or `default`).
+    /// The formulation called `name` ([`FORMULATION_NAMES`]), with default options.
     pub fn from_name(name: &str) -> Option<Self> {
         match name {
             "paper" => Some(Formulation::Paper),
-            "default" => Some(Formulation::Default),
+            "default" => Some(Formulation::default()),
             _ => None,
         }
     }
 
+    /// The careful formulation's options, `None` for the paper's.
+    pub fn careful(&self) -> Option<&CarefulOptions> {
+        match self {
+            Formulation::Paper => None,
+            Formulation::Careful(options) => Some(options),
+        }
+    }
+
     /// The speed term this formulation uses.
-    pub fn speed_term(self) -> SpeedTerm {
+    pub fn speed_term(&self) -> SpeedTerm {
         match self {
             Formulation::Paper => SpeedTerm::Paper,
-            Formulation::Default => SpeedTerm::Directional,
+            Formulation::Careful(_) => SpeedTerm::Directional,
         }
+    }
+
+    /// The corridor rows this formulation transcribes: always hard for the paper's.
+    pub fn corridor(&self) -> CorridorConstraint {
+        match self {
+            Formulation::Paper => CorridorConstraint::Hard,
+            Formulation::Careful(options) => options.corridor,
+        }
+    }
+
+    /// Checks the options.
+    ///
+    /// # Errors
+    /// [`SettingsError`] naming the first bad option (as `formulation.OPTION`).
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        match self {
+            Formulation::Paper => Ok(()),
+            Formulation::Careful(options) => options.validate(),
+        }
+    }
+}
+
+/// The options of [`Formulation::Careful`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CarefulOptions {
+    /// The longitudinal stage ([`crate::longitudinal`]). With it (the default), the speed term
+    /// tracks the fastest speed the vehicle can drive along the corridor within the
+    /// constraints and its limits, instead of the raw desired speed; `None` tracks the
+    /// desired speed as the paper does.
+    pub reference_speed: Option<ReferenceSpeedSettings>,
+    /// When set, the desired velocity direction at step `k` is the corridor heading turned
+    /// towards the centre line, `psi_c,k - atan(e_k / L_k)`, with `e_k` the guessed lateral
+    /// offset and `L_k` this many seconds of travel (at least 5 m), s (default 3 s). `None`:
+    /// the corridor heading (the car then holds any lateral offset).
+    pub lane_return_time_s: Option<f64>,
+    /// Hard corridor rows, or soft ones with an exact L1 penalty (see [`CorridorConstraint`];
+    /// default `Hard`; opt in with `Soft { penalty: DEFAULT_CORRIDOR_PENALTY }`).
+    pub corridor: CorridorConstraint,
+    /// Margin added to a keep-out radius when pushing a multi-start guess around it, m
+    /// (default 0.75: the guess clears the circle by about a car's half width).
+    pub multi_start_margin_m: f64,
+}
+
+impl Default for CarefulOptions {
+    fn default() -> Self {
+        Self {
+            reference_speed: Some(ReferenceSpeedSettings::default()),
+            lane_return_time_s: Some(3.0),
+            corridor: CorridorConstraint::Hard,
+            multi_start_margin_m: 0.75,
+        }
+    }
+}
+
+impl CarefulOptions {
+    /// Hard or soft corridor rows (see [`CarefulOptions::corridor`]).
+    pub fn with_corridor(mut self, corridor: CorridorConstraint) -> Self {
+        self.corridor = corridor;
+        self
+    }
+
+    /// Checks the options.
+    ///
+    /// # Errors
+    /// [`SettingsError`] naming the first bad option (as `formulation.OPTION`).
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        use AllowedRange::{NonNegative, Positive};
+        NonNegative.check(
+            "formulation.multi_start_margin_m",
+            self.multi_start_margin_m,
+        )?;
+        if let Some(t) = self.lane_return_time_s {
+            Positive.check("formulation.lane_return_time_s", t)?;
+        }
+        if let CorridorConstraint::Soft { penalty } = self.corridor {
+            Positive.check("formulation.corridor.penalty", penalty)?;
+        }
+        if let Some(r) = self.reference_speed {
+            r.validate()?;
+        }
+        Ok(())
     }
 }
 
@@ -125,25 +232,14 @@ pub struct PlannerSettings {
     pub dt: f64,
     /// Cost weights (paper's weighting with comfort weight `a = 1` by default).
     pub weights: CostWeights,
-    /// The formulation ([`Formulation::Default`] by default).
+    /// The formulation and its options ([`Formulation::Careful`] with default options).
     pub formulation: Formulation,
-    /// Margin added to a keep-out radius when pushing a start guess around it, m.
-    pub multi_start_margin_m: f64,
     /// Largest constraint violation (m, m/s, …) a solution may have to be applied; a solver
     /// "success" beyond it is treated as a failure.
     pub feasibility_tolerance: f64,
     /// Cruise speed of the cold-start guess when both the vehicle and the desired speed are
     /// at rest, m/s (the guess only; the solver decides the speed).
     pub cold_start_min_speed_mps: f64,
-    /// Default formulation only: when set, the desired velocity direction at step `k` is the
-    /// corridor heading turned towards the centre line, `psi_c,k - atan(e_k / L_k)`, with `e_k`
-    /// the guessed lateral offset and `L_k` this many seconds of travel (at least 5 m), s
-    /// (default 3 s). `None`: the corridor heading (the car then holds any lateral offset).
-    pub lane_return_time_s: Option<f64>,
-    /// Default formulation only: hard corridor rows, or soft ones with an exact L1 penalty
-    /// (see [`CorridorConstraint`]; default `Hard`; opt in with `Soft { penalty: DEFAULT_CORRIDOR_PENALTY }`).
-    /// The paper formulation always uses hard rows (section V literally).
-    pub corridor: CorridorConstraint,
     /// Wall-clock budget of one [`step`](crate::TrajectoryPlanner::step), from its call to its
     /// return (default [`Deadline::ControlPeriod`]: a plan must be ready before the next period
     /// is due). Every solve of the step gets what is left of it as its time limit
@@ -160,19 +256,9 @@ pub struct PlannerSettings {
     /// Warm start: roll the shifted guess's new last state out through the model
     /// ([`corridor_mpc::MpcTranscription::shift_guess`]) instead of repeating the last state
     /// ([`corridor_mpc::Layout::shift_guess`], which violates the last dynamics row by `v dt`,
-    /// 0.75 m at 10 m/s). **On by default.** Measured on the DLC closed loop
-    /// (`corridor bench --repeats 2`, two rounds, 320 warm steps each; `docs/architecture.md`,
-    /// "Per-step speed: where full SQP's time goes, and what was tried"): Ipopt 2.23 instead
-    /// of 2.43 iterations per step and 1.68–1.74 instead of 2.18–2.26 ms; full SQP (with its
-    /// `qp_tolerance_max` of 1e-9) 2.21 instead of 2.60 iterations and 0.53 instead of 0.70 ms.
-    /// Off, the paper formulation's longitudinal jerk in the DLC sweep is larger
-    /// (9.5e-3 against 1.7e-4 m/s³ at a = 0.01): both are solver-level noise.
+    /// 0.75 m at 10 m/s). On by default: on the double lane change it saves about 10 % of
+    /// Ipopt's and 15 % of full SQP's iterations (`docs/measurements/`).
     pub rolled_out_warm_start: bool,
-    /// Default formulation only: the longitudinal stage ([`crate::longitudinal`]). With it
-    /// (the default), the NLP's speed term tracks the fastest speed the vehicle can drive along
-    /// the corridor within the constraints and its limits, instead of the raw desired speed;
-    /// `None` tracks the desired speed as the paper does.
-    pub reference_speed: Option<ReferenceSpeedSettings>,
 }
 
 impl Default for PlannerSettings {
@@ -181,15 +267,11 @@ impl Default for PlannerSettings {
             horizon: PAPER_HORIZON,
             dt: PAPER_DT,
             weights: CostWeights::paper(1.0),
-            formulation: Formulation::Default,
-            multi_start_margin_m: 0.75,
+            formulation: Formulation::default(),
             feasibility_tolerance: 1e-4,
             cold_start_min_speed_mps: 0.0,
-            lane_return_time_s: Some(3.0),
-            corridor: CorridorConstraint::Hard,
             deadline: Deadline::ControlPeriod,
             rolled_out_warm_start: true,
-            reference_speed: Some(ReferenceSpeedSettings::default()),
         }
     }
 }
@@ -217,21 +299,6 @@ impl PlannerSettings {
     pub fn with_formulation(mut self, formulation: Formulation) -> Self {
         self.formulation = formulation;
         self
-    }
-
-    /// Hard or soft corridor rows (default formulation; see [`PlannerSettings::corridor`]).
-    pub fn with_corridor(mut self, corridor: CorridorConstraint) -> Self {
-        self.corridor = corridor;
-        self
-    }
-
-    /// The corridor rows the planner transcribes: [`PlannerSettings::corridor`] for the
-    /// default formulation, always hard for the paper's.
-    pub fn effective_corridor(&self) -> CorridorConstraint {
-        match self.formulation {
-            Formulation::Paper => CorridorConstraint::Hard,
-            Formulation::Default => self.corridor,
-        }
     }
 
     /// Horizon length `N` and step `dt` (s).
@@ -275,26 +342,12 @@ impl PlannerSettings {
         horizons.check("horizon", self.horizon as f64)?;
         Positive.check("dt", self.dt)?;
         for (name, v) in [
-            ("multi_start_margin_m", self.multi_start_margin_m),
             ("feasibility_tolerance", self.feasibility_tolerance),
             ("cold_start_min_speed_mps", self.cold_start_min_speed_mps),
         ] {
             NonNegative.check(name, v)?;
         }
-        if let Some(t) = self.lane_return_time_s {
-            Positive.check("lane_return_time_s", t)?;
-        }
-        if let CorridorConstraint::Soft { penalty } = self.corridor {
-            Positive.check("corridor.penalty", penalty)?;
-        }
-        if let Some(r) = self.reference_speed {
-            Positive.check("reference_speed.comfort_decel_mps2", r.comfort_decel_mps2)?;
-            Positive.check("reference_speed.comfort_jerk_mps3", r.comfort_jerk_mps3)?;
-            if let Some(d) = r.lead_decel_mps2 {
-                Positive.check("reference_speed.lead_decel_mps2", d)?;
-            }
-            NonNegative.check("reference_speed.cap_margin_m", r.cap_margin_m)?;
-        }
+        self.formulation.validate()?;
         if let Deadline::Budget(d) = self.deadline {
             Positive.check("deadline", d.as_secs_f64())?;
         }

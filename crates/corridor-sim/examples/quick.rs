@@ -11,12 +11,9 @@ fn main() {
         Formulation::from_name(args.get(2).map_or("default", |s| s.as_str())).unwrap();
     let a: f64 = args.get(3).map_or(1.0, |s| s.parse().unwrap());
     let world = Scenario::paper_named(name).unwrap().world().unwrap();
-    let mut settings = PlannerSettings::default()
+    let settings = PlannerSettings::default()
         .with_comfort_weight(a)
         .with_formulation(formulation);
-    if let Ok(lr) = std::env::var("LR") {
-        settings.lane_return_time_s = lr.parse().ok();
-    }
     let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
         KinematicBicycle::paper(),
         settings,

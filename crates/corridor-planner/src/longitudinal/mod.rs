@@ -36,9 +36,10 @@
 //! horizon steps (`k = 1..=N`, step `k` at time `t_k`). Allocation-free after the first call
 //! ([`SpeedProfile`] keeps its buffers).
 
+use crate::settings_error::{AllowedRange, SettingsError};
 use corridor_api::{Constraint, CorridorSample};
 
-/// Settings of the longitudinal stage ([`crate::Formulation::Default`]).
+/// Settings of the longitudinal stage ([`crate::CarefulOptions::reference_speed`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ReferenceSpeedSettings {
     /// Deceleration the profile plans with for slowing down (to a speed limit ahead, behind a
@@ -73,6 +74,30 @@ impl Default for ReferenceSpeedSettings {
             comfort_jerk_mps3: 2.5,
             lead_decel_mps2: None,
         }
+    }
+}
+
+impl ReferenceSpeedSettings {
+    /// Checks the settings.
+    ///
+    /// # Errors
+    /// [`SettingsError`] naming the first bad field (as `formulation.reference_speed.FIELD`).
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        use AllowedRange::{NonNegative, Positive};
+        let r = self;
+        Positive.check(
+            "formulation.reference_speed.comfort_decel_mps2",
+            r.comfort_decel_mps2,
+        )?;
+        Positive.check(
+            "formulation.reference_speed.comfort_jerk_mps3",
+            r.comfort_jerk_mps3,
+        )?;
+        if let Some(d) = r.lead_decel_mps2 {
+            Positive.check("formulation.reference_speed.lead_decel_mps2", d)?;
+        }
+        NonNegative.check("formulation.reference_speed.cap_margin_m", r.cap_margin_m)?;
+        Ok(())
     }
 }
 

@@ -69,15 +69,17 @@ impl PassableCircle {
 
 impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
     /// Solves from `primary` pushed to each side of the relevant keep-out circles, for each
-    /// side every circle can be passed on (and only when the push moved a point).
+    /// side every circle can be passed on (and only when the push moved a point); `margin`:
+    /// [`CarefulOptions::multi_start_margin_m`](crate::CarefulOptions::multi_start_margin_m), m.
     pub(super) fn solve_pushed_starts(
         &mut self,
         round: &mut Round,
         state: &State,
         primary: &[f64],
+        margin: f64,
         clock: &StepClock,
     ) {
-        let circles = self.relevant_circles(state);
+        let circles = self.relevant_circles(state, margin);
         if circles.is_empty() {
             return;
         }
@@ -93,7 +95,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             let mut pushed = std::mem::take(&mut self.scratch.pushed);
             pushed.clear();
             pushed.extend_from_slice(primary);
-            if self.push_guess(&mut pushed, &open, side) {
+            if self.push_guess(&mut pushed, &open, side, margin) {
                 self.attempt(round, &pushed, None, side.start(), clock);
             }
             self.scratch.pushed = pushed;
@@ -103,7 +105,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
     /// The keep-out circles worth a multi-start: ahead of the vehicle (not yet passed) and
     /// within reach of the horizon, each with the sides that leave the vehicle's reference
     /// point room to pass between circle and boundary.
-    fn relevant_circles(&self, state: &State) -> Vec<PassableCircle> {
+    fn relevant_circles(&self, state: &State, margin: f64) -> Vec<PassableCircle> {
         let steps = &self.data.steps;
         let reach = steps.last().map_or(0.0, |c| {
             ((c.corridor.center_x - state.x).powi(2) + (c.corridor.center_y - state.y).powi(2))
@@ -118,7 +120,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                 radius: r,
             } = circle;
             let ahead = (ox - state.x) * ch + (oy - state.y) * sh;
-            if ahead < -r || ahead > reach + r + self.settings.multi_start_margin_m {
+            if ahead < -r || ahead > reach + r + margin {
                 continue;
             }
             // The corridor sample nearest to the circle decides the room on each side.
@@ -140,9 +142,8 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
 
     /// Pushes every guessed position that lies within a keep-out circle (plus the margin) to
     /// the circle's `side` of the corridor heading. Returns whether any point moved.
-    fn push_guess(&self, w: &mut [f64], circles: &[Circle], side: Side) -> bool {
+    fn push_guess(&self, w: &mut [f64], circles: &[Circle], side: Side, margin: f64) -> bool {
         let stride = M::NX + NU;
-        let margin = self.settings.multi_start_margin_m;
         let mut moved = false;
         for k in 1..=self.settings.horizon {
             let start = k * stride;

@@ -3,7 +3,6 @@
 
 use super::TrajectoryPlanner;
 use crate::longitudinal::{ProfileInput, ProfileLimits, ProfileStep};
-use crate::settings::Formulation;
 use corridor_models::VehicleModel;
 use corridor_mpc::StepData;
 
@@ -39,19 +38,21 @@ impl ProfileInput for SampledHorizon<'_> {
 }
 
 impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
-    /// Default formulation with [`PlannerSettings::reference_speed`](crate::PlannerSettings::reference_speed):
+    /// Careful formulation with [`CarefulOptions::reference_speed`](crate::CarefulOptions::reference_speed):
     /// replaces each step's desired speed by the longitudinal stage's reference, the fastest
     /// speed the vehicle can drive along the centre line within the constraints and its
     /// limits, and drops the curvature from the speed term where the stage slows the vehicle
     /// (below). `v0`: the measured speed, m/s; the profile's jerk counts from the acceleration
     /// applied in the last period.
     pub(super) fn apply_reference_speed(&mut self, v0: f64) {
-        let Some(settings) = self.settings.reference_speed else {
+        let Some(settings) = self
+            .settings
+            .formulation
+            .careful()
+            .and_then(|o| o.reference_speed)
+        else {
             return;
         };
-        if self.settings.formulation != Formulation::Default {
-            return;
-        }
         let limits = self.model.limits();
         let a0 = self.last_applied.map_or(0.0, |u| u.accel);
         let horizon = SampledHorizon {

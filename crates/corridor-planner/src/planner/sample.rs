@@ -4,7 +4,6 @@
 
 use super::TrajectoryPlanner;
 use crate::plan::{PlanError, SpeedClamp};
-use crate::settings::Formulation;
 use corridor_api::{
     panic_message, wrap_angle, ApiError, ConstraintGenerator, CorridorSample, DesiredSpeed,
     DriveableCorridor, State,
@@ -168,11 +167,11 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             m.clear();
             m.extend_from_slice(z0.as_ref());
         }
-        let default = self.settings.formulation == Formulation::Default;
-        self.data.previous_control = if default { self.last_applied } else { None };
+        let careful = self.settings.formulation.careful().is_some();
+        self.data.previous_control = if careful { self.last_applied } else { None };
         self.data.weights = self.settings.weights;
         self.data.speed_term = self.settings.formulation.speed_term();
-        self.data.corridor = self.settings.effective_corridor();
+        self.data.corridor = self.settings.formulation.corridor();
     }
 
     /// Steps `1..=N`: each callable at the guessed state (the corridor at the guess's arc
@@ -205,9 +204,9 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                 c.validate(k, i)?;
             }
             let desired_heading = self.desired_heading(&sample, &zk, v_des);
-            // Default formulation: the centre line's curvature between the previous sample
+            // Careful formulation: the centre line's curvature between the previous sample
             // and this one (set on the previous step; the last step repeats it).
-            if self.settings.formulation == Formulation::Default {
+            if self.settings.formulation.careful().is_some() {
                 curvature.set_previous(self.data.steps.last_mut(), &sample, s);
             }
             curvature.previous_s = s;
@@ -223,17 +222,13 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         Ok(clamp)
     }
 
-    /// Default formulation: the desired velocity points back towards the centre line (a
+    /// Careful formulation: the desired velocity points back towards the centre line (a
     /// vector field closing a lateral offset over `lane_return_time_s` of travel), rad.
     fn desired_heading(&self, sample: &CorridorSample, zk: &State, v_des: f64) -> Option<f64> {
-        match (self.settings.formulation, self.settings.lane_return_time_s) {
-            (Formulation::Default, Some(t)) => {
-                let offset = sample.lateral_offset(zk.x, zk.y);
-                let lookahead = (v_des.max(zk.v) * t).max(RETURN_LOOKAHEAD_MIN_M);
-                Some(sample.heading - (offset / lookahead).atan())
-            }
-            _ => None,
-        }
+        let t = self.settings.formulation.careful()?.lane_return_time_s?;
+        let offset = sample.lateral_offset(zk.x, zk.y);
+        let lookahead = (v_des.max(zk.v) * t).max(RETURN_LOOKAHEAD_MIN_M);
+        Some(sample.heading - (offset / lookahead).atan())
     }
 
     /// The API state of the guess at step `k`.

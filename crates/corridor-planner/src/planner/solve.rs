@@ -4,7 +4,6 @@
 use super::warm_start::GuessSource;
 use super::TrajectoryPlanner;
 use crate::plan::{FallbackReason, StartKind, UnusableSolve};
-use crate::settings::Formulation;
 use corridor_api::State;
 use corridor_models::VehicleModel;
 use corridor_nlp::{Multipliers, Nlp, Solution, SolveStatus};
@@ -127,8 +126,9 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             clock,
         );
         self.scratch.warm_multipliers = warm_multipliers;
-        if self.settings.formulation == Formulation::Default {
-            self.solve_pushed_starts(&mut round, state, &primary, clock);
+        if let Some(options) = self.settings.formulation.careful() {
+            let margin = options.multi_start_margin_m;
+            self.solve_pushed_starts(&mut round, state, &primary, margin, clock);
         }
         self.guess = primary;
         round

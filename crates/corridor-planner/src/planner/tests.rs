@@ -242,6 +242,53 @@ fn bad_settings_name_the_field_value_and_range() {
 }
 
 #[test]
+fn bad_formulation_options_are_named_by_their_path() {
+    use crate::{CarefulOptions, Formulation, ReferenceSpeedSettings};
+    let careful = |options: CarefulOptions| {
+        let settings = PlannerSettings::default().with_formulation(Formulation::Careful(options));
+        TrajectoryPlanner::<KinematicBicycle>::new(
+            KinematicBicycle::paper(),
+            settings,
+            Box::new(Failing),
+        )
+        .map(|_| ())
+    };
+    let err = careful(CarefulOptions {
+        lane_return_time_s: Some(-1.0),
+        ..CarefulOptions::default()
+    })
+    .unwrap_err();
+    assert_eq!(
+        (err.field, err.value, err.allowed),
+        (
+            "formulation.lane_return_time_s",
+            -1.0,
+            crate::AllowedRange::Positive
+        )
+    );
+    let err = careful(CarefulOptions {
+        reference_speed: Some(ReferenceSpeedSettings {
+            comfort_jerk_mps3: f64::NAN,
+            ..ReferenceSpeedSettings::default()
+        }),
+        ..CarefulOptions::default()
+    })
+    .unwrap_err();
+    assert_eq!(err.field, "formulation.reference_speed.comfort_jerk_mps3");
+    assert!(err.to_string().contains("comfort_jerk_mps3"), "{err}");
+    let soft =
+        CarefulOptions::default().with_corridor(crate::CorridorConstraint::Soft { penalty: 0.0 });
+    assert_eq!(
+        careful(soft).unwrap_err().field,
+        "formulation.corridor.penalty"
+    );
+    // The paper's formulation has no options to get wrong; the defaults are valid.
+    let paper = PlannerSettings::default().with_formulation(Formulation::Paper);
+    assert!(paper.validate().is_ok());
+    assert!(careful(CarefulOptions::default()).is_ok());
+}
+
+#[test]
 fn the_braking_fallback_respects_the_steering_rate_limit() {
     let rate = 0.3;
     let limits = corridor_models::Limits {

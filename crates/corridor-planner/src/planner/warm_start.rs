@@ -57,7 +57,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
     /// has this shape: `Layout::new` allocates).
     fn num_variables(&self) -> usize {
         let n_steps = self.settings.horizon;
-        let soft = self.settings.effective_corridor().is_soft();
+        let soft = self.settings.formulation.corridor().is_soft();
         match &self.transcription {
             Some(t)
                 if t.layout().horizon() == n_steps && t.layout().has_corridor_slacks() == soft =>
