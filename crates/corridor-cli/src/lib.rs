@@ -191,10 +191,13 @@ enum Command {
     ///
     /// Runs the double lane change (a = 1, dt = 0.075 s) in closed loop in one process: warm
     /// starts (the planner as it is) and cold starts (previous solution forgotten before every
-    /// step), R loops each, interleaved; then the first 4 s for N = 10, 20, 30, 50, 100, warm.
-    /// Prints per-step solve time (median, p99, max; ms), iterations (median, mean), our
+    /// step), R loops each, interleaved; then the first 4 s for N = 10, 20, 30, 50, 100, warm;
+    /// then R warm loops through each scenario whose desired speed is out of reach (braking,
+    /// stop-and-go and slow leads, straight and curved). Prints per-step solve time (median,
+    /// p99, max; ms), the steps over the control period, iterations (median, mean), our
     /// evaluations' time per solve and share of the solve time, per evaluation kind, as
-    /// Markdown. Compare ratios within one run: machines are noisy.
+    /// Markdown. No deadline cuts a step short. Compare ratios within one run: machines are
+    /// noisy.
     Bench {
         /// Solver backend.
         #[arg(long, value_name = "NAME", default_value = "ipopt")]

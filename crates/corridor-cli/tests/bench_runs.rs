@@ -41,26 +41,27 @@ fn quick_bench_prints_warm_and_cold_rows_and_the_json_report() {
         "stdout: {stdout}\nstderr: {stderr}"
     );
 
-    // steps, fallbacks, solve median/p99/max, step median, iterations median/mean,
-    // eval ms per solve, eval share.
+    // steps, fallbacks, solve median/p99/max, step median, steps over dt, iterations
+    // median/mean, eval ms per solve, eval share.
     let warm = row(&stdout, "warm");
     let cold = row(&stdout, "cold");
     for r in [&warm, &cold] {
-        assert_eq!(r.len(), 10, "{r:?}");
+        assert_eq!(r.len(), 11, "{r:?}");
         assert_eq!(r[0], 13.0, "1 s of 0.075 s periods: {r:?}");
         assert_eq!(
             r[1], 0.0,
             "every solve of the double lane change succeeds: {r:?}"
         );
-        for (i, v) in r.iter().enumerate().filter(|(i, _)| *i != 1) {
+        for (i, v) in r.iter().enumerate().filter(|(i, _)| *i != 1 && *i != 6) {
             assert!(v.is_finite() && *v > 0.0, "column {i} of {r:?}");
         }
         assert!(r[2] <= r[3] && r[3] <= r[4], "median <= p99 <= max: {r:?}");
         assert!(r[2] <= r[5], "the solve is part of the step: {r:?}");
-        assert!(r[9] > 0.0 && r[9] < 1.0, "eval share in (0, 1): {r:?}");
+        assert!(r[6] <= r[0], "steps over dt are steps: {r:?}");
+        assert!(r[10] > 0.0 && r[10] < 1.0, "eval share in (0, 1): {r:?}");
     }
     // Iteration counts do not depend on the machine: warm starts must save some.
-    assert!(cold[7] > warm[7], "warm {warm:?}\ncold {cold:?}");
+    assert!(cold[8] > warm[8], "warm {warm:?}\ncold {cold:?}");
 
     for kind in [
         "objective",
@@ -104,9 +105,30 @@ fn quick_bench_prints_warm_and_cold_rows_and_the_json_report() {
     assert_eq!(report["horizons"].as_array().unwrap().len(), 2);
     let share = report["warm_cold"]["warm"]["eval_share"].as_f64().unwrap();
     assert!(
-        (share - warm[9]).abs() < 6e-4,
+        (share - warm[10]).abs() < 6e-4,
         "JSON {share} vs table {}",
-        warm[9]
+        warm[10]
+    );
+    // The scenarios whose desired speed is out of reach: steps, fallbacks, step ms
+    // median/p99/max, steps over dt, iterations median; the planner brakes behind the lead
+    // without a fallback.
+    let scenarios = [
+        "lead-brakes-to-crawl",
+        "lead-stop-and-go",
+        "slow-lead",
+        "slow-lead-curve",
+        "lead-brakes-curve",
+    ];
+    for name in scenarios {
+        let r = row(&stdout, name);
+        assert_eq!(r.len(), 7, "{name}: {r:?}");
+        assert_eq!((r[0], r[1]), (13.0, 0.0), "{name}: {r:?}");
+        assert!(r[2] > 0.0 && r[2] <= r[3] && r[3] <= r[4], "{name}: {r:?}");
+        assert!(r[5] <= r[0], "{name}: {r:?}");
+    }
+    assert_eq!(
+        report["out_of_reach"].as_array().unwrap().len(),
+        scenarios.len()
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -288,6 +288,10 @@ pub struct BenchConfig {
     pub horizon_duration_s: f64,
     /// Planner steps run and discarded before measuring (loads and warms the backend).
     pub warmup_steps: usize,
+    /// Simulated time of each closed loop through the scenarios whose desired speed is out
+    /// of reach ([`Scenario::unreachable_speed`]), s; `None` (the full benchmark): each
+    /// scenario's own duration.
+    pub out_of_reach_duration_s: Option<f64>,
 }
 
 impl BenchConfig {
@@ -302,6 +306,7 @@ impl BenchConfig {
             horizons: BENCH_HORIZONS.to_vec(),
             horizon_duration_s: 4.0,
             warmup_steps: 10,
+            out_of_reach_duration_s: None,
         }
     }
 
@@ -312,6 +317,7 @@ impl BenchConfig {
             horizons: vec![10, 30],
             horizon_duration_s: 1.0,
             warmup_steps: 2,
+            out_of_reach_duration_s: Some(1.0),
             ..Self::full(backend)
         }
     }
@@ -339,6 +345,10 @@ impl BenchConfig {
         for (name, v) in [
             ("dlc_duration_s", self.dlc_duration_s),
             ("horizon_duration_s", self.horizon_duration_s),
+            (
+                "out_of_reach_duration_s",
+                self.out_of_reach_duration_s.unwrap_or(PAPER_DT),
+            ),
         ] {
             if !(v.is_finite() && v >= PAPER_DT) {
                 return Err(BenchError::Invalid(format!(
@@ -428,6 +438,9 @@ pub struct ModeStats {
     pub solve_time_ms: TimeStats,
     /// Per-step wall time of the whole planner step (problem building + solve), ms.
     pub step_time_ms: TimeStats,
+    /// Steps whose whole planner step took longer than the control period (`dt`): each would
+    /// have missed a real-time deadline.
+    pub steps_over_period: usize,
     /// Median per-step solver time of each closed loop, ms (the run-to-run spread).
     pub solve_time_median_per_run_ms: Vec<f64>,
     /// Median solver iterations per step.
@@ -483,6 +496,17 @@ pub struct BenchReport {
     pub warm_cold: WarmColdComparison,
     /// Warm, per horizon.
     pub horizons: Vec<ModeStats>,
+    /// Warm, N = 30, per scenario whose desired speed is out of reach.
+    pub out_of_reach: Vec<ScenarioStats>,
+}
+
+/// The per-step statistics of one scenario's closed loops.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ScenarioStats {
+    /// Scenario name.
+    pub scenario: String,
+    /// Its steps, pooled over the loops.
+    pub stats: ModeStats,
 }
 
 /// One planner step's measurements.
@@ -549,6 +573,7 @@ impl Samples {
             fallbacks: all.iter().filter(|s| s.fallback).count(),
             solve_time_ms: TimeStats::of(&solve),
             step_time_ms: TimeStats::of(&step),
+            steps_over_period: step.iter().filter(|&&ms| ms > PAPER_DT * 1e3).count(),
             solve_time_median_per_run_ms: self
                 .runs
                 .iter()
@@ -668,10 +693,15 @@ fn periods(duration_s: f64) -> usize {
 impl BenchConfig {
     /// Planner steps [`run_bench`] takes, warm-up included (for a progress bar).
     pub fn total_steps(&self) -> usize {
+        let out_of_reach: usize = Scenario::unreachable_speed()
+            .iter()
+            .map(|s| periods(self.out_of_reach_duration_s.unwrap_or(s.duration_s)))
+            .sum();
         self.warmup_steps
             + self.repeats
                 * (2 * periods(self.dlc_duration_s)
-                    + self.horizons.len() * periods(self.horizon_duration_s))
+                    + self.horizons.len() * periods(self.horizon_duration_s)
+                    + out_of_reach)
     }
 }
 
@@ -754,8 +784,54 @@ pub fn bench_horizons(
     Ok(out)
 }
 
+/// Per-step times where the desired speed is out of reach (a braking or much slower lead,
+/// stop-and-go, on a straight and in a bend: [`Scenario::unreachable_speed`]): for each,
+/// `config.repeats` warm closed loops (N = 30) of `config.out_of_reach_duration_s` or the
+/// scenario's duration. These are the steps where the longitudinal stage and the lead
+/// constraints are active.
+///
+/// # Errors
+/// [`BenchError`] for a bad configuration or a failed closed loop.
+pub fn bench_out_of_reach(
+    config: &BenchConfig,
+    progress: &mut dyn FnMut(),
+) -> Result<Vec<ScenarioStats>, BenchError> {
+    config.validate()?;
+    let horizon = corridor_mpc::PAPER_HORIZON;
+    let mut out = Vec::new();
+    for scenario in Scenario::unreachable_speed() {
+        let world = scenario.world().map_err(|e| BenchError::Run {
+            run: scenario.name.clone(),
+            source: SimError::Scenario(e),
+        })?;
+        let n = periods(
+            config
+                .out_of_reach_duration_s
+                .unwrap_or(scenario.duration_s),
+        );
+        let mut samples = Samples::new(StartMode::Warm, horizon);
+        for _ in 0..config.repeats {
+            closed_loop(
+                &world,
+                config,
+                horizon,
+                StartMode::Warm,
+                n,
+                Some(&mut samples),
+                progress,
+            )?;
+        }
+        out.push(ScenarioStats {
+            scenario: scenario.name,
+            stats: samples.stats(),
+        });
+    }
+    Ok(out)
+}
+
 /// The whole benchmark: `config.warmup_steps` discarded steps, then
-/// [`bench_double_lane_change`] and [`bench_horizons`]. `progress` gets `(steps done, total)`.
+/// [`bench_double_lane_change`], [`bench_horizons`] and [`bench_out_of_reach`]. `progress`
+/// gets `(steps done, total)`.
 ///
 /// # Errors
 /// [`BenchError`] for a bad configuration or a failed closed loop.
@@ -785,6 +861,7 @@ pub fn run_bench(
     }
     let warm_cold = bench_double_lane_change(config, &mut tick)?;
     let horizons = bench_horizons(config, &mut tick)?;
+    let out_of_reach = bench_out_of_reach(config, &mut tick)?;
     Ok(BenchReport {
         scenario: BENCH_SCENARIO.into(),
         backend: config.backend.to_string(),
@@ -797,6 +874,7 @@ pub fn run_bench(
         warmup_steps: config.warmup_steps,
         warm_cold,
         horizons,
+        out_of_reach,
     })
 }
 
@@ -824,13 +902,13 @@ impl BenchReport {
         );
         md.push_str(
             "| mode | steps | fallbacks | solve ms median | solve ms p99 | solve ms max | \
-             step ms median | iterations median | iterations mean | eval ms / solve | \
-             eval share |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+             step ms median | steps over dt | iterations median | iterations mean | \
+             eval ms / solve | eval share |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
         );
         for m in [&wc.warm, &wc.cold] {
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.1} | {:.2} | {:.3} | {:.3} |",
+                "| {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {:.1} | {:.2} | {:.3} | {:.3} |",
                 m.mode.name(),
                 m.steps,
                 m.fallbacks,
@@ -838,6 +916,7 @@ impl BenchReport {
                 m.solve_time_ms.p99,
                 m.solve_time_ms.max,
                 m.step_time_ms.median,
+                m.steps_over_period,
                 m.iterations_median,
                 m.iterations_mean,
                 m.eval_ms_per_solve,
@@ -903,7 +982,35 @@ impl BenchReport {
                 m.eval_set_us
             );
         }
+        self.out_of_reach_markdown(&mut md);
         md
+    }
+
+    fn out_of_reach_markdown(&self, md: &mut String) {
+        let _ = writeln!(
+            md,
+            "\n## The desired speed out of reach (warm, N = 30, {} loop(s) per scenario)\n",
+            self.repeats
+        );
+        md.push_str(
+            "| scenario | steps | fallbacks | step ms median | step ms p99 | step ms max | \
+             steps over dt | iterations median |\n|---|---:|---:|---:|---:|---:|---:|---:|\n",
+        );
+        for run in &self.out_of_reach {
+            let m = &run.stats;
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {:.3} | {:.3} | {:.3} | {} | {:.1} |",
+                run.scenario,
+                m.steps,
+                m.fallbacks,
+                m.step_time_ms.median,
+                m.step_time_ms.p99,
+                m.step_time_ms.max,
+                m.steps_over_period,
+                m.iterations_median
+            );
+        }
     }
 }
 
