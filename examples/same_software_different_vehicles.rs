@@ -16,6 +16,7 @@ use corridor::backends::Backend;
 use corridor::experiments::vehicles::{
     comparison_markdown, dlc_at, run_mismatch, run_vehicle, COMPARED_VEHICLES,
 };
+use corridor::experiments::RunSetup;
 use corridor::models::VehicleConfig;
 use corridor::planner::Formulation;
 use corridor::sim::Scenario;
@@ -38,8 +39,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             runs.push(run_vehicle(
                 &world,
                 &vehicle,
-                Formulation::default(),
-                1.0,
+                &RunSetup::reproducible(Formulation::default(), 1.0),
                 backend,
                 &mut |_, _| {},
             )?);
@@ -52,16 +52,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         runs.push(run_vehicle(
             &world,
             &sedan,
-            Formulation::default(),
-            1.0,
+            &RunSetup::reproducible(Formulation::default(), 1.0),
             backend,
             &mut |_, _| {},
         )?);
         runs.push(run_mismatch(
             &world,
             &sedan,
-            Formulation::default(),
-            1.0,
+            &RunSetup::reproducible(Formulation::default(), 1.0),
             backend,
             &mut |_, _| {},
         )?);

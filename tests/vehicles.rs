@@ -18,6 +18,7 @@
 use corridor::api::{CorridorSample, State};
 use corridor::backends::Backend;
 use corridor::experiments::vehicles::{dlc_at, run_mismatch, run_vehicle, VehicleRun};
+use corridor::experiments::RunSetup;
 use corridor::models::{rk4_step, DynamicBicycle, VehicleConfig, VehicleModel};
 use corridor::mpc::ad::{Dual, Dual2};
 use corridor::mpc::{MpcTranscription, ProblemData, SpeedTerm, PAPER_DT};
@@ -344,8 +345,7 @@ fn run(world: &corridor::sim::World, name: &str) -> VehicleRun {
     run_vehicle(
         world,
         &vehicle,
-        Formulation::default(),
-        1.0,
+        &RunSetup::reproducible(Formulation::default(), 1.0),
         Backend::Ipopt,
         &mut |_, _| {},
     )
@@ -464,8 +464,7 @@ fn a_kinematic_planner_on_the_dynamic_plant_predicts_and_tracks_worse() {
         let matched = run_vehicle(
             &world,
             &sedan,
-            Formulation::default(),
-            1.0,
+            &RunSetup::reproducible(Formulation::default(), 1.0),
             Backend::Ipopt,
             &mut |_, _| {},
         )
@@ -473,8 +472,7 @@ fn a_kinematic_planner_on_the_dynamic_plant_predicts_and_tracks_worse() {
         let mismatch = run_mismatch(
             &world,
             &sedan,
-            Formulation::default(),
-            1.0,
+            &RunSetup::reproducible(Formulation::default(), 1.0),
             Backend::Ipopt,
             &mut |_, _| {},
         )

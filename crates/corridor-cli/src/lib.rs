@@ -5,7 +5,7 @@
 //!
 //! ```text
 //! corridor reproduce [--out DIR] [--backend ipopt] [--max-duration SECONDS] [--vehicle NAME|FILE]
-//! corridor run FILE.toml [--comfort-weight A] [--formulation paper|default] [--backend B] [--out DIR] [--vehicle NAME|FILE]
+//! corridor run FILE.toml [--comfort-weight A] [--formulation paper|default] [--backend B] [--out DIR] [--vehicle NAME|FILE] [--deadline period|off|MS]
 //! corridor solve PROBLEM.json [--backend B]
 //! corridor bench [--backend B] [--formulation paper|default] [--repeats R] [--quick] [--out FILE.json]
 //! corridor compare [--out DIR] [--max-duration SECONDS]
@@ -27,6 +27,8 @@
 //!   double lane change and obstacle scenario on every preset, and model mismatch.
 //! - `run` runs one scenario file (the format of `examples/scenarios/*.toml`), writes
 //!   `<stem>.csv` and `<stem>.summary.json` into DIR (default `runs/`) and prints the metrics.
+//!   Its planner has the control period as its per-step deadline, as in a vehicle;
+//!   `--deadline off` makes the run independent of the machine's speed.
 //! - `solve` solves one stored MPC problem (a `corridor_mpc::ProblemData` as JSON, e.g. from
 //!   `cargo run -p corridor-mpc --example dlc_problem > problem.json`) and prints the status,
 //!   iterations, objective, the five cost terms and the KKT residuals.
@@ -97,11 +99,12 @@ mod solve_cmd;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use corridor_backends::Backend;
-use corridor_experiments::ReproduceError;
-use corridor_planner::Formulation;
+use corridor_experiments::{ReproduceError, RunSetup};
+use corridor_planner::{Deadline, Formulation};
 use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Duration;
 
 const ABOUT: &str = "Trajectory planning behind the Soroka & Lall API: nonlinear MPC on Ipopt.";
 const LONG_ABOUT: &str = "Trajectory planning behind the Soroka & Lall API: nonlinear MPC on Ipopt.
@@ -172,6 +175,13 @@ enum Command {
         /// (lengths in m, masses in kg, limits in m/s, m/s², rad). Default: the paper's car.
         #[arg(long, value_name = "NAME|FILE")]
         vehicle: Option<String>,
+        /// The planner's per-step wall-clock deadline: `period` (the control period, 75 ms,
+        /// as a planner in a vehicle has), `off` (no deadline: the run depends on the scenario
+        /// alone, not on the machine's speed or load), or a budget in milliseconds. A step that
+        /// runs out applies the fallback plan and is counted in `deadline_misses`.
+        #[arg(long, value_name = "period|off|MS", default_value = "period",
+              value_parser = parse_deadline, allow_negative_numbers = true)]
+        deadline: Deadline,
     },
     /// Solve one stored MPC problem (JSON) and print status, cost terms and KKT residuals.
     ///
@@ -300,6 +310,16 @@ fn parse_planner_car(text: &str) -> Result<String, String> {
             "unknown planner car `{text}`; known: {}",
             corridor_experiments::campaign::PlannerCar::NAMES.join(", ")
         )),
+    }
+}
+
+fn parse_deadline(text: &str) -> Result<Deadline, String> {
+    match text.trim() {
+        "period" => Ok(Deadline::ControlPeriod),
+        "off" => Ok(Deadline::Off),
+        ms => parse_deadline_ms(ms)
+            .map(|ms| Deadline::Budget(Duration::from_secs_f64(ms / 1e3)))
+            .map_err(|e| format!("`period`, `off` or a budget in milliseconds: {e}")),
     }
 }
 
@@ -464,10 +484,14 @@ pub fn run(cli: Cli) -> ExitCode {
             backend,
             out,
             vehicle,
+            deadline,
         } => run_cmd::run(
             &file,
-            comfort_weight,
-            formulation.into(),
+            &RunSetup {
+                formulation: formulation.into(),
+                comfort_weight,
+                deadline,
+            },
             backend,
             &out,
             vehicle.as_deref(),

@@ -3,7 +3,7 @@
 use crate::{emit, progress_bar, CliError};
 use corridor_backends::Backend;
 use corridor_experiments::reproduce::run_scenario;
-use corridor_planner::Formulation;
+use corridor_experiments::RunSetup;
 use corridor_sim::output::write_atomic;
 use corridor_sim::{Metrics, RunSummary, Scenario};
 use std::fmt::Write as _;
@@ -13,8 +13,7 @@ use std::process::ExitCode;
 /// Runs the scenario in `file` and writes `<stem>.csv` and `<stem>.summary.json` into `out`.
 pub(crate) fn run(
     file: &Path,
-    comfort_weight: f64,
-    formulation: Formulation,
+    setup: &RunSetup,
     backend: Backend,
     out: &Path,
     vehicle: Option<&str>,
@@ -29,25 +28,21 @@ pub(crate) fn run(
         .map_err(|e| CliError::Input(format!("cannot create --out {}: {e}", out.display())))?;
     let bar = progress_bar(0);
     bar.set_message(format!(
-        "{}, {}, a = {comfort_weight}",
+        "{}, {}, a = {}",
         scenario.name,
-        formulation.name()
+        setup.formulation.name(),
+        setup.comfort_weight
     ));
     let mut on_period = |done: usize, total: usize| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
     };
     let result = match &vehicle {
-        None => run_scenario(&world, formulation, comfort_weight, backend, &mut on_period),
-        Some(v) => corridor_experiments::vehicles::run_vehicle(
-            &world,
-            v,
-            formulation,
-            comfort_weight,
-            backend,
-            &mut on_period,
-        )
-        .map(|r| r.record),
+        None => run_scenario(&world, setup, backend, &mut on_period),
+        Some(v) => {
+            corridor_experiments::vehicles::run_vehicle(&world, v, setup, backend, &mut on_period)
+                .map(|r| r.record)
+        }
     };
     bar.finish_and_clear();
     let record = result?;
@@ -74,6 +69,14 @@ pub(crate) fn run(
         record.backend,
         record.steps.len(),
         record.dt
+    );
+    let _ = writeln!(
+        text,
+        "{}",
+        match record.deadline_ms {
+            Some(ms) => format!("planner deadline {ms} ms per step"),
+            None => "no planner deadline (the run does not depend on the machine's speed)".into(),
+        }
     );
     text.push_str(&metrics_text(&record.metrics));
     let _ = writeln!(
@@ -127,6 +130,7 @@ fn metrics_text(m: &Metrics) -> String {
         ("iterations_median", format!("{}", m.iterations_median)),
         ("status_counts", statuses.join(", ")),
         ("fallbacks", m.fallbacks.to_string()),
+        ("deadline_misses", m.deadline_misses.to_string()),
     ];
     rows.iter()
         .map(|(name, value)| format!("  {name:<26} {value}\n"))

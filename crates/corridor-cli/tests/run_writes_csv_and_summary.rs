@@ -19,6 +19,9 @@ fn run_writes_the_trajectory_and_the_summary() {
         "paper",
         "--comfort-weight",
         "10",
+        // The solver's outcome is asserted: no wall-clock deadline may depend on the load.
+        "--deadline",
+        "off",
         "--out",
         &out.to_string_lossy(),
     ]);
@@ -49,6 +52,9 @@ fn run_writes_the_trajectory_and_the_summary() {
     assert_eq!(summary["stop_overshoot_m"], 0.0);
     assert!(summary["final_speed_mps"].as_f64().unwrap() > 3.0);
     assert_eq!(summary["fallbacks"], 0);
+    assert_eq!(summary["deadline_ms"], serde_json::Value::Null);
+    assert_eq!(summary["deadline_misses"], 0);
+    assert!(stdout.contains("no planner deadline"), "{stdout}");
 
     // Exactly the two files: nothing temporary left beside them.
     let mut names: Vec<String> = std::fs::read_dir(&out)
@@ -100,5 +106,44 @@ fn an_unusable_out_directory_is_refused_before_running() {
     assert!(stdout.is_empty(), "no metrics: nothing ran\n{stdout}");
     assert_eq!(std::fs::read_to_string(&blocker).unwrap(), "x");
     assert!(started.elapsed().as_secs() < 60);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Without `--deadline` the planner has the control period as its budget, as in a vehicle; a
+/// budget no step can meet (1 µs) makes every step a flagged fallback; a bad value is refused
+/// before running, naming the flag.
+#[test]
+fn the_planner_deadline_is_the_control_period_unless_told_otherwise() {
+    let dir = scratch("run-deadline");
+    let file = write(
+        &dir,
+        "stop.toml",
+        &shortened_scenario("stop_sign.toml", 0.75),
+    );
+    let summary = |args: &[&str], out: &str| -> serde_json::Value {
+        let out = dir.join(out);
+        let mut all = vec!["run", file.as_str(), "--out"];
+        let out_text = out.to_string_lossy().into_owned();
+        all.push(&out_text);
+        all.extend_from_slice(args);
+        let output = corridor(&all);
+        let (stdout, stderr) = text(&output);
+        assert_eq!(output.status.code(), Some(0), "{stdout}\n{stderr}");
+        let json = std::fs::read_to_string(out.join("stop-sign_default_a1.summary.json")).unwrap();
+        serde_json::from_str(&json).unwrap()
+    };
+    let period = summary(&[], "period");
+    assert_eq!(period["deadline_ms"], 75.0);
+    let starved = summary(&["--deadline", "0.001"], "starved");
+    assert_eq!(starved["deadline_ms"], 0.001);
+    assert_eq!(starved["deadline_misses"], 10, "{starved}");
+    assert_eq!(starved["fallbacks"], 10, "{starved}");
+    for bad in ["0", "-5", "soon", "inf"] {
+        let output = corridor(&["run", &file, "--deadline", bad]);
+        let (stdout, stderr) = text(&output);
+        assert_eq!(output.status.code(), Some(2), "{bad}: {stderr}");
+        assert!(stderr.contains("--deadline"), "{bad}: {stderr}");
+        assert!(stdout.is_empty(), "{bad}: {stdout}");
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -353,7 +353,7 @@ pub fn planner(
     comfort_weight: f64,
 ) -> Result<TrajectoryPlanner<KinematicBicycle>, CompareError> {
     // Solvers are compared on the same problems: no deadline cuts a slow one short.
-    let settings = crate::reproducible_settings(formulation, comfort_weight);
+    let settings = crate::RunSetup::reproducible(formulation, comfort_weight).settings();
     let solver = backend.build()?;
     Ok(TrajectoryPlanner::new(
         KinematicBicycle::paper(),

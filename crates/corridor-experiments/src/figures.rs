@@ -573,6 +573,7 @@ mod tests {
             comfort_weight: a,
             backend: "test".into(),
             dt,
+            deadline_ms: None,
             final_state: steps[5].state,
             steps,
             metrics: Metrics::default(),

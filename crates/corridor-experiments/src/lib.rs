@@ -31,15 +31,48 @@ pub use error::ReproduceError;
 pub use reproduce::{reproduce, reproduce_with_vehicles, ReproducePlan, RunSpec, VehicleOptions};
 pub use scenario_kind::ScenarioKind;
 
-/// The planner settings of every experiment: `formulation` with comfort weight `a`, and no
-/// deadline, so that the numbers depend on the scenario alone, not on the machine's speed
-/// (the reports say so).
-pub(crate) fn reproducible_settings(
-    formulation: corridor_planner::Formulation,
-    comfort_weight: f64,
-) -> corridor_planner::PlannerSettings {
-    corridor_planner::PlannerSettings::default()
-        .with_comfort_weight(comfort_weight)
-        .with_formulation(formulation)
-        .with_deadline(corridor_planner::Deadline::Off)
+/// The planner of one experiment run: formulation, comfort weight and per-step deadline.
+///
+/// ```
+/// use corridor_experiments::RunSetup;
+/// use corridor_planner::{Deadline, Formulation};
+/// let setup = RunSetup::reproducible(Formulation::Paper, 10.0);
+/// assert_eq!(setup.deadline, Deadline::Off);
+/// assert_eq!(setup.settings().weights.steering, 10.0);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunSetup {
+    /// The formulation and its options.
+    pub formulation: corridor_planner::Formulation,
+    /// Comfort weight `a` of the paper's cost weighting ([`corridor_mpc::CostWeights::paper`]).
+    pub comfort_weight: f64,
+    /// How long one planner step may take on the wall clock.
+    pub deadline: corridor_planner::Deadline,
+}
+
+impl RunSetup {
+    /// `formulation` with comfort weight `comfort_weight` and no deadline, so that the
+    /// numbers depend on the scenario alone, not on the machine's speed (the setup of
+    /// reproduction, comparisons and the vehicle comparison; their reports say so).
+    pub fn reproducible(formulation: corridor_planner::Formulation, comfort_weight: f64) -> Self {
+        Self {
+            formulation,
+            comfort_weight,
+            deadline: corridor_planner::Deadline::Off,
+        }
+    }
+
+    /// With a per-step deadline.
+    pub fn with_deadline(mut self, deadline: corridor_planner::Deadline) -> Self {
+        self.deadline = deadline;
+        self
+    }
+
+    /// The planner settings: the defaults with this formulation, weighting and deadline.
+    pub fn settings(&self) -> corridor_planner::PlannerSettings {
+        corridor_planner::PlannerSettings::default()
+            .with_comfort_weight(self.comfort_weight)
+            .with_formulation(self.formulation)
+            .with_deadline(self.deadline)
+    }
 }

@@ -40,6 +40,7 @@ use crate::error::ReproduceError;
 use crate::figures::{self, FigureRun};
 use crate::scenario_kind::ScenarioKind;
 use crate::staged::OutputTarget;
+use crate::RunSetup;
 use corridor_backends::Backend;
 use corridor_models::{KinematicBicycle, Plant};
 use corridor_planner::{Formulation, PlannerSettings, TrajectoryPlanner};
@@ -245,8 +246,7 @@ pub enum ReproduceProgress<'a> {
 
 /// Runs `world` once in closed loop: the kinematic bicycle with the paper's parameters as
 /// both the planner's model and the plant ([`PLANT_SUBSTEPS`] RK4 substeps per period),
-/// the paper's cost weighting with comfort weight `comfort_weight`, `formulation`, on
-/// `backend`. `progress` gets `(periods done, periods total)`.
+/// the paper's cost weighting, formulation and deadline of `setup`, on `backend`. `progress` gets `(periods done, periods total)`.
 ///
 /// # Errors
 /// [`ReproduceError::Backend`] for a backend that refuses its settings,
@@ -254,17 +254,17 @@ pub enum ReproduceProgress<'a> {
 /// closed loop fails.
 pub fn run_scenario(
     world: &World,
-    formulation: Formulation,
-    comfort_weight: f64,
+    setup: &RunSetup,
     backend: Backend,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<RunRecord, ReproduceError> {
+    let (formulation, comfort_weight) = (setup.formulation, setup.comfort_weight);
     let label = format!(
         "{}, {}, a = {comfort_weight}",
         world.scenario.name,
         formulation.name()
     );
-    let settings = crate::reproducible_settings(formulation, comfort_weight);
+    let settings = setup.settings();
     let solver = backend.build()?;
     let mut planner =
         TrajectoryPlanner::<KinematicBicycle>::new(KinematicBicycle::paper(), settings, solver)
@@ -360,8 +360,7 @@ pub fn reproduce_with_vehicles(
         let record = match &vehicles.vehicle {
             None => run_scenario(
                 world,
-                run.formulation,
-                run.comfort_weight,
+                &RunSetup::reproducible(run.formulation, run.comfort_weight),
                 plan.backend,
                 &mut on_period,
             )?,
@@ -369,8 +368,7 @@ pub fn reproduce_with_vehicles(
                 crate::vehicles::run_vehicle(
                     world,
                     vehicle,
-                    run.formulation,
-                    run.comfort_weight,
+                    &RunSetup::reproducible(run.formulation, run.comfort_weight),
                     plan.backend,
                     &mut on_period,
                 )?

@@ -17,6 +17,7 @@
 //! `corridor_mpc::MpcTranscription`); nothing on the scenario side changes with the vehicle.
 
 use crate::error::ReproduceError;
+use crate::RunSetup;
 use corridor_api::Control;
 use corridor_backends::Backend;
 use corridor_models::{
@@ -265,7 +266,7 @@ fn config_error(label: &str, e: ConfigError) -> ReproduceError {
 /// Runs `world` in closed loop with the vehicle `vehicle`: planner and plant of its model
 /// (kinematic or dynamic bicycle, the plant with [`PLANT_SUBSTEPS`] RK4 substeps per period),
 /// its limits on its road (lateral acceleration and steering rate as constraints of the
-/// planner), the full plant state as the plan's `z_0`; the paper's cost with comfort weight `comfort_weight`, `formulation`, on `backend`.
+/// planner), the full plant state as the plan's `z_0`; the paper's cost with the formulation, comfort weight and deadline of `setup`, on `backend`.
 ///
 /// # Errors
 /// [`ReproduceError::Backend`] for a backend that refuses its settings,
@@ -274,11 +275,11 @@ fn config_error(label: &str, e: ConfigError) -> ReproduceError {
 pub fn run_vehicle(
     world: &World,
     vehicle: &VehicleConfig,
-    formulation: Formulation,
-    comfort_weight: f64,
+    setup: &RunSetup,
     backend: Backend,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<VehicleRun, ReproduceError> {
+    let (formulation, comfort_weight) = (setup.formulation, setup.comfort_weight);
     let label = format!(
         "{}, {}, {}, a = {comfort_weight}",
         world.scenario.name,
@@ -287,7 +288,7 @@ pub fn run_vehicle(
     );
     let solver = backend.build()?;
     let limit = vehicle.lateral_accel_limit_mps2();
-    let s = crate::reproducible_settings(formulation, comfort_weight);
+    let s = setup.settings();
     let run_err = |source| ReproduceError::Run {
         run: label.clone(),
         source,
@@ -355,11 +356,11 @@ pub fn run_vehicle(
 pub fn run_mismatch(
     world: &World,
     vehicle: &VehicleConfig,
-    formulation: Formulation,
-    comfort_weight: f64,
+    setup: &RunSetup,
     backend: Backend,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<VehicleRun, ReproduceError> {
+    let (formulation, comfort_weight) = (setup.formulation, setup.comfort_weight);
     let label = format!(
         "{}, {} (kinematic planner), {}, a = {comfort_weight}",
         world.scenario.name,
@@ -371,7 +372,7 @@ pub fn run_mismatch(
     let limit = vehicle.lateral_accel_limit_mps2();
     let mut planner = TrajectoryPlanner::<KinematicBicycle, 6>::new(
         car.kinematic_equivalent(),
-        crate::reproducible_settings(formulation, comfort_weight),
+        setup.settings(),
         solver,
     )
     .map_err(planner_error(&label))?;
@@ -581,8 +582,7 @@ pub fn compare_vehicles(
             runs.push(run_vehicle(
                 world,
                 &vehicle,
-                Formulation::default(),
-                1.0,
+                &RunSetup::reproducible(Formulation::default(), 1.0),
                 backend,
                 &mut |_, _| {},
             )?);
@@ -596,16 +596,14 @@ pub fn compare_vehicles(
         runs.push(run_vehicle(
             &world,
             &sedan,
-            Formulation::default(),
-            1.0,
+            &RunSetup::reproducible(Formulation::default(), 1.0),
             backend,
             &mut |_, _| {},
         )?);
         runs.push(run_mismatch(
             &world,
             &sedan,
-            Formulation::default(),
-            1.0,
+            &RunSetup::reproducible(Formulation::default(), 1.0),
             backend,
             &mut |_, _| {},
         )?);

@@ -190,6 +190,7 @@ impl<'a, M: VehicleModel, const NS: usize, P: VehicleModel> ClosedLoop<'a, M, NS
             comfort_weight: self.comfort_weight,
             backend: self.planner.backend_name().to_string(),
             dt,
+            deadline_ms: (self.planner.settings().step_budget()).map(|d| d.as_secs_f64() * 1e3),
             steps,
             final_state,
             metrics,

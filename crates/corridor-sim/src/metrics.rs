@@ -124,6 +124,10 @@ pub struct Metrics {
     pub status_counts: BTreeMap<String, usize>,
     /// Number of periods that applied a fallback plan.
     pub fallbacks: usize,
+    /// Number of periods whose planner step missed its deadline (0 without one; each also
+    /// counts as a fallback).
+    #[serde(default)]
+    pub deadline_misses: usize,
 }
 
 impl Metrics {
@@ -180,6 +184,7 @@ impl Metrics {
             previous = r.control;
             *m.status_counts.entry(r.status.clone()).or_default() += 1;
             m.fallbacks += usize::from(r.fallback);
+            m.deadline_misses += usize::from(r.deadline_missed);
         }
         m.final_speed_mps = final_state.v;
         let times: Vec<f64> = steps.iter().map(|r| r.solve_time_ms).collect();

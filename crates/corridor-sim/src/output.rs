@@ -21,6 +21,10 @@ pub struct RunRecord {
     pub backend: String,
     /// Control period, s.
     pub dt: f64,
+    /// The planner's per-step wall-clock budget, ms; `None` when it had none (the run then
+    /// depends on its inputs alone, not on the machine's speed).
+    #[serde(default)]
+    pub deadline_ms: Option<f64>,
     /// One record per control period.
     pub steps: Vec<StepRecord>,
     /// Plant state after the last period.
@@ -91,6 +95,9 @@ pub struct RunSummary {
     pub comfort_weight: f64,
     /// Backend name.
     pub backend: String,
+    /// The planner's per-step budget, ms (`None`: no deadline).
+    #[serde(default)]
+    pub deadline_ms: Option<f64>,
     /// The metrics.
     #[serde(flatten)]
     pub metrics: Metrics,
@@ -103,6 +110,7 @@ impl From<&RunRecord> for RunSummary {
             formulation: r.formulation.clone(),
             comfort_weight: r.comfort_weight,
             backend: r.backend.clone(),
+            deadline_ms: r.deadline_ms,
             metrics: r.metrics.clone(),
         }
     }
@@ -209,6 +217,7 @@ mod tests {
             comfort_weight: 1.0,
             backend: "ipopt".into(),
             dt: 0.075,
+            deadline_ms: None,
             steps: vec![step],
             final_state: State::new(0.3, 0.1, 0.0, 3.96),
             metrics,
