@@ -275,9 +275,10 @@ impl CorridorPlanner {
 /// `planner` is NULL or a live planner.
 #[no_mangle]
 pub unsafe extern "C" fn corridor_planner_horizon(planner: *const CorridorPlanner) -> usize {
-    // SAFETY: forwarded from this function's contract.
     guard_value(0, || {
-        Ok(unsafe { planner_ref(planner) }?.settings().horizon)
+        // SAFETY: forwarded from this function's contract.
+        let handle = unsafe { planner_ref(planner) }?;
+        Ok(handle.settings().horizon)
     })
 }
 
@@ -287,9 +288,10 @@ pub unsafe extern "C" fn corridor_planner_horizon(planner: *const CorridorPlanne
 /// `planner` is NULL or a live planner.
 #[no_mangle]
 pub unsafe extern "C" fn corridor_planner_dt(planner: *const CorridorPlanner) -> f64 {
-    // SAFETY: forwarded from this function's contract.
     guard_value(f64::NAN, || {
-        Ok(unsafe { planner_ref(planner) }?.settings().dt)
+        // SAFETY: forwarded from this function's contract.
+        let handle = unsafe { planner_ref(planner) }?;
+        Ok(handle.settings().dt)
     })
 }
 
@@ -439,9 +441,10 @@ pub unsafe extern "C" fn corridor_planner_status_label(
     planner: *const CorridorPlanner,
 ) -> *const c_char {
     static EMPTY: &CStr = c"";
-    // SAFETY: forwarded from this function's contract.
     guard_value(EMPTY.as_ptr(), || {
-        Ok(unsafe { planner_ref(planner) }?.status_label.as_ptr())
+        // SAFETY: forwarded from this function's contract.
+        let handle = unsafe { planner_ref(planner) }?;
+        Ok(handle.status_label.as_ptr())
     })
 }
 
