@@ -6,7 +6,7 @@ use corridor_api::State;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::io::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Everything one closed-loop run produced.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -158,6 +158,10 @@ pub fn summary_markdown(runs: &[RunSummary]) -> String {
 /// Writes `contents` to `path` atomically: a temporary file in the same directory, renamed
 /// into place, so a failure never leaves a half-written file.
 ///
+/// The temporary gets a random name and is created exclusively (`O_CREAT | O_EXCL`, and
+/// `O_NOFOLLOW` on unix), so a file or symlink planted under any name in the directory is
+/// never written through; the rename replaces a symlink at `path` itself, never its target.
+///
 /// # Errors
 /// The I/O error, with the path in its message.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
@@ -169,17 +173,60 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let with_path =
+        |e: std::io::Error| std::io::Error::new(e.kind(), format!("{}: {e}", path.display()));
+    let (tmp, mut file) = create_temporary(dir, &name).map_err(with_path)?;
     let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(contents)?;
-        f.sync_all()?;
+        file.write_all(contents)?;
+        file.sync_all()?;
+        drop(file);
         std::fs::rename(&tmp, path)
     })();
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
-    result.map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", path.display())))
+    result.map_err(with_path)
+}
+
+/// How many random names [`create_temporary`] tries before giving up (a clash is a planted
+/// file or a 1-in-2⁶⁴ coincidence; several in a row mean something is wrong).
+const TEMPORARY_ATTEMPTS: usize = 16;
+
+/// Creates a fresh temporary file `.<name>.tmp-<random>` in `dir`, exclusively.
+fn create_temporary(dir: &Path, name: &str) -> std::io::Result<(PathBuf, std::fs::File)> {
+    let mut last = None;
+    for _ in 0..TEMPORARY_ATTEMPTS {
+        let tmp = dir.join(format!(".{name}.tmp-{:016x}", random_u64()));
+        let mut options = std::fs::OpenOptions::new();
+        options.write(true).create_new(true);
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::OpenOptionsExt as _;
+            options.custom_flags(libc::O_NOFOLLOW).mode(0o644);
+        }
+        match options.open(&tmp) {
+            Ok(file) => return Ok((tmp, file)),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => last = Some(e),
+            Err(e) => return Err(e),
+        }
+    }
+    Err(last.unwrap_or_else(|| std::io::Error::other("no temporary name is free")))
+}
+
+/// A random number for temporary names: std's per-process random hash keys over the
+/// process id, the time and a counter (unpredictable from outside the process).
+pub fn random_u64() -> u64 {
+    use std::hash::{BuildHasher as _, Hasher as _};
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let mut h = std::collections::hash_map::RandomState::new().build_hasher();
+    h.write_u64(COUNTER.fetch_add(1, Ordering::Relaxed));
+    h.write_u32(std::process::id());
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    h.write_u128(nanos);
+    h.finish()
 }
 
 #[cfg(test)]
@@ -246,5 +293,37 @@ mod tests {
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "two");
         std::fs::remove_file(&path).unwrap();
         assert!(write_atomic(Path::new("/nonexistent-dir/x.txt"), b"x").is_err());
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn atomic_write_never_follows_a_planted_symlink() {
+        let dir = std::env::temp_dir().join(format!("corridor-atomic-link-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let victim = dir.join("victim.txt");
+        std::fs::write(&victim, "precious").unwrap();
+        // At the old predictable temporary name and at the final name.
+        let pid = std::process::id();
+        std::os::unix::fs::symlink(&victim, dir.join(format!(".out.txt.tmp-{pid}"))).unwrap();
+        std::os::unix::fs::symlink(&victim, dir.join("out.txt")).unwrap();
+        write_atomic(&dir.join("out.txt"), b"new").unwrap();
+        assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
+        let meta = std::fs::symlink_metadata(dir.join("out.txt")).unwrap();
+        assert!(meta.is_file(), "the symlink itself was replaced");
+        assert_eq!(std::fs::read_to_string(dir.join("out.txt")).unwrap(), "new");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn temporary_names_are_random_and_exclusive() {
+        let dir = std::env::temp_dir().join(format!("corridor-atomic-tmp-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let (a, _fa) = create_temporary(&dir, "x").unwrap();
+        let (b, _fb) = create_temporary(&dir, "x").unwrap();
+        assert_ne!(a, b);
+        assert_ne!(random_u64(), random_u64());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
