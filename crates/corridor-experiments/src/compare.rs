@@ -20,7 +20,7 @@
 //! directory that replaces the output directory only once every file is written, and only a
 //! directory that is absent, empty or a previous `compare` output is replaced.
 
-use crate::staged::OutputTarget;
+use crate::output_dir::OutputTarget;
 use corridor_backends::{Backend, BackendError};
 use corridor_models::{KinematicBicycle, Plant};
 use corridor_mpc::{KinematicTranscription, ProblemData};
@@ -546,6 +546,8 @@ pub fn compare(
 ) -> Result<CompareOutput, CompareError> {
     plan.validate()?;
     let target = OutputTarget::new(out, MARKER_FILE, "corridor compare")?;
+    // Created before the runs, so an unwritable place fails before any work.
+    let staging = target.stage()?;
     let worlds = plan
         .scenarios
         .iter()
@@ -621,7 +623,6 @@ pub fn compare(
         reference: REFERENCE_BACKEND.to_string(),
         scenarios,
     };
-    let staging = target.stage()?;
     let files = write_outputs(staging.path(), &report, &worlds, &records)?;
     staging.commit(&target)?;
     Ok(CompareOutput {
@@ -849,13 +850,11 @@ fn write_outputs(
     Ok(files)
 }
 
-impl From<crate::staged::StagedError> for CompareError {
-    fn from(e: crate::staged::StagedError) -> Self {
-        match e {
-            crate::staged::StagedError::OutputDirectory { path, message } => {
-                CompareError::OutputDirectory { path, message }
-            }
-            crate::staged::StagedError::Io(e) => CompareError::Io(e),
+impl From<crate::output_dir::OutputDirError> for CompareError {
+    fn from(e: crate::output_dir::OutputDirError) -> Self {
+        match e.into_parts() {
+            Ok((path, message)) => CompareError::OutputDirectory { path, message },
+            Err(e) => CompareError::Io(e),
         }
     }
 }

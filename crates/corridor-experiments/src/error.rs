@@ -72,13 +72,11 @@ impl ReproduceError {
     }
 }
 
-impl From<crate::staged::StagedError> for ReproduceError {
-    fn from(e: crate::staged::StagedError) -> Self {
-        match e {
-            crate::staged::StagedError::OutputDirectory { path, message } => {
-                ReproduceError::OutputDirectory { path, message }
-            }
-            crate::staged::StagedError::Io(e) => ReproduceError::Io(e),
+impl From<crate::output_dir::OutputDirError> for ReproduceError {
+    fn from(e: crate::output_dir::OutputDirError) -> Self {
+        match e.into_parts() {
+            Ok((path, message)) => ReproduceError::OutputDirectory { path, message },
+            Err(e) => ReproduceError::Io(e),
         }
     }
 }

@@ -11,6 +11,8 @@
 //!   (`corridor compare`).
 //! - [`mod@bench`]: per-step solve times, warm against cold starts, horizon scaling
 //!   (`corridor bench`).
+//! - [`output_dir`]: the output directories of every command, replaced or added to only
+//!   where the command wrote before (the marker files).
 //! - [`campaign`]: the robustness campaign over random feasible scenarios
 //!   (`corridor campaign`).
 #![deny(missing_docs)]
@@ -22,9 +24,9 @@ pub mod campaign;
 pub mod compare;
 pub mod error;
 pub mod figures;
+pub mod output_dir;
 pub mod reproduce;
 pub mod scenario_kind;
-mod staged;
 pub mod vehicles;
 
 pub use error::ReproduceError;

@@ -38,8 +38,8 @@
 
 use crate::error::ReproduceError;
 use crate::figures::{self, FigureRun};
+use crate::output_dir::OutputTarget;
 use crate::scenario_kind::ScenarioKind;
-use crate::staged::OutputTarget;
 use corridor_backends::Backend;
 use corridor_models::{KinematicBicycle, Plant};
 use corridor_planner::{Formulation, PlannerSettings, TrajectoryPlanner};
@@ -206,6 +206,8 @@ impl ReproducePlan {
                     run.comfort_weight
                 )));
             }
+            crate::output_dir::check_file_name(&format!("{}.csv", run.stem()))
+                .map_err(|e| ReproduceError::InvalidPlan(format!("{}: {e}", run.label())))?;
             if !stems.insert(run.stem()) {
                 return Err(ReproduceError::InvalidPlan(format!(
                     "two runs would write the same file `{}.csv`",
@@ -328,6 +330,8 @@ pub fn reproduce_with_vehicles(
 ) -> Result<ReproduceOutput, ReproduceError> {
     plan.validate()?;
     let target = OutputTarget::new(out, MARKER_FILE, "corridor reproduce")?;
+    // Created before the runs, so an unwritable place fails before any work.
+    let staging = target.stage()?;
     let worlds = plan
         .runs
         .iter()
@@ -396,7 +400,6 @@ pub fn reproduce_with_vehicles(
 
     let summaries: Vec<RunSummary> = records.iter().map(RunSummary::from).collect();
     let table = grouped_table(&summaries);
-    let staging = target.stage()?;
     // On an error `staging` is dropped, which removes it.
     let mut files = write_outputs(
         staging.path(),
@@ -666,6 +669,7 @@ mod tests {
             .err()
             .unwrap();
         assert!(err.to_string().contains("refusing"), "{err}");
+        assert!(err.to_string().contains("notes.txt"), "{err}");
         assert!(
             OutputTarget::new(&base.join("file"), MARKER_FILE, "corridor reproduce")
                 .map_err(ReproduceError::from)
