@@ -1,12 +1,13 @@
 //! `corridor campaign`: run, shard, spread over local processes, merge, replay.
 
+use crate::lock::DirLock;
 use crate::{emit, progress_bar, CliError};
 use corridor_backends::Backend;
 use corridor_experiments::campaign::{
     merge, parse_replay, run_campaign, run_case, write_replay_chart, CampaignConfig, CampaignError,
     CampaignReport, Outcome, PlannerCar, Shard,
 };
-use corridor_sim::output::write_atomic;
+use corridor_experiments::output_dir::{OutputDir, OutputDirError};
 use corridor_sim::RunSummary;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -21,17 +22,34 @@ fn input(e: CampaignError) -> CliError {
     CliError::Input(e.to_string())
 }
 
-fn create_out(out: &Path) -> Result<(), CliError> {
-    std::fs::create_dir_all(out)
-        .map_err(|e| CliError::Input(format!("cannot create --out {}: {e}", out.display())))
+/// Marker file of a campaign directory: lists what the campaign wrote there.
+const MARKER: &str = ".corridor-campaign";
+
+/// An output-directory error: a failed write is a failure, anything else bad input.
+fn dir_error(e: OutputDirError) -> CliError {
+    match e {
+        OutputDirError::Io(e) => CliError::Failed(format!("cannot write output: {e}")),
+        other => CliError::Input(other.to_string()),
+    }
 }
 
-fn write_report(report: &CampaignReport, out: &Path) -> Result<(), CliError> {
+/// Opens (creating it if needed) and locks `out`, and checks that `names` may be written
+/// there — before any run.
+fn open_out(out: &Path, names: &[&str]) -> Result<(OutputDir, DirLock), CliError> {
+    let dir = OutputDir::open(out, MARKER, "corridor campaign").map_err(dir_error)?;
+    let lock = DirLock::acquire(out)?;
+    for name in names {
+        dir.claim(name).map_err(dir_error)?;
+    }
+    Ok((dir, lock))
+}
+
+fn write_report(report: &CampaignReport, out: &mut OutputDir) -> Result<(), CliError> {
     let json = report.to_json().map_err(CliError::Failed)?;
-    write_atomic(&out.join(REPORT_JSON), json.as_bytes())
-        .map_err(|e| CliError::Failed(e.to_string()))?;
-    write_atomic(&out.join(REPORT_MD), report.to_markdown().as_bytes())
-        .map_err(|e| CliError::Failed(e.to_string()))
+    out.write(REPORT_JSON, json.as_bytes()).map_err(dir_error)?;
+    out.write(REPORT_MD, report.to_markdown().as_bytes())
+        .map_err(dir_error)?;
+    Ok(())
 }
 
 /// Exit status of a finished campaign: 1 if any run panicked (the count must be 0).
@@ -91,9 +109,9 @@ pub(crate) fn run(o: &CampaignOptions<'_>) -> Result<ExitCode, CliError> {
         return Err(CliError::Input("--runs must be at least 1".into()));
     }
     let shard = o.shard.map(Shard::parse).transpose().map_err(input)?;
-    create_out(o.out)?;
+    let (mut dir, _lock) = open_out(o.out, &[REPORT_JSON, REPORT_MD])?;
     match o.jobs {
-        Some(jobs) if jobs > 1 => run_jobs(&config, jobs, o.out),
+        Some(jobs) if jobs > 1 => run_jobs(&config, jobs, &mut dir),
         _ => {
             let total = match shard {
                 Some(sh) => sh.indices(config.runs).count(),
@@ -106,14 +124,22 @@ pub(crate) fn run(o: &CampaignOptions<'_>) -> Result<ExitCode, CliError> {
             });
             bar.finish_and_clear();
             let report = report.map_err(input)?;
-            write_report(&report, o.out)?;
+            write_report(&report, &mut dir)?;
             finish(&report, o.out)
         }
     }
 }
 
 /// Runs `jobs` shards as child processes of this executable, then merges them into `out`.
-fn run_jobs(config: &CampaignConfig, jobs: usize, out: &Path) -> Result<ExitCode, CliError> {
+///
+/// The children die with this process (see [`crate::child`]), so a killed campaign leaves
+/// no shard running.
+fn run_jobs(
+    config: &CampaignConfig,
+    jobs: usize,
+    dir: &mut OutputDir,
+) -> Result<ExitCode, CliError> {
+    let out = dir.path().to_path_buf();
     let exe = std::env::current_exe()
         .map_err(|e| CliError::Failed(format!("cannot find this executable: {e}")))?;
     let jobs = jobs.min(config.runs as usize).max(1);
@@ -121,7 +147,13 @@ fn run_jobs(config: &CampaignConfig, jobs: usize, out: &Path) -> Result<ExitCode
     let mut children = Vec::with_capacity(jobs);
     for k in 0..jobs {
         let dir = shard_dir(k);
-        // No stale report from an earlier campaign may stand in for this shard's.
+        // No stale report from an earlier campaign may stand in for this shard's (and only a
+        // report a campaign wrote is removed).
+        if dir.exists() {
+            OutputDir::open(&dir, MARKER, "corridor campaign")
+                .and_then(|d| d.claim(REPORT_JSON))
+                .map_err(dir_error)?;
+        }
         match std::fs::remove_file(dir.join(REPORT_JSON)) {
             Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
                 return Err(CliError::Failed(format!(
@@ -156,6 +188,7 @@ fn run_jobs(config: &CampaignConfig, jobs: usize, out: &Path) -> Result<ExitCode
         cmd.stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::piped());
+        crate::child::die_with_parent(&mut cmd);
         let child = cmd
             .spawn()
             .map_err(|e| CliError::Failed(format!("cannot start shard {k}/{jobs}: {e}")))?;
@@ -182,8 +215,8 @@ fn run_jobs(config: &CampaignConfig, jobs: usize, out: &Path) -> Result<ExitCode
         Err(e) => return Err(e),
     };
     let report = merge(reports).map_err(|e| CliError::Failed(e.to_string()))?;
-    write_report(&report, out)?;
-    finish(&report, out)
+    write_report(&report, dir)?;
+    finish(&report, &out)
 }
 
 fn read_reports(dirs: &[PathBuf]) -> Result<Vec<CampaignReport>, CliError> {
@@ -202,8 +235,8 @@ fn read_reports(dirs: &[PathBuf]) -> Result<Vec<CampaignReport>, CliError> {
 pub(crate) fn merge_dirs(dirs: &[PathBuf], out: &Path) -> Result<ExitCode, CliError> {
     let reports = read_reports(dirs)?;
     let report = merge(reports).map_err(input)?;
-    create_out(out)?;
-    write_report(&report, out)?;
+    let (mut dir, _lock) = open_out(out, &[REPORT_JSON, REPORT_MD])?;
+    write_report(&report, &mut dir)?;
     finish(&report, out)
 }
 
@@ -220,13 +253,25 @@ fn replay(reference: &str, config: &CampaignConfig, out: &Path) -> Result<ExitCo
         .scenario
         .world()
         .map_err(|e| CliError::Failed(format!("generated scenario {seed}:{index}: {e}")))?;
-    create_out(out)?;
-    let (record, result) = run_case(&case, &config.backend, config.deadline_ms);
     let stem = format!("replay_{seed}_{index}");
+    let names: Vec<String> = [
+        ".case.json",
+        ".result.json",
+        ".toml",
+        ".csv",
+        ".summary.json",
+        "_path.png",
+        "_path.svg",
+    ]
+    .iter()
+    .map(|suffix| format!("{stem}{suffix}"))
+    .collect();
+    let names: Vec<&str> = names.iter().map(String::as_str).collect();
+    let (mut dir, _lock) = open_out(out, &names)?;
+    let (record, result) = run_case(&case, &config.backend, config.deadline_ms);
     let mut written = Vec::new();
     let mut put = |name: String, contents: String| -> Result<(), CliError> {
-        let path = out.join(name);
-        write_atomic(&path, contents.as_bytes()).map_err(|e| CliError::Failed(e.to_string()))?;
+        let path = dir.write(&name, contents.as_bytes()).map_err(dir_error)?;
         written.push(path.display().to_string());
         Ok(())
     };
@@ -245,6 +290,10 @@ fn replay(reference: &str, config: &CampaignConfig, out: &Path) -> Result<ExitCo
             .map_err(|e| CliError::Failed(format!("cannot encode the summary: {e}")))?;
         put(format!("{stem}.summary.json"), summary)?;
         let base = out.join(format!("{stem}_path"));
+        for ext in ["png", "svg"] {
+            dir.record(&format!("{stem}_path.{ext}"))
+                .map_err(dir_error)?;
+        }
         match write_replay_chart(&case, &world, record, &base) {
             Ok(()) => written.push(format!("{}.{{png,svg}}", base.display())),
             Err(e) => eprintln!("warning: no figure: {e}"),

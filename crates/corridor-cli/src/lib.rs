@@ -86,11 +86,14 @@
 //! half-written: files are written atomically, and `reproduce` swaps its whole directory in
 //! at the end.
 #![deny(missing_docs)]
-#![forbid(unsafe_code)]
+// Only `child` (which makes shard processes die with their parent) needs `unsafe`.
+#![deny(unsafe_code)]
 
 mod bench_cmd;
 mod campaign_cmd;
+mod child;
 mod compare_cmd;
+mod lock;
 mod reproduce_cmd;
 mod run_cmd;
 mod solve_cmd;

@@ -74,3 +74,24 @@ fn compare_keeps_a_file_added_to_its_output() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn campaign_never_overwrites_a_report_it_did_not_write() {
+    let dir = scratch("safety-campaign");
+    std::fs::write(dir.join("campaign.json"), "mine").unwrap();
+    let out_s = dir.to_string_lossy();
+    refused(
+        &[
+            "campaign",
+            "--runs",
+            "1",
+            "--max-duration",
+            "0.3",
+            "--out",
+            &out_s,
+        ],
+        &dir,
+        "campaign.json",
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
