@@ -1,13 +1,13 @@
 //! `corridor campaign`: run, shard, spread over local processes, merge, replay.
 
 use crate::lock::DirLock;
-use crate::{emit, progress_bar, CliError};
+use crate::{dir_error, emit, progress_bar, CliError};
 use corridor_backends::Backend;
 use corridor_experiments::campaign::{
     merge, parse_replay, run_campaign, run_case, write_replay_chart, CampaignConfig, CampaignError,
-    CampaignReport, Outcome, PlannerCar, Shard,
+    CampaignReport, Outcome, PlannerCar, Shard, Totals,
 };
-use corridor_experiments::output_dir::{OutputDir, OutputDirError};
+use corridor_experiments::output_dir::OutputDir;
 use corridor_sim::RunSummary;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -24,14 +24,6 @@ fn input(e: CampaignError) -> CliError {
 
 /// Marker file of a campaign directory: lists what the campaign wrote there.
 const MARKER: &str = ".corridor-campaign";
-
-/// An output-directory error: a failed write is a failure, anything else bad input.
-fn dir_error(e: OutputDirError) -> CliError {
-    match e {
-        OutputDirError::Io(e) => CliError::Failed(format!("cannot write output: {e}")),
-        other => CliError::Input(other.to_string()),
-    }
-}
 
 /// Opens (creating it if needed) and locks `out`, and checks that `names` may be written
 /// there — before any run.
@@ -52,7 +44,8 @@ fn write_report(report: &CampaignReport, out: &mut OutputDir) -> Result<(), CliE
     Ok(())
 }
 
-/// Exit status of a finished campaign: 1 if any run panicked (the count must be 0).
+/// Exit status of a finished campaign: [`crate::EXIT_DEGRADED`] if any run panicked,
+/// collided or violated a constraint.
 fn finish(report: &CampaignReport, out: &Path) -> Result<ExitCode, CliError> {
     let mut text = report.to_markdown();
     let _ = writeln!(
@@ -62,14 +55,38 @@ fn finish(report: &CampaignReport, out: &Path) -> Result<ExitCode, CliError> {
         out.join(REPORT_MD).display()
     );
     emit(&text)?;
-    if report.totals.panics > 0 {
-        return Err(CliError::Failed(format!(
-            "{} run(s) panicked (see {})",
-            report.totals.panics,
+    let problems = problems(&report.totals);
+    if !problems.is_empty() {
+        return Err(CliError::Degraded(format!(
+            "{} (see {})",
+            problems.join(", "),
             out.join(REPORT_MD).display()
         )));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// What makes a campaign's result degraded: panics, collisions, violations (counted runs).
+fn problems(t: &Totals) -> Vec<String> {
+    [
+        (t.panics, "panicked"),
+        (t.obstacle_collisions, "touched an obstacle"),
+        (t.lead_collisions, "touched the lead car"),
+        (t.corridor_violations, "left the corridor by more than 1 cm"),
+        (
+            t.keep_out_intrusions,
+            "entered a keep-out region by more than 1 cm",
+        ),
+        (
+            t.gap_violations,
+            "came closer to the lead car than the gap by more than 1 cm",
+        ),
+        (t.stop_overshoots, "overshot a stop line by more than 1 cm"),
+    ]
+    .iter()
+    .filter(|(n, _)| *n > 0)
+    .map(|(n, what)| format!("{n} run(s) {what}"))
+    .collect()
 }
 
 /// The options of `corridor campaign` (without `merge`).
@@ -337,8 +354,20 @@ fn replay(reference: &str, config: &CampaignConfig, out: &Path) -> Result<ExitCo
     let _ = writeln!(text, "wrote {}", written.join(", "));
     emit(&text)?;
     match result.outcome {
-        Outcome::Panic { message } => Err(CliError::Failed(format!("the run panicked: {message}"))),
-        _ => Ok(ExitCode::SUCCESS),
+        Outcome::Panic { message } => {
+            Err(CliError::Degraded(format!("the run panicked: {message}")))
+        }
+        _ => {
+            let problems = problems(&Totals::of(std::slice::from_ref(&result)));
+            if problems.is_empty() {
+                Ok(ExitCode::SUCCESS)
+            } else {
+                Err(CliError::Degraded(format!(
+                    "the replayed run: {}",
+                    problems.join(", ")
+                )))
+            }
+        }
     }
 }
 

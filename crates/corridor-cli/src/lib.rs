@@ -55,7 +55,8 @@
 //!   are serialized within a process) into `DIR/shards/` and merges them into DIR.
 //!   `--replay SEED:INDEX` re-runs one case and writes `replay_SEED_INDEX.csv`,
 //!   `.summary.json`, `.result.json`, `.case.json`, `.toml` and a path figure
-//!   (`_path.png`/`.svg`). Exits with 1 if any run panicked. There is no planner deadline by
+//!   (`_path.png`/`.svg`). Exits with 3 if any run panicked, collided or violated a
+//!   constraint. There is no planner deadline by
 //!   default, so the counts are reproducible by seed; `--deadline-ms MS` sets one (a step
 //!   that runs out applies a fallback plan, so the counts then depend on the machine), and
 //!   the deadline misses are reported under `timing`.
@@ -79,12 +80,26 @@
 //!
 //! # Exit status
 //!
-//! `0` on success; `2` for bad usage or input (unknown option or backend, a scenario or
-//! problem file that cannot be read or parsed — the message names the key and line —, a bad
-//! value, an output directory that must not be replaced); `1` when a run, a solve or writing
-//! the output fails (for `solve`: also when the solver stops without converging). Nothing is
-//! half-written: files are written atomically, and `reproduce` swaps its whole directory in
-//! at the end.
+//! `0` on success; `2` for bad usage or input, found before any work (unknown option or
+//! backend, a scenario or problem file that cannot be read or parsed — the message names the
+//! key and line —, a bad value or one over a limit, an output directory that cannot be
+//! written or holds files the command did not write); `1` when a run, a solve or writing the
+//! output fails (for `solve`: also when the solver stops without converging); `3`
+//! ([`EXIT_DEGRADED`]) when the command completed and wrote its output but the result is not
+//! one to trust: a `run` in which every step applied a fallback plan (the first fallback's
+//! cause is printed), a `campaign` (merge, replay) with a panic, a collision or a violation.
+//! Nothing is half-written: files are written atomically, and `reproduce` swaps its whole
+//! directory in at the end.
+//!
+//! # Output directories
+//!
+//! Every command writes a marker file into its output directory (`.corridor-reproduce`,
+//! `.corridor-compare`, `.corridor-run`, `.corridor-campaign`) listing the files it wrote.
+//! `reproduce` and `compare` replace their directory only when it holds nothing else;
+//! `run` and `campaign` add files to theirs but overwrite only files listed in the marker.
+//! Otherwise they refuse before running and name the first other file. A campaign directory
+//! is locked (`.corridor-campaign.lock`, holding the pid) while a campaign writes it; the
+//! shard processes of `--jobs` die with their parent.
 #![deny(missing_docs)]
 // Only `child` (which makes shard processes die with their parent) needs `unsafe`.
 #![deny(unsafe_code)]
@@ -112,8 +127,15 @@ const LONG_ABOUT: &str = "Trajectory planning behind the Soroka & Lall API: nonl
 Units throughout: metres, seconds, m/s, m/s², radians inside the planner (steering rates are \
 reported in deg/s).
 
-Exit status: 0 success; 2 bad usage or input (the message names the key, line or value); \
-1 a run, solve or write failed.";
+Exit status (docs/cli-exit-status.md):
+  0  success.
+  1  a run, a solve or writing the output failed (solve: the solver did not converge).
+  2  bad usage or input, found before any work: an unknown option, backend or key, a file \
+that cannot be read or parsed, a value out of range or over a limit, an output directory \
+that cannot be written or holds files the command did not write.
+  3  completed and written, but not a result to trust: a run in which every step applied a \
+fallback plan (the first one's cause is printed); a campaign, merge or replay with a panic, \
+a collision or a violation.";
 
 /// The parsed command line of the `corridor` binary; run it with [`run`].
 #[derive(Debug, Parser)]
@@ -226,7 +248,7 @@ enum Command {
     /// into DIR: statuses, fallbacks, corridor violations > 1 cm, collisions, overshoots,
     /// deadline misses (with --deadline-ms), steps over dt, panics, worst cases with their
     /// replay commands.
-    /// Exits with 1 if a run panicked.
+    /// Exits with 3 if a run panicked, collided or violated a constraint (see --help).
     Campaign(CampaignArgs),
     /// Compare ipopt, sqp and sqp-rti on every paper scenario; write compare.json, compare.md, plots.
     ///
@@ -385,27 +407,67 @@ fn load_vehicle(arg: &str) -> Result<corridor_models::VehicleConfig, CliError> {
         .map_err(|e| CliError::Input(format!("--vehicle {arg}: {e}")))
 }
 
+/// Exit status of bad usage or input.
+pub const EXIT_INPUT: u8 = 2;
+/// Exit status of a run, solve or write that failed.
+pub const EXIT_FAILED: u8 = 1;
+/// Exit status of a command that completed and wrote its output, but whose result is not
+/// one to trust: a `run` in which every step applied a fallback plan; a `campaign` (or
+/// merge, or replay) with a panic, a collision or a violation.
+pub const EXIT_DEGRADED: u8 = 3;
+
 /// Why a command failed, and so its exit status.
 #[derive(Debug)]
 enum CliError {
-    /// Bad usage or input: exit status 2.
+    /// Bad usage or input: [`EXIT_INPUT`].
     Input(String),
-    /// A run, a solve or writing failed: exit status 1.
+    /// A run, a solve or writing failed: [`EXIT_FAILED`].
     Failed(String),
+    /// Completed and written, but degraded: [`EXIT_DEGRADED`].
+    Degraded(String),
 }
 
 impl CliError {
     fn exit_code(&self) -> ExitCode {
         match self {
-            CliError::Input(_) => ExitCode::from(2),
-            CliError::Failed(_) => ExitCode::from(1),
+            CliError::Input(_) => ExitCode::from(EXIT_INPUT),
+            CliError::Failed(_) => ExitCode::from(EXIT_FAILED),
+            CliError::Degraded(_) => ExitCode::from(EXIT_DEGRADED),
         }
     }
 
     fn message(&self) -> &str {
         match self {
-            CliError::Input(m) | CliError::Failed(m) => m,
+            CliError::Input(m) | CliError::Failed(m) | CliError::Degraded(m) => m,
         }
+    }
+}
+
+/// An `--out` directory's error: a failed write is a failure, anything else bad input.
+fn dir_error(e: corridor_experiments::output_dir::OutputDirError) -> CliError {
+    match e {
+        corridor_experiments::output_dir::OutputDirError::Io(e) => {
+            CliError::Failed(format!("cannot write output: {e}"))
+        }
+        other => CliError::Input(format!("--out: {other}")),
+    }
+}
+
+/// What a planner status label (`fallback-braking:infeasible`, …) means, for people.
+fn explain_status(label: &str) -> &'static str {
+    let reason = label.rsplit(':').next().unwrap_or(label);
+    match reason {
+        "infeasible" => {
+            "the solver found the problem locally infeasible: is the start position inside an \
+             obstacle, past a stop line or on the lead car, or the vehicle unable to move?"
+        }
+        "constraint-violation" => {
+            "the solver's point violated a constraint beyond the tolerance and was refused"
+        }
+        "solver-error" => "the solver could not run, or its point could not be used",
+        "maxiterations" => "the solver reached its iteration limit",
+        "timelimit" => "the solver or the planner's deadline ran out of time",
+        _ => "the solver stopped without a usable plan",
     }
 }
 

@@ -2,9 +2,10 @@
 
 use crate::{emit, progress_bar, CliError};
 use corridor_backends::Backend;
+use corridor_experiments::output_dir::OutputDir;
 use corridor_experiments::reproduce::run_scenario;
 use corridor_planner::Formulation;
-use corridor_sim::output::write_atomic;
+use corridor_sim::output::{run_stem, RunRecord};
 use corridor_sim::{Metrics, RunSummary, Scenario};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -24,9 +25,14 @@ pub(crate) fn run(
     let world = scenario
         .world()
         .map_err(|e| CliError::Input(e.to_string()))?;
-    // Fail before the run, not after it, when the output directory cannot be made.
-    std::fs::create_dir_all(out)
-        .map_err(|e| CliError::Input(format!("cannot create --out {}: {e}", out.display())))?;
+    // Fail before the run, not after it, when the output directory cannot be made or
+    // written, or a file name is too long or not ours to overwrite.
+    let stem = run_stem(&scenario.name, formulation.name(), comfort_weight);
+    let names = [format!("{stem}.csv"), format!("{stem}.summary.json")];
+    let mut dir = OutputDir::open(out, MARKER, "corridor run").map_err(crate::dir_error)?;
+    for name in &names {
+        dir.claim(name).map_err(crate::dir_error)?;
+    }
     let bar = progress_bar(0);
     bar.set_message(format!(
         "{}, {}, a = {comfort_weight}",
@@ -55,11 +61,13 @@ pub(crate) fn run(
     let json = serde_json::to_string_pretty(&summary)
         .map_err(|e| CliError::Failed(format!("cannot encode the summary: {e}")))?;
 
-    let csv_path = out.join(format!("{}.csv", record.stem()));
-    let json_path = out.join(format!("{}.summary.json", record.stem()));
-    for (path, contents) in [(&csv_path, record.to_csv()), (&json_path, json)] {
-        write_atomic(path, contents.as_bytes()).map_err(|e| CliError::Failed(e.to_string()))?;
-    }
+    let [csv_name, json_name] = &names;
+    let csv_path = dir
+        .write(csv_name, record.to_csv().as_bytes())
+        .map_err(crate::dir_error)?;
+    let json_path = dir
+        .write(json_name, json.as_bytes())
+        .map_err(crate::dir_error)?;
 
     let mut text = String::new();
     if let Some(v) = &vehicle {
@@ -83,6 +91,35 @@ pub(crate) fn run(
         json_path.display()
     );
     emit(&text)?;
+    fallback_verdict(&record)
+}
+
+/// Marker file of a `run` output directory: lists the files `corridor run` wrote there.
+const MARKER: &str = ".corridor-run";
+
+/// Says on stderr when the run fell back, and why the first time; a run in which every
+/// step fell back is [`CliError::Degraded`] (the planner never drove the car).
+fn fallback_verdict(record: &RunRecord) -> Result<ExitCode, CliError> {
+    let Some(first) = record.first_fallback() else {
+        return Ok(ExitCode::SUCCESS);
+    };
+    let cause = format!(
+        "the first at t = {:.3} s: {} ({})",
+        first.t,
+        first.status,
+        crate::explain_status(&first.status)
+    );
+    if record.all_fell_back() {
+        return Err(CliError::Degraded(format!(
+            "every one of the {} steps applied a fallback plan; {cause}",
+            record.steps.len()
+        )));
+    }
+    eprintln!(
+        "note: {} of {} steps applied a fallback plan; {cause}",
+        record.metrics.fallbacks,
+        record.steps.len()
+    );
     Ok(ExitCode::SUCCESS)
 }
 

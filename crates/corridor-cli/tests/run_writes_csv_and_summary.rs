@@ -50,7 +50,7 @@ fn run_writes_the_trajectory_and_the_summary() {
     assert!(summary["final_speed_mps"].as_f64().unwrap() > 3.0);
     assert_eq!(summary["fallbacks"], 0);
 
-    // Exactly the two files: nothing temporary left beside them.
+    // Exactly the two files and the marker listing them: nothing temporary left beside them.
     let mut names: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -59,9 +59,14 @@ fn run_writes_the_trajectory_and_the_summary() {
     assert_eq!(
         names,
         [
+            ".corridor-run",
             "stop-sign_paper_a10.csv",
             "stop-sign_paper_a10.summary.json"
         ]
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join(".corridor-run")).unwrap(),
+        "stop-sign_paper_a10.csv\nstop-sign_paper_a10.summary.json\n"
     );
 
     for metric in [

@@ -8,6 +8,12 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
+/// The file-name stem of a run, known before it runs: `<scenario>_<formulation>_a<weight>`
+/// (`/` and spaces replaced by `-`); [`RunRecord::stem`].
+pub fn run_stem(scenario: &str, formulation: &str, comfort_weight: f64) -> String {
+    format!("{scenario}_{formulation}_a{comfort_weight}").replace(['/', ' '], "-")
+}
+
 /// Everything one closed-loop run produced.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunRecord {
@@ -32,11 +38,18 @@ pub struct RunRecord {
 impl RunRecord {
     /// A file-name stem for this run: `<scenario>_<formulation>_a<weight>`.
     pub fn stem(&self) -> String {
-        format!(
-            "{}_{}_a{}",
-            self.scenario, self.formulation, self.comfort_weight
-        )
-        .replace(['/', ' '], "-")
+        run_stem(&self.scenario, &self.formulation, self.comfort_weight)
+    }
+
+    /// The first step that applied a fallback plan, if any.
+    pub fn first_fallback(&self) -> Option<&StepRecord> {
+        self.steps.iter().find(|s| s.fallback)
+    }
+
+    /// Whether every step applied a fallback plan (and there was at least one step): the
+    /// planner never delivered a plan of its own.
+    pub fn all_fell_back(&self) -> bool {
+        !self.steps.is_empty() && self.steps.iter().all(|s| s.fallback)
     }
 
     /// The trajectory as CSV: one row per control period and a last row with the final state.
