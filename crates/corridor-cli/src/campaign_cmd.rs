@@ -130,10 +130,8 @@ pub(crate) fn run(o: &CampaignOptions<'_>) -> Result<ExitCode, CliError> {
     match o.jobs {
         Some(jobs) if jobs > 1 => run_jobs(&config, jobs, &mut dir),
         _ => {
-            let total = match shard {
-                Some(sh) => sh.indices(config.runs).count(),
-                None => config.runs as usize,
-            };
+            let total = shard.map_or(config.runs, |sh| sh.len(config.runs));
+            let total = usize::try_from(total).unwrap_or(usize::MAX);
             let bar = progress_bar(total);
             bar.set_message(format!("campaign seed {}, {}", config.seed, config.backend));
             let report = run_campaign(&config, shard, &mut |done, _| {
@@ -159,7 +157,9 @@ fn run_jobs(
     let out = dir.path().to_path_buf();
     let exe = std::env::current_exe()
         .map_err(|e| CliError::Failed(format!("cannot find this executable: {e}")))?;
-    let jobs = jobs.min(config.runs as usize).max(1);
+    let jobs = jobs
+        .min(usize::try_from(config.runs).unwrap_or(usize::MAX))
+        .max(1);
     let shard_dir = |k: usize| out.join("shards").join(format!("shard-{k}-of-{jobs}"));
     let mut children = Vec::with_capacity(jobs);
     for k in 0..jobs {

@@ -275,8 +275,8 @@ enum Command {
 struct CampaignArgs {
     #[command(subcommand)]
     merge: Option<CampaignCommand>,
-    /// Number of runs (indices 0..N).
-    #[arg(long, value_name = "N", default_value_t = 100)]
+    /// Number of runs (indices 0..N), 1 to 1000000.
+    #[arg(long, value_name = "N", default_value_t = 100, value_parser = parse_runs)]
     runs: u64,
     /// Campaign seed: run i is generated from (seed, i) alone.
     #[arg(long, value_name = "S", default_value_t = 1)]
@@ -349,6 +349,17 @@ enum CampaignCommand {
         #[arg(long, value_name = "DIR", default_value = "campaign")]
         out: PathBuf,
     },
+}
+
+fn parse_runs(text: &str) -> Result<u64, String> {
+    use corridor_experiments::campaign::MAX_RUNS;
+    match text.trim().parse::<u64>() {
+        Ok(n) if (1..=MAX_RUNS).contains(&n) => Ok(n),
+        Ok(n) => Err(format!("must be in 1..={MAX_RUNS} (MAX_RUNS), got {n}")),
+        Err(_) => Err(format!(
+            "`{text}` is not a whole number in 1..={MAX_RUNS} (MAX_RUNS)"
+        )),
+    }
 }
 
 fn parse_jobs(text: &str) -> Result<usize, String> {

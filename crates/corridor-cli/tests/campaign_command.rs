@@ -275,3 +275,49 @@ fn bad_campaign_arguments_are_input_errors() {
         assert!(!stderr.is_empty());
     }
 }
+
+/// Run counts that used to abort (capacity overflow, a 3.2 GB allocation) are refused with
+/// the limit's name, on the command line and in a shard file's header.
+#[test]
+fn huge_run_counts_are_refused_naming_the_limit() {
+    for runs in ["18446744073709551615", "400000000"] {
+        let output = corridor(&["campaign", "--runs", runs]);
+        let (_, stderr) = text(&output);
+        assert_eq!(output.status.code(), Some(2), "{runs}: {stderr}");
+        assert!(
+            stderr.contains("MAX_RUNS") && stderr.contains(runs),
+            "{stderr}"
+        );
+    }
+    let dir = scratch("campaign-huge-header");
+    let shard = dir.join("shard");
+    let output = corridor(&[
+        "campaign",
+        "--runs",
+        "1",
+        "--max-duration",
+        "0.3",
+        "--out",
+        &shard.to_string_lossy(),
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{:?}", text(&output));
+    let path = shard.join("campaign.json");
+    let mut report: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    report["config"]["runs"] = Value::from(400_000_000u64);
+    std::fs::write(&path, report.to_string()).unwrap();
+    let merged = dir.join("merged");
+    let output = corridor(&[
+        "campaign",
+        "merge",
+        &shard.to_string_lossy(),
+        "--out",
+        &merged.to_string_lossy(),
+    ]);
+    let (_, stderr) = text(&output);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("MAX_RUNS") && stderr.contains("400000000"),
+        "{stderr}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1011,6 +1011,12 @@ impl CampaignCase {
     }
 }
 
+/// The most runs a campaign may have. Every run's result is held in memory until the report
+/// is written (about a kilobyte each, so a million is about a gigabyte) and a run takes about
+/// a second of a core: a million runs is already days of work on a machine. Larger numbers
+/// are typing mistakes (`--runs 18446744073709551615`), refused rather than run out of memory.
+pub const MAX_RUNS: u64 = 1_000_000;
+
 /// A campaign: what defines its runs. Two shards belong to the same campaign when these are
 /// equal.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -1067,6 +1073,23 @@ impl CampaignConfig {
         self
     }
 
+    /// The number of runs is at least 1 and at most [`MAX_RUNS`].
+    ///
+    /// # Errors
+    /// [`CampaignError::Invalid`] naming the limit and the value.
+    pub fn check_runs(&self) -> Result<(), CampaignError> {
+        if self.runs == 0 {
+            return Err(CampaignError::Invalid("runs must be at least 1".into()));
+        }
+        if self.runs > MAX_RUNS {
+            return Err(CampaignError::Invalid(format!(
+                "runs is {}, over the limit of {MAX_RUNS} (MAX_RUNS)",
+                self.runs
+            )));
+        }
+        Ok(())
+    }
+
     /// The case of run `index`, with the duration cap applied.
     pub fn case(&self, index: u64) -> CampaignCase {
         let mut case = generate(self.seed, index, &self.planner_car);
@@ -1115,9 +1138,43 @@ impl Shard {
         Ok(Self { index, count })
     }
 
-    /// The run indices of this shard among `runs`.
+    /// The run indices of this shard among `runs` (none for a shard that
+    /// [`Shard::check`] refuses).
     pub fn indices(&self, runs: u64) -> impl Iterator<Item = u64> + '_ {
-        (self.index..runs).step_by(self.count as usize)
+        let step = usize::try_from(self.count).unwrap_or(usize::MAX).max(1);
+        let start = if self.index < self.count {
+            self.index
+        } else {
+            runs
+        };
+        (start..runs).step_by(step)
+    }
+
+    /// How many runs of `runs` this shard has.
+    pub fn len(&self, runs: u64) -> u64 {
+        if self.count == 0 || self.index >= runs || self.index >= self.count {
+            return 0;
+        }
+        (runs - self.index).div_ceil(self.count)
+    }
+
+    /// Whether this shard has no runs among `runs`.
+    pub fn is_empty(&self, runs: u64) -> bool {
+        self.len(runs) == 0
+    }
+
+    /// The checks of [`Shard::parse`] on a shard read from a file.
+    ///
+    /// # Errors
+    /// [`CampaignError::BadShard`].
+    pub fn check(&self) -> Result<(), CampaignError> {
+        if self.count == 0 || self.index >= self.count {
+            return Err(CampaignError::BadShard(format!(
+                "{}/{}: expected 0 <= K < N",
+                self.index, self.count
+            )));
+        }
+        Ok(())
     }
 }
 
@@ -1966,8 +2023,9 @@ pub fn run_campaign(
     shard: Option<Shard>,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<CampaignReport, CampaignError> {
-    if config.runs == 0 {
-        return Err(CampaignError::Invalid("runs must be at least 1".into()));
+    config.check_runs()?;
+    if let Some(sh) = &shard {
+        sh.check()?;
     }
     if let Some(cap) = config
         .max_duration_s
@@ -1991,13 +2049,15 @@ pub fn run_campaign(
         .parse::<Backend>()
         .and_then(Backend::build)
         .map_err(|e| CampaignError::Invalid(e.to_string()))?;
-    let indices: Vec<u64> = match shard {
-        Some(sh) => sh.indices(config.runs).collect(),
-        None => (0..config.runs).collect(),
+    // Iterated, not collected: the indices of a large campaign are not held in memory.
+    let indices: Box<dyn Iterator<Item = u64>> = match &shard {
+        Some(sh) => Box::new(sh.indices(config.runs)),
+        None => Box::new(0..config.runs),
     };
-    let total = indices.len();
-    let mut results = Vec::with_capacity(total);
-    for (done, index) in indices.into_iter().enumerate() {
+    let total = shard.map_or(config.runs, |sh| sh.len(config.runs));
+    let total = usize::try_from(total).unwrap_or(usize::MAX);
+    let mut results = Vec::new();
+    for (done, index) in indices.enumerate() {
         let (_, result) = run_case(&config.case(index), &config.backend, config.deadline_ms);
         results.push(result);
         progress(done + 1, total);
@@ -2015,6 +2075,20 @@ pub fn run_campaign(
 /// [`CampaignError::Empty`] for no reports.
 pub fn merge(reports: Vec<CampaignReport>) -> Result<CampaignReport, CampaignError> {
     let first = reports.first().ok_or(CampaignError::Empty)?.config.clone();
+    // Headers first, before anything is allocated by their numbers.
+    for r in &reports {
+        r.config.check_runs()?;
+        if let Some(sh) = &r.shard {
+            sh.check()?;
+        }
+        if r.results.len() as u64 > r.config.runs {
+            return Err(CampaignError::Invalid(format!(
+                "a shard holds {} results for a campaign of {} runs",
+                r.results.len(),
+                r.config.runs
+            )));
+        }
+    }
     for r in &reports[1..] {
         let c = &r.config;
         let checks: [(&'static str, String, String); 7] = [
@@ -2064,10 +2138,12 @@ pub fn merge(reports: Vec<CampaignReport>) -> Result<CampaignReport, CampaignErr
             results.push(res);
         }
     }
-    let missing: Vec<u64> = (0..first.runs).filter(|i| !seen.contains(i)).collect();
-    if let Some(&first_missing) = missing.first() {
+    let count = first.runs - seen.len() as u64;
+    if count > 0 {
+        // `seen` holds indices below `runs`, so the first gap is at most `seen.len()`.
+        let first_missing = (0..first.runs).find(|i| !seen.contains(i)).unwrap_or(0);
         return Err(CampaignError::Missing {
-            count: missing.len() as u64,
+            count,
             runs: first.runs,
             first: first_missing,
         });
@@ -2380,6 +2456,54 @@ mod tests {
         }
         assert_eq!(parse_replay("7:42").unwrap(), (7, 42));
         assert!(parse_replay("7-42").is_err());
+    }
+
+    #[test]
+    fn shard_lengths_match_their_indices_and_bad_shards_have_none() {
+        for runs in [0, 1, 5, 23] {
+            for count in 1..6 {
+                for index in 0..count {
+                    let sh = Shard { index, count };
+                    assert_eq!(
+                        sh.len(runs),
+                        sh.indices(runs).count() as u64,
+                        "{sh:?} {runs}"
+                    );
+                }
+            }
+        }
+        for bad in [Shard { index: 0, count: 0 }, Shard { index: 3, count: 2 }] {
+            assert!(bad.check().is_err(), "{bad:?}");
+            assert_eq!(bad.indices(10).count(), 0);
+            assert_eq!(bad.len(10), 0);
+        }
+    }
+
+    #[test]
+    fn run_counts_over_the_limit_are_refused_before_allocating() {
+        let config = CampaignConfig::new(1, u64::MAX, "ipopt");
+        let err = run_campaign(&config, None, &mut |_, _| {}).unwrap_err();
+        assert!(err.to_string().contains("MAX_RUNS"), "{err}");
+        assert!(err.to_string().contains(&u64::MAX.to_string()), "{err}");
+        let config = CampaignConfig::new(1, 4, "ipopt");
+        let bad = Some(Shard { index: 0, count: 0 });
+        assert!(run_campaign(&config, bad, &mut |_, _| {}).is_err());
+
+        // A shard file whose header asks for more runs than the limit, or whose shard is
+        // impossible: refused before `merge` allocates by those numbers.
+        let mut huge = CampaignReport::new(config.clone(), None, vec![fake(&config, 0, 0)]);
+        huge.config.runs = u64::MAX;
+        let err = merge(vec![huge]).unwrap_err();
+        assert!(err.to_string().contains("MAX_RUNS"), "{err}");
+        let mut impossible = CampaignReport::new(config.clone(), None, vec![fake(&config, 0, 0)]);
+        impossible.shard = Some(Shard { index: 5, count: 0 });
+        assert!(matches!(
+            merge(vec![impossible]),
+            Err(CampaignError::BadShard(_))
+        ));
+        let many: Vec<RunResult> = (0..5).map(|i| fake(&config, i % 4, 0)).collect();
+        let err = merge(vec![CampaignReport::new(config.clone(), None, many)]).unwrap_err();
+        assert!(err.to_string().contains("5 results"), "{err}");
     }
 
     fn fake(config: &CampaignConfig, index: u64, fallbacks: usize) -> RunResult {
