@@ -109,6 +109,7 @@ mod campaign_cmd;
 mod child;
 mod compare_cmd;
 mod lock;
+pub mod problem_file;
 mod reproduce_cmd;
 mod run_cmd;
 mod solve_cmd;

@@ -3,7 +3,7 @@
 use crate::{emit, CliError};
 use corridor_backends::Backend;
 use corridor_models::KinematicBicycle;
-use corridor_mpc::{KinematicTranscription, ProblemData};
+use corridor_mpc::KinematicTranscription;
 use corridor_nlp::{kkt, Nlp, SolveStatus};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -12,14 +12,7 @@ use std::process::ExitCode;
 /// Solves the problem stored in `path` with `backend` (the kinematic bicycle with the
 /// paper's parameters). Exit status 0 when the solver converged, 1 when it stopped without.
 pub(crate) fn run(path: &Path, backend: Backend) -> Result<ExitCode, CliError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| CliError::Input(format!("cannot read {}: {e}", path.display())))?;
-    let data: ProblemData = serde_json::from_str(&text).map_err(|e| {
-        CliError::Input(format!(
-            "{} is not a valid problem (corridor_mpc::ProblemData JSON): {e}",
-            path.display()
-        ))
-    })?;
+    let data = crate::problem_file::read(path)?;
     let mut nlp = KinematicTranscription::new(KinematicBicycle::paper(), &data)
         .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
     let mut solver = backend
