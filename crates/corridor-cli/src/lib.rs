@@ -112,6 +112,7 @@ mod lock;
 pub mod problem_file;
 mod reproduce_cmd;
 mod run_cmd;
+pub mod sanity;
 mod solve_cmd;
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -330,7 +331,8 @@ fn parse_deadline_ms(text: &str) -> Result<f64, String> {
     match text.trim().parse::<f64>() {
         Ok(ms) if ms.is_finite() && ms > 0.0 && ms <= 1e6 => Ok(ms),
         Ok(ms) => Err(format!(
-            "must be a positive number of milliseconds (at most 1e6), got {ms}"
+            "must be a positive number of milliseconds (at most 1e6), got {}",
+            corridor_sim::output::human_number(ms)
         )),
         Err(_) => Err(format!("`{text}` is not a number")),
     }
@@ -392,7 +394,10 @@ impl From<FormulationArg> for Formulation {
 fn parse_comfort_weight(text: &str) -> Result<f64, String> {
     match text.trim().parse::<f64>() {
         Ok(a) if a.is_finite() && a >= 0.0 => Ok(a),
-        Ok(a) => Err(format!("must be a finite number ≥ 0, got {a}")),
+        Ok(a) => Err(format!(
+            "must be a finite number ≥ 0, got {}",
+            corridor_sim::output::human_number(a)
+        )),
         Err(_) => Err(format!("`{text}` is not a number")),
     }
 }
@@ -408,15 +413,20 @@ fn parse_repeats(text: &str) -> Result<usize, String> {
 fn parse_duration(text: &str) -> Result<f64, String> {
     match text.trim().parse::<f64>() {
         Ok(s) if s.is_finite() && s > 0.0 => Ok(s),
-        Ok(s) => Err(format!("must be a positive number of seconds, got {s}")),
+        Ok(s) => Err(format!(
+            "must be a positive number of seconds, got {}",
+            corridor_sim::output::human_number(s)
+        )),
         Err(_) => Err(format!("`{text}` is not a number")),
     }
 }
 
 /// The vehicle `--vehicle` names (a preset or a file); a bad one is an input error.
 fn load_vehicle(arg: &str) -> Result<corridor_models::VehicleConfig, CliError> {
-    corridor_experiments::vehicles::load_vehicle(arg)
-        .map_err(|e| CliError::Input(format!("--vehicle {arg}: {e}")))
+    let vehicle = corridor_experiments::vehicles::load_vehicle(arg)
+        .map_err(|e| CliError::Input(format!("--vehicle {arg}: {e}")))?;
+    sanity::check_vehicle(&vehicle)?;
+    Ok(vehicle)
 }
 
 /// Exit status of bad usage or input.

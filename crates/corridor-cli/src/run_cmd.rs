@@ -22,6 +22,7 @@ pub(crate) fn run(
 ) -> Result<ExitCode, CliError> {
     let vehicle = vehicle.map(crate::load_vehicle).transpose()?;
     let scenario = Scenario::from_file(file).map_err(|e| CliError::Input(e.to_string()))?;
+    crate::sanity::check_run(&scenario, vehicle.as_ref())?;
     let world = scenario
         .world()
         .map_err(|e| CliError::Input(e.to_string()))?;

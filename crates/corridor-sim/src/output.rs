@@ -8,6 +8,17 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
+/// A number as people read it in a message: as written when that is short (`0.075`, `12`,
+/// `-3.5`), in scientific notation when not (`1e300`, not 301 digits; `1.5e-12`).
+pub fn human_number(v: f64) -> String {
+    let plain = format!("{v}");
+    if plain.len() <= 12 {
+        plain
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// The file-name stem of a run, known before it runs: `<scenario>_<formulation>_a<weight>`
 /// (`/` and spaces replaced by `-`); [`RunRecord::stem`].
 pub fn run_stem(scenario: &str, formulation: &str, comfort_weight: f64) -> String {
@@ -326,6 +337,17 @@ mod tests {
         assert!(meta.is_file(), "the symlink itself was replaced");
         assert_eq!(std::fs::read_to_string(dir.join("out.txt")).unwrap(), "new");
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn numbers_in_messages_are_short() {
+        assert_eq!(human_number(0.075), "0.075");
+        assert_eq!(human_number(-12.0), "-12");
+        assert_eq!(human_number(1e300), "1e300");
+        assert_eq!(human_number(1e-300), "1e-300");
+        assert_eq!(human_number(f64::NAN), "NaN");
+        assert_eq!(human_number(f64::INFINITY), "inf");
+        assert!(human_number(f64::MAX).len() < 30);
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! Scenarios as data (TOML), and the higher-level software they stand for: a scenario turns
 //! into the three callables of the paper's API at every control period.
 
+use crate::output::human_number;
 use crate::road::Road;
 use corridor_api::{Constraint, ConstraintGenerator, DesiredSpeed, State};
 use serde::{Deserialize, Serialize};
@@ -57,6 +58,49 @@ fn invalid(key: impl Into<String>, message: impl Into<String>) -> ScenarioError 
 /// in s, angles in degrees). See [`Scenario::validate`].
 pub const MAX_SCENARIO_MAGNITUDE: f64 = 1e6;
 
+/// The keys holding a number in the `kind`-selected sections, over all their kinds.
+const NUMERIC_KEYS: [&str; 14] = [
+    "length_m",
+    "left_m",
+    "right_m",
+    "straight_m",
+    "radius_m",
+    "angle_deg",
+    "speed_mps",
+    "cruise_mps",
+    "line_s_m",
+    "detect_distance_m",
+    "s_m",
+    "start_s_m",
+    "min_gap_m",
+    "lateral_m",
+];
+
+/// The longest excerpt of the offending text a TOML parse error quotes, in characters per
+/// line: the parser echoes the whole line, and a 100 MB one-line file would be echoed whole.
+pub const MAX_ERROR_LINE_CHARS: usize = 200;
+
+/// The parser's message with every line cut to [`MAX_ERROR_LINE_CHARS`] (and at most 20
+/// lines).
+fn truncated_parse_error(message: &str) -> String {
+    let mut out: Vec<String> = message
+        .lines()
+        .take(20)
+        .map(|line| {
+            if line.chars().count() > MAX_ERROR_LINE_CHARS {
+                let cut: String = line.chars().take(MAX_ERROR_LINE_CHARS).collect();
+                format!("{cut}… (line cut at {MAX_ERROR_LINE_CHARS} characters)")
+            } else {
+                line.to_string()
+            }
+        })
+        .collect();
+    if message.lines().count() > 20 {
+        out.push("…".into());
+    }
+    out.join("\n")
+}
+
 /// The first key of the `kind`-selected sections (`[road]`, `[desired_speed]`,
 /// `[[constraints]]`) whose value is not a number: every key there but `kind` is one. `None`
 /// when the text is not TOML or every such value is a number.
@@ -79,6 +123,9 @@ fn wrong_typed_key(text: &str) -> Option<ScenarioError> {
         for (key, value) in table {
             let wrong = match key.as_str() {
                 "kind" => !value.is_str(),
+                // An unknown key (or one that is not a number, `speed_changes`) is left to
+                // the parser, which reports it as unknown (or checks its own type).
+                k if !NUMERIC_KEYS.contains(&k) => false,
                 _ => !(value.is_float() || value.is_integer()),
             };
             if wrong {
@@ -362,7 +409,8 @@ impl Scenario {
     /// [`ScenarioError::Parse`] (naming the key and line) or [`ScenarioError::Invalid`].
     pub fn from_toml_str(text: &str) -> Result<Self, ScenarioError> {
         let scenario: Scenario = toml::from_str(text).map_err(|e| {
-            wrong_typed_key(text).unwrap_or_else(|| ScenarioError::Parse(e.to_string()))
+            wrong_typed_key(text)
+                .unwrap_or_else(|| ScenarioError::Parse(truncated_parse_error(&e.to_string())))
         })?;
         scenario.validate()?;
         Ok(scenario)
@@ -421,7 +469,10 @@ impl Scenario {
             } else {
                 Err(invalid(
                     key,
-                    format!("must be a finite number of magnitude at most {MAX_SCENARIO_MAGNITUDE:e}, got {v}"),
+                    format!(
+                        "must be a finite number of magnitude at most {MAX_SCENARIO_MAGNITUDE:e}, got {}",
+                        human_number(v)
+                    ),
                 ))
             }
         };
@@ -430,7 +481,10 @@ impl Scenario {
             if v > 0.0 {
                 Ok(())
             } else {
-                Err(invalid(key, format!("must be a positive number, got {v}")))
+                Err(invalid(
+                    key,
+                    format!("must be a positive number, got {}", human_number(v)),
+                ))
             }
         };
         let non_negative = |key: &str, v: f64| {
@@ -440,7 +494,7 @@ impl Scenario {
             } else {
                 Err(invalid(
                     key,
-                    format!("must be a non-negative number, got {v}"),
+                    format!("must be a non-negative number, got {}", human_number(v)),
                 ))
             }
         };
@@ -570,7 +624,139 @@ impl Scenario {
                 }
             }
         }
+        self.check_start()
+    }
+
+    /// The road's length along its centre line, m, and the keys it comes from.
+    fn road_length(&self) -> (f64, &'static str) {
+        match self.road {
+            RoadSpec::Straight { length_m, .. } | RoadSpec::DoubleLaneChange { length_m, .. } => {
+                (length_m, "road.length_m")
+            }
+            RoadSpec::Curve {
+                straight_m,
+                radius_m,
+                angle_deg,
+                ..
+            } => (
+                2.0 * straight_m + radius_m * angle_deg.abs().to_radians(),
+                "road.straight_m, road.radius_m, road.angle_deg",
+            ),
+        }
+    }
+
+    /// Refuses a start that cannot be meant: off the road's ends (the road would be
+    /// extrapolated), inside a keep-out circle, on or past a stop line, level with or ahead
+    /// of the lead car. Each message names the keys on both sides of the relation.
+    fn check_start(&self) -> Result<(), ScenarioError> {
+        let i = &self.initial_state;
+        let (length, from) = self.road_length();
+        if i.s_m < 0.0 || i.s_m > length {
+            return Err(invalid(
+                "initial_state.s_m",
+                format!(
+                    "is {} m, off the road, which runs from 0 to {} m ({from}): the road \
+                     would be extrapolated",
+                    human_number(i.s_m),
+                    human_number(length)
+                ),
+            ));
+        }
+        for (n, c) in self.constraints.iter().enumerate() {
+            let start = format!(
+                "the start (initial_state.s_m = {} m, initial_state.lateral_m = {} m)",
+                human_number(i.s_m),
+                human_number(i.lateral_m)
+            );
+            match *c {
+                ConstraintSpec::StopLine { s_m } if s_m <= i.s_m => {
+                    return Err(invalid(
+                        format!("constraints[{n}].s_m"),
+                        format!(
+                            "puts the stop line at {} m, at or behind {start}: the car could \
+                             never satisfy it",
+                            human_number(s_m)
+                        ),
+                    ));
+                }
+                ConstraintSpec::KeepOutCircle {
+                    s_m,
+                    lateral_m,
+                    radius_m,
+                } if (s_m - i.s_m).hypot(lateral_m - i.lateral_m) < radius_m => {
+                    return Err(invalid(
+                        format!("constraints[{n}]"),
+                        format!("is a keep-out circle that covers {start}"),
+                    ));
+                }
+                ConstraintSpec::LeadVehicle { start_s_m, .. } if start_s_m <= i.s_m => {
+                    return Err(invalid(
+                        format!("constraints[{n}].start_s_m"),
+                        format!(
+                            "puts the lead car at {} m, level with or behind {start}",
+                            human_number(start_s_m)
+                        ),
+                    ));
+                }
+                _ => {}
+            }
+        }
         Ok(())
+    }
+
+    /// What is odd but may be meant, one sentence each: a start outside the corridor, a lead
+    /// car closer than its gap, a stop sign whose line is at or behind the start.
+    pub fn warnings(&self) -> Vec<String> {
+        let i = &self.initial_state;
+        let mut out = Vec::new();
+        let (left, right) = match self.road {
+            RoadSpec::Straight {
+                left_m, right_m, ..
+            }
+            | RoadSpec::DoubleLaneChange {
+                left_m, right_m, ..
+            }
+            | RoadSpec::Curve {
+                left_m, right_m, ..
+            } => (left_m, right_m),
+        };
+        if i.lateral_m > left || i.lateral_m < -right {
+            out.push(format!(
+                "the start (initial_state.lateral_m = {} m) is outside the corridor ({} m left, \
+                 {} m right): the first plans lead back into it",
+                human_number(i.lateral_m),
+                human_number(left),
+                human_number(right)
+            ));
+        }
+        if let SpeedSpec::StopSign { line_s_m, .. } = self.desired_speed {
+            if line_s_m <= i.s_m {
+                out.push(format!(
+                    "desired_speed.line_s_m = {} m is at or behind the start (initial_state.s_m \
+                     = {} m): the desired speed is 0 from the start",
+                    human_number(line_s_m),
+                    human_number(i.s_m)
+                ));
+            }
+        }
+        for (n, c) in self.constraints.iter().enumerate() {
+            if let ConstraintSpec::LeadVehicle {
+                start_s_m,
+                min_gap_m,
+                ..
+            } = *c
+            {
+                if start_s_m - i.s_m < min_gap_m {
+                    out.push(format!(
+                        "constraints[{n}]: the lead car starts {} m ahead, closer than its \
+                         min_gap_m = {} m: the first steps cannot keep the gap",
+                        human_number(start_s_m - i.s_m),
+                        human_number(min_gap_m)
+                    ));
+                }
+            }
+        }
+        out
     }
 
     /// Builds the road and the rest of the scenario's world.

@@ -232,7 +232,11 @@ proptest! {
                             Path::Section(s, _) => s.clone(),
                             Path::Constraint(i, _) => format!("constraints[{i}]"),
                         };
+                        // A relation between sections (the start against the road's
+                        // length, an obstacle, a stop line or the lead car) names the
+                        // other side's key in its message.
                         *key == path.dotted() || key.starts_with(&section)
+                            || msg.contains(&path.dotted())
                     }
                     // The parser's message quotes the key (`missing field `s_m``, the line
                     // `s_m = …`, `unknown field `speling_mistake``).
