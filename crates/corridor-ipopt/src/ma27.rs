@@ -28,6 +28,12 @@
 //!   a failure (no `INFO`), so a corrupt store yields NaNs, which Ipopt's residual checks see.
 //!   Its last argument (`INFO` in MA27, `CNTL` in Ipopt's call) is never touched.
 //!
+//! Ipopt allocates `INFO`, `IKEEP` (before `MA27AD`), `IW`, `W`, `ICNTL`, `CNTL` and `A`
+//! beyond `NZ` without filling them. A Rust reference to uninitialised memory is undefined
+//! behaviour even if every read follows a write, so the adapter zeroes each of them through
+//! its raw pointer (`zeroed`) before it forms a slice over it; only `IRN`, `ICN`, `A[..NZ]`,
+//! `RHS` and what an earlier call wrote are viewed as they are.
+//!
 //! Stateless and re-entrant: no global storage, every piece of state lives in the arrays Ipopt
 //! owns. Every entry point catches panics and reports them as an error in `INFO(1)`.
 
@@ -81,19 +87,43 @@ unsafe fn read_len(p: *const Int) -> Option<usize> {
     usize::try_from(v).ok()
 }
 
+/// Numbers for which every bit pattern, all zeros included, is a valid value.
+trait Plain: Copy {}
+impl Plain for i32 {}
+impl Plain for i64 {}
+impl Plain for u32 {}
+impl Plain for f64 {}
+
+/// Zeroes `len` elements at `p` through the raw pointer, then returns them as a slice: the
+/// memory may be uninitialised before (Ipopt allocates `INFO`, `IKEEP`, `IW`, `W` and the
+/// tail of `A` with `new[]` and does not fill them), and a reference to uninitialised memory
+/// is undefined behaviour even before it is read.
+///
+/// # Safety
+/// `p` must be non-null, aligned for `T`, valid for writes of `len` elements (initialised or
+/// not) within one allocation, and not accessed through any other pointer or reference while
+/// the returned slice lives (`'a`).
+unsafe fn zeroed<'a, T: Plain>(p: *mut T, len: usize) -> &'a mut [T] {
+    // SAFETY: valid for `len` writes and aligned by the caller's contract; `write_bytes`
+    // writes through the raw pointer, so no reference to uninitialised memory is formed.
+    unsafe { std::ptr::write_bytes(p, 0, len) };
+    // SAFETY: the same memory, now initialised (all-zero is a valid `T: Plain`), aligned,
+    // and exclusively ours for `'a` by the caller's contract.
+    unsafe { std::slice::from_raw_parts_mut(p, len) }
+}
+
 /// MA27's `INFO` array (20 entries), zeroed, or `None` for a null pointer.
 ///
 /// # Safety
-/// `p` must be null or point to 20 writable `Int`s not otherwise borrowed during `'a`
-/// (MA27's interface; Ipopt passes `ipfint INFO[20]`).
+/// `p` must be null or point to 20 writable, aligned `Int`s (initialised or not) not
+/// otherwise accessed during `'a` (MA27's interface; Ipopt passes `ipfint INFO[20]`).
 unsafe fn zeroed_info<'a>(p: *mut Int) -> Option<&'a mut [Int]> {
     if p.is_null() {
         return None;
     }
-    // SAFETY: non-null, 20 writable entries by the caller's contract.
-    let info = unsafe { std::slice::from_raw_parts_mut(p, 20) };
-    info.fill(0);
-    Some(info)
+    // SAFETY: non-null; 20 writable, aligned entries, exclusively ours, by the caller's
+    // contract; `zeroed` initialises them before forming the slice.
+    Some(unsafe { zeroed(p, 20) })
 }
 
 /// The 1-based pattern as 0-based `u32` (out-of-range entries become an error).
@@ -168,18 +198,22 @@ unsafe extern "C" fn ma27ad(
         if irn.is_null() || icn.is_null() || ikeep.is_null() || nsteps.is_null() {
             return Err(FAIL);
         }
-        // SAFETY: Ipopt passes `NZ` row and column indices and an `IKEEP` of `3 N`.
+        // SAFETY: validity: Ipopt passes `NZ` row and column indices (`ipfint` arrays, so
+        // aligned) and an `IKEEP` of `3 N`, separate allocations (no aliasing; only `IKEEP` is
+        // written). Initialisation: `IRN`/`ICN` hold the pattern Ipopt wrote; `IKEEP` is
+        // uninitialised on the first call, so it is zeroed through its raw pointer before a
+        // slice is formed (`zeroed`).
         let (irn, icn, ikeep) = unsafe {
             (
                 std::slice::from_raw_parts(irn, nzz),
                 std::slice::from_raw_parts(icn, nzz),
-                std::slice::from_raw_parts_mut(ikeep, 3 * nn),
+                zeroed(ikeep, 3 * nn),
             )
         };
         // Checks the indices only (the pattern is read again by every MA27BD).
         pattern(nn, irn, icn).map_err(|e| code(&e))?;
-        // No ordering yet: the pairing needs the values, so the first MA27BD orders.
-        ikeep.fill(0);
+        // No ordering yet (IKEEP is all zeros): the pairing needs the values, so the first
+        // MA27BD orders.
         if nn > 0 {
             ikeep[2 * nn] = IKEEP_MAGIC as Int;
         }
@@ -291,22 +325,25 @@ unsafe extern "C" fn ma27bd(
         if maxfrt.is_null() || la < nzz {
             return Err(fail);
         }
-        // SAFETY: lengths as Ipopt allocated them (`NZ` indices, `A` of `LA`, `IW` of `LIW`,
-        // `IKEEP` of `3 N`); `IW` is reinterpreted as `u32` (same size and alignment, every
-        // bit pattern valid). The slices do not overlap (separate allocations).
-        let (irn, icn, a, iw, ikeep) = unsafe {
+        // SAFETY: validity and alignment: lengths as Ipopt allocated them (`NZ` indices, `A`
+        // of `LA` `f64`s, `IW` of `LIW` and `IKEEP` of `3 N` `ipfint`s); `IW` is reinterpreted
+        // as `u32` (same size and alignment as the 32-bit `ipfint`, every bit pattern valid).
+        // Aliasing: separate allocations, so the slices do not overlap, and nothing else
+        // touches them during the call. Initialisation: `IRN`, `ICN` and `A[..NZ]` hold what
+        // Ipopt wrote; `IKEEP` was written whole by `MA27AD` (or an earlier `MA27BD`); `A[NZ..]`
+        // and `IW` may be uninitialised (new, or grown by Ipopt) and are zeroed through their
+        // raw pointers before slices are formed — which also means no stale factors are ever
+        // solved with, whatever happens next.
+        let (irn, icn, values, reals, iw, ikeep) = unsafe {
             (
                 std::slice::from_raw_parts(irn, nzz),
                 std::slice::from_raw_parts(icn, nzz),
-                std::slice::from_raw_parts_mut(a, la),
-                std::slice::from_raw_parts_mut(iw.cast::<u32>(), liw),
+                std::slice::from_raw_parts(a.cast_const(), nzz),
+                zeroed(a.add(nzz), la - nzz),
+                zeroed(iw.cast::<u32>(), liw),
                 std::slice::from_raw_parts_mut(ikeep, 3 * nn),
             )
         };
-        // Whatever happens next, no stale factors may be solved with.
-        if let Some(first) = iw.first_mut() {
-            *first = 0;
-        }
         let mut settings = Settings::default();
         if !cntl.is_null() {
             // SAFETY: `CNTL` has 5 entries; CNTL(1) is the pivot tolerance Ipopt sets.
@@ -314,8 +351,6 @@ unsafe extern "C" fn ma27bd(
             settings = settings.with_max_refinement_steps(refinement_steps(u));
         }
         let (rows, cols) = pattern(nn, irn, icn).map_err(|e| (code(&e), 0))?;
-        let (values, reals) = a.split_at_mut(nzz);
-        let values: &[f64] = values;
         if nn > 0 && ikeep[2 * nn] != IKEEP_MAGIC as Int {
             return Err(fail);
         }
@@ -395,7 +430,8 @@ unsafe extern "C" fn ma27cd(
     if rhs.is_null() {
         return;
     }
-    // SAFETY: `RHS` has `N` entries.
+    // SAFETY: `RHS` has `N` aligned `f64`s, initialised by Ipopt (the right-hand side), a
+    // separate allocation nothing else touches during the call.
     let rhs = unsafe { std::slice::from_raw_parts_mut(rhs, nn) };
     let body = AssertUnwindSafe(|| -> Result<(), ()> {
         // SAFETY: null or readable.
@@ -406,13 +442,16 @@ unsafe extern "C" fn ma27cd(
         if a.is_null() || iw.is_null() || w.is_null() || liw < IW_HEADER {
             return Err(());
         }
-        // SAFETY: lengths as Ipopt allocated them; `IW` read as `u32` (same layout). `A`, `IW`,
-        // `W` and `RHS` are separate allocations.
+        // SAFETY: validity and alignment: lengths as Ipopt allocated them; `IW` read as `u32`
+        // (same size and alignment as `ipfint`). Aliasing: `A`, `IW`, `W` and `RHS` are
+        // separate allocations. Initialisation: `A` and `IW` were written whole by `MA27BD`
+        // (zeroed, then the factors); `W` is Ipopt's uninitialised workspace, zeroed through
+        // its raw pointer before a slice is formed.
         let (a, iw, w) = unsafe {
             (
                 std::slice::from_raw_parts(a.cast_const(), la),
                 std::slice::from_raw_parts(iw.cast_const().cast::<u32>(), liw),
-                std::slice::from_raw_parts_mut(w, maxfrt),
+                zeroed(w, maxfrt),
             )
         };
         if iw[0] != IW_MAGIC || iw[1] as usize > la {
@@ -435,16 +474,17 @@ unsafe extern "C" fn ma27cd(
 /// `ICNTL` and `CNTL` are null or hold 30 and 5 entries (Ipopt's `icntl_[30]`, `cntl_[5]`).
 unsafe extern "C" fn ma27id(icntl: *mut Int, cntl: *mut f64) {
     if !icntl.is_null() {
-        // SAFETY: 30 entries by MA27's interface.
-        let icntl = unsafe { std::slice::from_raw_parts_mut(icntl, 30) };
-        icntl.fill(0);
+        // SAFETY: 30 aligned entries by MA27's interface (Ipopt's `icntl_[30]`, uninitialised
+        // before this call: zeroed through the raw pointer first), not otherwise accessed.
+        let icntl = unsafe { zeroed(icntl, 30) };
         // Message units (unused: the adapter never prints).
         icntl[0] = 6;
         icntl[1] = 6;
     }
     if !cntl.is_null() {
-        // SAFETY: 5 entries by MA27's interface.
-        let cntl = unsafe { std::slice::from_raw_parts_mut(cntl, 5) };
+        // SAFETY: 5 aligned entries by MA27's interface (Ipopt's `cntl_[5]`, uninitialised
+        // before this call: zeroed through the raw pointer first), not otherwise accessed.
+        let cntl = unsafe { zeroed(cntl, 5) };
         // CNTL(1): pivot threshold (Ipopt overwrites it with `ma27_pivtol`).
         cntl.copy_from_slice(&[0.1, 1.0, 0.0, 0.0, 0.0]);
     }
@@ -557,7 +597,12 @@ mod tests {
 
         /// MA27CD: solves in place with the last factorisation.
         fn solve(&mut self, rhs: &mut [f64; 3]) {
-            let mut w = vec![0.0; self.maxfrt as usize];
+            self.solve_with_work(rhs, vec![0.0; self.maxfrt as usize]);
+        }
+
+        /// MA27CD with the workspace `w` (at least MAXFRT entries) as given.
+        fn solve_with_work(&mut self, rhs: &mut [f64; 3], mut w: Vec<f64>) {
+            assert!(w.len() >= self.maxfrt as usize);
             let mut liw = self.iw.len() as Int;
             // SAFETY: as in `factor`; W has MAXFRT entries, RHS N.
             unsafe {
@@ -621,5 +666,38 @@ mod tests {
         // An index out of range in the analysis: INFO(1) = 1.
         let info = c.analyse(&[1, 2, 4, 2, 3]);
         assert_eq!(info[0], 1);
+    }
+
+    /// Ipopt hands over INFO, IKEEP, IW, W, ICNTL, CNTL and the tail of A without filling
+    /// them: whatever they hold (here garbage standing in for uninitialised memory), the
+    /// adapter writes them before it reads them, and the solve is the same.
+    #[test]
+    fn buffers_ipopt_did_not_fill_are_written_before_they_are_read() {
+        let irn: [Int; 5] = [1, 2, 3, 2, 3];
+        let vals = [4.0, 1.0, 2.0, 0.0, -1.0];
+        let mut c = Caller::new([1, 1, 1, 2, 3]);
+        c.icntl = [-7; 30];
+        c.cntl = [f64::NAN; 5];
+        // SAFETY: both arrays are live and as long as MA27ID writes (30 and 5).
+        unsafe { ma27id(c.icntl.as_mut_ptr(), c.cntl.as_mut_ptr()) };
+        assert_eq!(c.cntl, [0.1, 1.0, 0.0, 0.0, 0.0]);
+        assert!(c.icntl[2..].iter().all(|&v| v == 0));
+        c.cntl[0] = 1e-8;
+        c.ikeep = [Int::MIN; 9];
+        let info = c.analyse(&irn);
+        assert_eq!(info[0], 0);
+        let (la, liw) = (info[4], info[5]);
+        c.la = la;
+        c.a = vec![f64::NAN; la as usize];
+        c.a[..5].copy_from_slice(&vals);
+        c.iw = vec![Int::MAX; liw as usize];
+        let info = c.factor(&irn, liw);
+        assert_eq!(info[0], 0, "info {info:?}");
+        assert_eq!(info[14], 2);
+        let mut rhs = [4.0 + 2.0 + 6.0, 1.0, 2.0 - 3.0];
+        c.solve_with_work(&mut rhs, vec![f64::NAN; c.maxfrt as usize]);
+        for (x, want) in rhs.iter().zip([1.0, 2.0, 3.0]) {
+            assert!((x - want).abs() < 1e-13, "{rhs:?}");
+        }
     }
 }
