@@ -90,6 +90,40 @@ pub enum RowKind {
     },
 }
 
+impl std::fmt::Display for RowKind {
+    /// For people: `dynamics of state component 0 from step k = 3`, `corridor left boundary
+    /// at step k = 5`, …
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            RowKind::Initial { i } => write!(f, "initial value of state component {i}"),
+            RowKind::Dynamics { k, i } => {
+                write!(f, "dynamics of state component {i} from step k = {k}")
+            }
+            RowKind::Corridor { k, side } => write!(
+                f,
+                "corridor {} boundary at step k = {k}",
+                if side == 0 { "left" } else { "right" }
+            ),
+            RowKind::User { k, index } => write!(f, "user constraint {index} at step k = {k}"),
+            RowKind::LateralAccel { k, end } => write!(
+                f,
+                "lateral acceleration at the {} of stage k = {k}",
+                if end { "end" } else { "start" }
+            ),
+            RowKind::SteerRate { k } => write!(f, "steering rate at stage k = {k}"),
+        }
+    }
+}
+
+/// `row 12 (dynamics of state component 0 from step k = 3)`, or `row 12` for a row beyond
+/// the layout.
+pub(crate) fn describe_row(layout: &Layout, row: usize) -> String {
+    match layout.row_kind(row) {
+        Some(kind) => format!("row {row} ({kind})"),
+        None => format!("row {row}"),
+    }
+}
+
 impl Layout {
     /// The layout for horizon `horizon`, `nx` states, `nu` controls and
     /// `user_counts[k - 1]` user constraints at step `k`.

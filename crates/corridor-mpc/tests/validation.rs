@@ -165,7 +165,7 @@ fn evaluation_outside_the_domain_is_an_error_not_a_panic() {
     w[nlp.layout().state_index(3)] = -4.0;
     let mut g = vec![0.0; nlp.num_constraints()];
     let e = nlp.constraints(&w, &mut g).unwrap_err();
-    assert!(e.message.contains("User { k: 3, index: 0 }"), "{e}");
+    assert!(e.message.contains("user constraint 0 at step k = 3"), "{e}");
     let mut jac = vec![0.0; nlp.jacobian_pattern().nnz()];
     assert!(nlp.jacobian_values(&w, &mut jac).is_err());
     let mut short = vec![0.0; 3];

@@ -189,7 +189,11 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
         if let Some(row) = first_non_finite(g) {
             return Err(EvalError::new(
                 "constraints",
-                format!("row {row} ({:?}) is {}", self.layout.row_kind(row), g[row]),
+                format!(
+                    "{} is {:e}",
+                    crate::layout::describe_row(&self.layout, row),
+                    g[row]
+                ),
             ));
         }
         Ok(())
@@ -215,8 +219,8 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
             return Err(EvalError::new(
                 "jacobian",
                 format!(
-                    "entry ({r}, {c}) of row {:?} is {}",
-                    self.layout.row_kind(r),
+                    "entry ({r}, {c}) of {} is {:e}",
+                    crate::layout::describe_row(&self.layout, r),
                     values[i]
                 ),
             ));
