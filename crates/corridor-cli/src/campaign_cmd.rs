@@ -1,12 +1,13 @@
 //! `corridor campaign`: run, shard, spread over local processes, merge, replay.
 
-use crate::{emit, progress_bar, CliError};
+use crate::lock::DirLock;
+use crate::{dir_error, emit, progress_bar, CliError};
 use corridor_backends::Backend;
 use corridor_experiments::campaign::{
     merge, parse_replay, run_campaign, run_case, write_replay_chart, CampaignConfig, CampaignError,
-    CampaignReport, Outcome, PlannerCar, Shard,
+    CampaignReport, Outcome, PlannerCar, Shard, Totals,
 };
-use corridor_sim::output::write_atomic;
+use corridor_experiments::output_dir::OutputDir;
 use corridor_sim::RunSummary;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -21,20 +22,30 @@ fn input(e: CampaignError) -> CliError {
     CliError::Input(e.to_string())
 }
 
-fn create_out(out: &Path) -> Result<(), CliError> {
-    std::fs::create_dir_all(out)
-        .map_err(|e| CliError::Input(format!("cannot create --out {}: {e}", out.display())))
+/// Marker file of a campaign directory: lists what the campaign wrote there.
+const MARKER: &str = ".corridor-campaign";
+
+/// Opens (creating it if needed) and locks `out`, and checks that `names` may be written
+/// there — before any run.
+fn open_out(out: &Path, names: &[&str]) -> Result<(OutputDir, DirLock), CliError> {
+    let dir = OutputDir::open(out, MARKER, "corridor campaign").map_err(dir_error)?;
+    let lock = DirLock::acquire(out)?;
+    for name in names {
+        dir.claim(name).map_err(dir_error)?;
+    }
+    Ok((dir, lock))
 }
 
-fn write_report(report: &CampaignReport, out: &Path) -> Result<(), CliError> {
+fn write_report(report: &CampaignReport, out: &mut OutputDir) -> Result<(), CliError> {
     let json = report.to_json().map_err(CliError::Failed)?;
-    write_atomic(&out.join(REPORT_JSON), json.as_bytes())
-        .map_err(|e| CliError::Failed(e.to_string()))?;
-    write_atomic(&out.join(REPORT_MD), report.to_markdown().as_bytes())
-        .map_err(|e| CliError::Failed(e.to_string()))
+    out.write(REPORT_JSON, json.as_bytes()).map_err(dir_error)?;
+    out.write(REPORT_MD, report.to_markdown().as_bytes())
+        .map_err(dir_error)?;
+    Ok(())
 }
 
-/// Exit status of a finished campaign: 1 if any run panicked (the count must be 0).
+/// Exit status of a finished campaign: [`crate::EXIT_DEGRADED`] if any run panicked,
+/// collided or violated a constraint.
 fn finish(report: &CampaignReport, out: &Path) -> Result<ExitCode, CliError> {
     let mut text = report.to_markdown();
     let _ = writeln!(
@@ -44,14 +55,38 @@ fn finish(report: &CampaignReport, out: &Path) -> Result<ExitCode, CliError> {
         out.join(REPORT_MD).display()
     );
     emit(&text)?;
-    if report.totals.panics > 0 {
-        return Err(CliError::Failed(format!(
-            "{} run(s) panicked (see {})",
-            report.totals.panics,
+    let problems = problems(&report.totals);
+    if !problems.is_empty() {
+        return Err(CliError::Degraded(format!(
+            "{} (see {})",
+            problems.join(", "),
             out.join(REPORT_MD).display()
         )));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// What makes a campaign's result degraded: panics, collisions, violations (counted runs).
+fn problems(t: &Totals) -> Vec<String> {
+    [
+        (t.panics, "panicked"),
+        (t.obstacle_collisions, "touched an obstacle"),
+        (t.lead_collisions, "touched the lead car"),
+        (t.corridor_violations, "left the corridor by more than 1 cm"),
+        (
+            t.keep_out_intrusions,
+            "entered a keep-out region by more than 1 cm",
+        ),
+        (
+            t.gap_violations,
+            "came closer to the lead car than the gap by more than 1 cm",
+        ),
+        (t.stop_overshoots, "overshot a stop line by more than 1 cm"),
+    ]
+    .iter()
+    .filter(|(n, _)| *n > 0)
+    .map(|(n, what)| format!("{n} run(s) {what}"))
+    .collect()
 }
 
 /// The options of `corridor campaign` (without `merge`).
@@ -91,14 +126,12 @@ pub(crate) fn run(o: &CampaignOptions<'_>) -> Result<ExitCode, CliError> {
         return Err(CliError::Input("--runs must be at least 1".into()));
     }
     let shard = o.shard.map(Shard::parse).transpose().map_err(input)?;
-    create_out(o.out)?;
+    let (mut dir, _lock) = open_out(o.out, &[REPORT_JSON, REPORT_MD])?;
     match o.jobs {
-        Some(jobs) if jobs > 1 => run_jobs(&config, jobs, o.out),
+        Some(jobs) if jobs > 1 => run_jobs(&config, jobs, &mut dir),
         _ => {
-            let total = match shard {
-                Some(sh) => sh.indices(config.runs).count(),
-                None => config.runs as usize,
-            };
+            let total = shard.map_or(config.runs, |sh| sh.len(config.runs));
+            let total = usize::try_from(total).unwrap_or(usize::MAX);
             let bar = progress_bar(total);
             bar.set_message(format!("campaign seed {}, {}", config.seed, config.backend));
             let report = run_campaign(&config, shard, &mut |done, _| {
@@ -106,22 +139,38 @@ pub(crate) fn run(o: &CampaignOptions<'_>) -> Result<ExitCode, CliError> {
             });
             bar.finish_and_clear();
             let report = report.map_err(input)?;
-            write_report(&report, o.out)?;
+            write_report(&report, &mut dir)?;
             finish(&report, o.out)
         }
     }
 }
 
 /// Runs `jobs` shards as child processes of this executable, then merges them into `out`.
-fn run_jobs(config: &CampaignConfig, jobs: usize, out: &Path) -> Result<ExitCode, CliError> {
+///
+/// The children die with this process (see [`crate::child`]), so a killed campaign leaves
+/// no shard running.
+fn run_jobs(
+    config: &CampaignConfig,
+    jobs: usize,
+    dir: &mut OutputDir,
+) -> Result<ExitCode, CliError> {
+    let out = dir.path().to_path_buf();
     let exe = std::env::current_exe()
         .map_err(|e| CliError::Failed(format!("cannot find this executable: {e}")))?;
-    let jobs = jobs.min(config.runs as usize).max(1);
+    let jobs = jobs
+        .min(usize::try_from(config.runs).unwrap_or(usize::MAX))
+        .max(1);
     let shard_dir = |k: usize| out.join("shards").join(format!("shard-{k}-of-{jobs}"));
     let mut children = Vec::with_capacity(jobs);
     for k in 0..jobs {
         let dir = shard_dir(k);
-        // No stale report from an earlier campaign may stand in for this shard's.
+        // No stale report from an earlier campaign may stand in for this shard's (and only a
+        // report a campaign wrote is removed).
+        if dir.exists() {
+            OutputDir::open(&dir, MARKER, "corridor campaign")
+                .and_then(|d| d.claim(REPORT_JSON))
+                .map_err(dir_error)?;
+        }
         match std::fs::remove_file(dir.join(REPORT_JSON)) {
             Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
                 return Err(CliError::Failed(format!(
@@ -156,6 +205,7 @@ fn run_jobs(config: &CampaignConfig, jobs: usize, out: &Path) -> Result<ExitCode
         cmd.stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::piped());
+        crate::child::die_with_parent(&mut cmd);
         let child = cmd
             .spawn()
             .map_err(|e| CliError::Failed(format!("cannot start shard {k}/{jobs}: {e}")))?;
@@ -182,8 +232,8 @@ fn run_jobs(config: &CampaignConfig, jobs: usize, out: &Path) -> Result<ExitCode
         Err(e) => return Err(e),
     };
     let report = merge(reports).map_err(|e| CliError::Failed(e.to_string()))?;
-    write_report(&report, out)?;
-    finish(&report, out)
+    write_report(&report, dir)?;
+    finish(&report, &out)
 }
 
 fn read_reports(dirs: &[PathBuf]) -> Result<Vec<CampaignReport>, CliError> {
@@ -202,8 +252,8 @@ fn read_reports(dirs: &[PathBuf]) -> Result<Vec<CampaignReport>, CliError> {
 pub(crate) fn merge_dirs(dirs: &[PathBuf], out: &Path) -> Result<ExitCode, CliError> {
     let reports = read_reports(dirs)?;
     let report = merge(reports).map_err(input)?;
-    create_out(out)?;
-    write_report(&report, out)?;
+    let (mut dir, _lock) = open_out(out, &[REPORT_JSON, REPORT_MD])?;
+    write_report(&report, &mut dir)?;
     finish(&report, out)
 }
 
@@ -220,13 +270,25 @@ fn replay(reference: &str, config: &CampaignConfig, out: &Path) -> Result<ExitCo
         .scenario
         .world()
         .map_err(|e| CliError::Failed(format!("generated scenario {seed}:{index}: {e}")))?;
-    create_out(out)?;
-    let (record, result) = run_case(&case, &config.backend, config.deadline_ms);
     let stem = format!("replay_{seed}_{index}");
+    let names: Vec<String> = [
+        ".case.json",
+        ".result.json",
+        ".toml",
+        ".csv",
+        ".summary.json",
+        "_path.png",
+        "_path.svg",
+    ]
+    .iter()
+    .map(|suffix| format!("{stem}{suffix}"))
+    .collect();
+    let names: Vec<&str> = names.iter().map(String::as_str).collect();
+    let (mut dir, _lock) = open_out(out, &names)?;
+    let (record, result) = run_case(&case, &config.backend, config.deadline_ms);
     let mut written = Vec::new();
     let mut put = |name: String, contents: String| -> Result<(), CliError> {
-        let path = out.join(name);
-        write_atomic(&path, contents.as_bytes()).map_err(|e| CliError::Failed(e.to_string()))?;
+        let path = dir.write(&name, contents.as_bytes()).map_err(dir_error)?;
         written.push(path.display().to_string());
         Ok(())
     };
@@ -245,6 +307,10 @@ fn replay(reference: &str, config: &CampaignConfig, out: &Path) -> Result<ExitCo
             .map_err(|e| CliError::Failed(format!("cannot encode the summary: {e}")))?;
         put(format!("{stem}.summary.json"), summary)?;
         let base = out.join(format!("{stem}_path"));
+        for ext in ["png", "svg"] {
+            dir.record(&format!("{stem}_path.{ext}"))
+                .map_err(dir_error)?;
+        }
         match write_replay_chart(&case, &world, record, &base) {
             Ok(()) => written.push(format!("{}.{{png,svg}}", base.display())),
             Err(e) => eprintln!("warning: no figure: {e}"),
@@ -288,8 +354,20 @@ fn replay(reference: &str, config: &CampaignConfig, out: &Path) -> Result<ExitCo
     let _ = writeln!(text, "wrote {}", written.join(", "));
     emit(&text)?;
     match result.outcome {
-        Outcome::Panic { message } => Err(CliError::Failed(format!("the run panicked: {message}"))),
-        _ => Ok(ExitCode::SUCCESS),
+        Outcome::Panic { message } => {
+            Err(CliError::Degraded(format!("the run panicked: {message}")))
+        }
+        _ => {
+            let problems = problems(&Totals::of(std::slice::from_ref(&result)));
+            if problems.is_empty() {
+                Ok(ExitCode::SUCCESS)
+            } else {
+                Err(CliError::Degraded(format!(
+                    "the replayed run: {}",
+                    problems.join(", ")
+                )))
+            }
+        }
     }
 }
 
