@@ -88,6 +88,14 @@ impl Envelope {
     /// `L L^T` in place; `false` when a pivot is `<= threshold` (not positive definite with
     /// that margin) or not finite.
     pub(crate) fn cholesky(&mut self, threshold: f64) -> bool {
+        self.cholesky_until(threshold).is_none()
+    }
+
+    /// `L L^T` in place, stopping at the first pivot `<= threshold` or not finite: `None`
+    /// when every pivot passed, else the failed pivot's index `k`. Rows `0..=k` then hold
+    /// the factor's rows (row `k` without its diagonal), which
+    /// [`Envelope::pivot_direction`] turns into a direction of non-positive curvature.
+    pub(crate) fn cholesky_until(&mut self, threshold: f64) -> Option<usize> {
         let (lower, diag) = self.values.split_at_mut(self.lower_len);
         for i in 0..diag.len() {
             let fi = self.first[i];
@@ -106,11 +114,40 @@ impl Envelope {
                 s -= lower[ri + (k - fi)] * lower[ri + (k - fi)];
             }
             if !(s > threshold && s.is_finite()) {
-                return false;
+                return Some(i);
             }
             diag[i] = s.sqrt();
         }
-        true
+        None
+    }
+
+    /// After [`Envelope::cholesky_until`] failed at pivot `k`: writes into `p` (length the
+    /// dimension) the vector `p = (-M_11^{-1} m_12, 1, 0, ...)`, with `M_11` the leading
+    /// `k x k` block of the matrix `M` and `m_12` the first `k` entries of its column `k`,
+    /// for which `p^T M p` equals the failed pivot (the Schur complement of `M_11`): a
+    /// direction of curvature at most `threshold`. `M_11^{-1} m_12 = L_11^{-T} l_k` with
+    /// `l_k` the computed part of row `k` of the factor: one back substitution, `O(k b)` for
+    /// half bandwidth `b`.
+    pub(crate) fn pivot_direction(&self, k: usize, p: &mut [f64]) {
+        let (lower, diag) = self.values.split_at(self.lower_len);
+        p.fill(0.0);
+        let fk = self.first[k];
+        let rk = self.start[k];
+        p[fk..k].copy_from_slice(&lower[rk..rk + (k - fk)]);
+        // Solve L_11^T y = l_k, row-stored L: column sweep from the last row up.
+        for i in (0..k).rev() {
+            let yi = p[i] / diag[i];
+            p[i] = yi;
+            let fi = self.first[i];
+            let ri = self.start[i];
+            for (x, l) in p[fi..i].iter_mut().zip(&lower[ri..ri + (i - fi)]) {
+                *x -= l * yi;
+            }
+        }
+        for v in &mut p[..k] {
+            *v = -*v;
+        }
+        p[k] = 1.0;
     }
 
     /// `LDL^T` in place; `sign[i]` is the expected sign of pivot `i`. Pivots with the wrong
@@ -215,6 +252,24 @@ mod tests {
         assert!(!e.cholesky(1e-12));
         load(&mut e, &[[1.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 1.0]]);
         assert!(!e.cholesky(1e-12));
+    }
+
+    #[test]
+    fn a_failed_pivot_gives_a_direction_with_that_curvature() {
+        // Tridiagonal [[2, 1, 0], [1, 0.25, 1], [0, 1, 2]]: the second pivot is
+        // 0.25 - 1/2 = -0.25.
+        let a = [[2.0, 1.0, 0.0], [1.0, 0.25, 1.0], [0.0, 1.0, 2.0]];
+        let mut e = Envelope::new(3, [(1, 0), (2, 1)]);
+        load(&mut e, &a);
+        assert_eq!(e.cholesky_until(0.0), Some(1));
+        let mut p = [0.0; 3];
+        e.pivot_direction(1, &mut p);
+        let curvature: f64 = (0..3)
+            .map(|r| (0..3).map(|c| p[r] * a[r][c] * p[c]).sum::<f64>())
+            .sum();
+        assert!((curvature + 0.25).abs() < 1e-14, "{p:?}: {curvature}");
+        assert_eq!(p[1], 1.0);
+        assert_eq!(p[2], 0.0);
     }
 
     #[test]

@@ -84,9 +84,11 @@ mod band;
 pub mod banded;
 mod envelope;
 mod qp;
+pub mod second_order;
 mod settings;
 mod solver;
 mod tracked;
 
+pub use second_order::{verify_second_order, SecondOrder};
 pub use settings::{HessianMode, QpSolver, SqpSettings};
 pub use solver::{SolveReport, SqpSolver};

@@ -52,6 +52,14 @@ pub struct SqpSettings {
     pub min_step: f64,
     /// Try a second-order correction when the full step is rejected (fights the Maratos effect).
     pub second_order_correction: bool,
+    /// At a first-order point, test second-order optimality (the Lagrangian's Hessian on the
+    /// null space of the active constraints, [`crate::second_order`]) and, where it finds
+    /// negative curvature, take a step along it (accepted by the l1 merit function, like
+    /// every step) and continue; `Solved` then means a verified second-order point. Default
+    /// on: without it a solve started on a symmetry line (a lead car or a stop line dead
+    /// ahead, a straight guess) stops at the saddle on it. Off: `Solved` at any
+    /// first-order point.
+    pub second_order: bool,
     /// Real-time iteration: one QP per solve, full step, no line search (see the crate docs for what it returns).
     pub rti: bool,
     /// Tolerance of the QP solvers (the banded solver's relative residual and gap tolerance,
@@ -112,6 +120,7 @@ impl Default for SqpSettings {
             backtrack: 0.5,
             min_step: 1e-12,
             second_order_correction: true,
+            second_order: true,
             rti: false,
             qp_tolerance: 1e-10,
             qp_forcing: 1e-2,

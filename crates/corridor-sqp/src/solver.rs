@@ -2,14 +2,18 @@
 //! iteration), over the QP subproblems of [`crate::qp`].
 
 use crate::qp::{Qp, QpOutcome, Shape};
+use crate::second_order::{CurvatureTest, SecondOrder};
 use crate::settings::{HessianMode, SqpSettings};
 use crate::tracked::Tracked;
 use corridor_nlp::{
     check_bounds, BackendFailure, BoundKind, Matrix, Multipliers, Nlp, NlpSolver, ProblemError,
     Solution, SolveStatus, SolverError, SolverKind,
 };
+use negative_curvature::Stage;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::{Duration, Instant};
+
+mod negative_curvature;
 
 /// QP multipliers larger than this times `max(1, ||grad f||_inf)` mark a linearisation that is
 /// nearly degenerate (the linearised constraints are barely consistent): the step is then
@@ -21,14 +25,20 @@ const MAX_GRADIENT: f64 = 100.0;
 /// Ipopt's `s_max` in the scaling of the dual infeasibility and complementarity.
 const S_MAX: f64 = 100.0;
 /// A full SQP step is taken whole, without a line search, when it is tiny: the point satisfies
-/// the constraints to `constraint_tolerance`, `|d|_inf <= TINY_STEP (1 + |x|_inf)`, and the
-/// predicted change of the merit function is below the rounding error of evaluating it,
-/// `10 eps (|f| + mu m (1 + |x|_inf + |g|_inf))` (each of the `m` rows of the violation term
-/// carries rounding of the size of the numbers it is computed from). Why: there the merit
-/// function cannot tell better from worse, and an Armijo cut of `alpha` would also cut the
-/// multiplier update, which is what such a step brings (compare Ipopt's `tiny_step_tol`;
-/// measured stall: `docs/measurements/sqp.md`, "Tiny steps near a solution").
+/// the constraints to `constraint_tolerance` and `|d|_inf <= TINY_STEP (1 + |x|_inf)`. Why:
+/// such a step is at the QP's own accuracy (the point is stationary for the QP model), so the
+/// merit function's change along it is that noise, not a descent test, and an Armijo cut of
+/// `alpha` would also cut the multiplier update, which is what such a step brings (compare
+/// Ipopt's `tiny_step_tol`). The predicted merit change is not required to be at rounding
+/// level: with wrong multipliers `grad f^T d` is `|grad f|` times the QP's noise, and the cut
+/// then kept the multipliers from moving for hundreds of iterations (measured stalls:
+/// `docs/measurements/sqp.md`, "Tiny steps near a solution", "Second-order points").
 const TINY_STEP: f64 = 1e-8;
+/// After the second-order stage ran at an identity-shifted iterate near a first-order point
+/// (see `run`), it runs there again only this many iterations later: where the test passes
+/// (the shift was needed only for the convexification's smaller `rho`) it would otherwise
+/// cost a factorisation every iteration.
+const SHIFT_TEST_PERIOD: usize = 10;
 /// The convexification probes `rho / 10` once every this many calls (see `convexify`).
 const RHO_PROBE_PERIOD: u32 = 8;
 /// An inequality row belongs to the estimated active set of [`ActiveRows`] when its
@@ -275,6 +285,14 @@ pub struct SolveReport {
     /// Positive-definiteness tests (envelope Cholesky factorisations of the QP Hessian) made
     /// by the convexification, over all iterations.
     pub convexification_tests: u32,
+    /// The second-order test's verdict at the point returned ([`SqpSettings::second_order`];
+    /// `NotChecked` unless the solve ended at a first-order point).
+    pub second_order: SecondOrder,
+    /// Factorisations made by the second-order tests, over the solve.
+    pub second_order_tests: u32,
+    /// Negative-curvature steps taken (each one left a first-order point that failed the
+    /// second-order test).
+    pub negative_curvature_steps: u32,
 }
 
 /// The SQP backend: full SQP, or real-time iteration with [`SqpSettings::rti`].
@@ -329,6 +347,11 @@ struct Workspace {
     active: ActiveRows,
     /// Whether the current QP's `B` and linear term include the active rows' term.
     augmented: bool,
+    /// The second-order test ([`crate::second_order`]).
+    curvature: CurvatureTest,
+    /// The negative-curvature direction being tried (length `n`).
+    nc_dir: Vec<f64>,
+    zeros_n: Vec<f64>,
 }
 
 impl Workspace {
@@ -344,6 +367,7 @@ impl Workspace {
         let nj = shape.jacobian.nnz();
         let nh = shape.hessian.nnz();
         let active = ActiveRows::new(&shape, n, m, &qp.eq_rows, gl, gu);
+        let curvature = CurvatureTest::new(n, m, &shape.jacobian, &shape.hessian);
         Self {
             shape,
             qp,
@@ -373,6 +397,9 @@ impl Workspace {
             rho_probe_in: 0,
             active,
             augmented: false,
+            curvature,
+            nc_dir: vec![0.0; n],
+            zeros_n: vec![0.0; n],
         }
     }
 
@@ -862,16 +889,57 @@ impl SqpSolver {
             1.0
         };
         let mut mu: f64 = 0.0;
+        // The first iteration at which an identity-shifted QP near a first-order point may
+        // trigger the second-order stage (see `SHIFT_TEST_PERIOD`).
+        let mut next_shift_test = 0usize;
         let mut iter = 0usize;
         loop {
             let (err, primal) = w.kkt_error(obj_scale);
             if !settings.rti && err <= settings.tolerance && primal <= settings.constraint_tolerance
             {
-                return Ok(Outcome {
-                    status: SolveStatus::Solved,
-                    objective: f,
-                    iterations: iter,
-                });
+                if !settings.second_order {
+                    return Ok(Outcome {
+                        status: SolveStatus::Solved,
+                        objective: f,
+                        iterations: iter,
+                    });
+                }
+                let deadline = limit.map(|l| start + l);
+                let t = Instant::now();
+                let stage = negative_curvature::second_order_stage(
+                    w, nlp, report, &settings, &mut mu, f, deadline,
+                )?;
+                report.preparation += t.elapsed();
+                match stage {
+                    Stage::Moved(f_new) if iter < settings.max_iterations as usize => {
+                        f = f_new;
+                        iter += 1;
+                        continue;
+                    }
+                    Stage::Moved(f_new) => {
+                        report.second_order = SecondOrder::NotChecked;
+                        return Ok(Outcome {
+                            status: SolveStatus::MaxIterations,
+                            objective: f_new,
+                            iterations: iter,
+                        });
+                    }
+                    Stage::Stop(verdict) => {
+                        report.second_order = verdict;
+                        // A first-order point with negative curvature that no step could
+                        // leave: acceptable, not solved.
+                        let status = if verdict == SecondOrder::Verified {
+                            SolveStatus::Solved
+                        } else {
+                            SolveStatus::Acceptable
+                        };
+                        return Ok(Outcome {
+                            status,
+                            objective: f,
+                            iterations: iter,
+                        });
+                    }
+                }
             }
             // (RTI returns right after its one QP, below.)
             let stop = if iter >= settings.max_iterations as usize {
@@ -918,6 +986,38 @@ impl SqpSolver {
                 });
             };
             report.regularisation = reg;
+            // Near a first-order point where the convexification needed the identity shift
+            // (negative curvature on its active-set estimate): a saddle is likely, and the
+            // shifted QP would only creep towards it. Test and, if confirmed, leave it.
+            let near_kkt =
+                err <= settings.acceptable_tolerance && primal <= settings.acceptable_tolerance;
+            if settings.second_order
+                && !settings.rti
+                && settings.hessian == HessianMode::Exact
+                && reg.1 > 0.0
+                && near_kkt
+                && iter >= next_shift_test
+            {
+                next_shift_test = iter + SHIFT_TEST_PERIOD;
+                let deadline = limit.map(|l| start + l);
+                let stage = negative_curvature::second_order_stage(
+                    w, nlp, report, &settings, &mut mu, f, deadline,
+                )?;
+                if let Stage::Moved(f_new) = stage {
+                    f = f_new;
+                    iter += 1;
+                    report.preparation += t_prep.elapsed();
+                    continue;
+                }
+                // No step: the stage may have overwritten the QP's data.
+                if w.convexify(&mut report.convexification_tests).is_none() {
+                    return Ok(Outcome {
+                        status: SolveStatus::NumericalError,
+                        objective: f,
+                        iterations: iter,
+                    });
+                }
+            }
             w.qp.set_jacobian(&w.jac);
             w.set_qp_vectors(false);
             report.preparation += t_prep.elapsed();
@@ -1003,11 +1103,7 @@ impl SqpSolver {
             let mut dphi = dot(&w.grad, &w.step) - mu * (theta - theta_lin);
             let x_norm = inf_norm(&w.x);
             let tiny = theta <= settings.constraint_tolerance
-                && inf_norm(&w.step) <= TINY_STEP * (1.0 + x_norm)
-                && dphi.abs()
-                    <= 10.0
-                        * f64::EPSILON
-                        * (f.abs() + mu * (w.g.len() as f64) * (1.0 + x_norm + inf_norm(&w.g)));
+                && inf_norm(&w.step) <= TINY_STEP * (1.0 + x_norm);
             if dphi >= 0.0 {
                 // Only rounding can make the QP step ascend; demand a decrease anyway.
                 dphi = -1e-12 * (1.0 + phi0.abs());
