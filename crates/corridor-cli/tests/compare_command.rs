@@ -43,6 +43,7 @@ fn compare_writes_the_report_and_the_plots() {
     }
     let md = std::fs::read_to_string(out.join("compare.md")).unwrap();
     assert!(md.contains("objective rel. diff."), "{md}");
+    assert!(md.contains("verified 2nd-order points"), "{md}");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
     let scenarios = json["scenarios"].as_array().unwrap();
@@ -71,6 +72,18 @@ fn compare_writes_the_report_and_the_plots() {
         let sqp = &runs[1]["objective_difference"];
         assert_eq!(sqp["compared"].as_u64(), Some(13), "{sc}");
         assert!(sqp["max"].as_f64().unwrap() <= 1e-6, "{sc}");
+        // Every successful Ipopt and full-SQP solve of a sampled step was tested for
+        // second-order optimality, and full SQP reports `solved` only at verified points.
+        for r in &runs[..2] {
+            let so = &r["second_order"];
+            assert_eq!(so["tested"].as_u64(), Some(13), "{sc}");
+        }
+        for s in samples {
+            let solve = &s["solves"][1];
+            if solve["status"] == "solved" {
+                assert_eq!(solve["second_order"], true, "{s}");
+            }
+        }
     }
     // No staging directory left next to the output.
     let leftovers: Vec<_> = std::fs::read_dir(&dir)

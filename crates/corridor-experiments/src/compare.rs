@@ -227,6 +227,10 @@ pub struct DifferenceStats {
     pub compared: usize,
     /// Sampled steps on which this backend did not report success.
     pub failed: usize,
+    /// The largest signed gap [`SampleSolve::objective_gap`] (positive: worse than the
+    /// reference; 0 when none was compared).
+    #[serde(default)]
+    pub worst_gap: f64,
 }
 
 /// One backend's closed loop on one scenario.
@@ -243,6 +247,19 @@ pub struct BackendRun {
     pub iterations: IterationStats,
     /// Objective against the reference on the sampled steps (`None` for the reference).
     pub objective_difference: Option<DifferenceStats>,
+    /// How many of the sampled solutions passed the second-order test.
+    #[serde(default)]
+    pub second_order: SecondOrderStats,
+}
+
+/// How often a backend's sampled solutions are verified second-order points
+/// ([`verify_point`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SecondOrderStats {
+    /// Solutions that passed the test.
+    pub verified: usize,
+    /// Solutions tested (successful solves; none without the `sqp` feature).
+    pub tested: usize,
 }
 
 /// One backend's solve of a sampled problem.
@@ -265,6 +282,14 @@ pub struct SampleSolve {
     /// `|f - f_ref| / max(1, |f|, |f_ref|)` against the reference's objective, when both
     /// succeeded.
     pub relative_difference: Option<f64>,
+    /// `(f - f_ref) / max(1, |f|, |f_ref|)`: the signed objective gap to the reference
+    /// (positive: this backend's point is worse), when both succeeded.
+    #[serde(default)]
+    pub objective_gap: Option<f64>,
+    /// Whether the returned point passed the second-order test ([`verify_point`]; `None`:
+    /// not tested, the solve was not successful or the build has no `sqp` feature).
+    #[serde(default)]
+    pub second_order: Option<bool>,
 }
 
 /// One sampled MPC step and every backend's solve of it.
@@ -437,15 +462,53 @@ pub fn solve_problem(data: &ProblemData, backend: Backend) -> Result<SampleSolve
     let mut solver = backend.build().map_err(|e| e.to_string())?;
     let started = std::time::Instant::now();
     let sol = solver.solve(&mut nlp, None).map_err(|e| e.to_string())?;
+    let solve_time_ms = started.elapsed().as_secs_f64() * 1e3;
+    let second_order = if sol.status.delivered() {
+        verify_point(&mut nlp, &sol)?
+    } else {
+        None
+    };
     Ok(SampleSolve {
         backend: backend.to_string(),
         status: sol.status.label(),
         success: sol.status.delivered(),
         objective: sol.objective,
         iterations: sol.iterations,
-        solve_time_ms: started.elapsed().as_secs_f64() * 1e3,
+        solve_time_ms,
         relative_difference: None,
+        objective_gap: None,
+        second_order,
     })
+}
+
+/// Whether `sol` is a verified second-order point of `nlp`: the Lagrangian's Hessian has no
+/// eigenvalue below `-1e-8 max(1, max_i |H_ii|)` on the null space of the active constraints
+/// (`corridor_sqp::second_order`, the same test full SQP runs). `None` without the `sqp`
+/// feature.
+///
+/// # Errors
+/// A message when an evaluation fails.
+#[cfg(feature = "sqp")]
+pub fn verify_point(
+    nlp: &mut dyn corridor_nlp::Nlp,
+    sol: &corridor_nlp::Solution,
+) -> Result<Option<bool>, String> {
+    corridor_sqp::verify_second_order(nlp, sol)
+        .map(|v| Some(v.is_verified()))
+        .map_err(|e| e.to_string())
+}
+
+/// Whether `sol` is a verified second-order point of `nlp`: `None`, the test needs the `sqp`
+/// feature.
+///
+/// # Errors
+/// Never.
+#[cfg(not(feature = "sqp"))]
+pub fn verify_point(
+    _nlp: &mut dyn corridor_nlp::Nlp,
+    _sol: &corridor_nlp::Solution,
+) -> Result<Option<bool>, String> {
+    Ok(None)
 }
 
 /// Every backend's solve of the stored problem of `step`, with the relative differences
@@ -477,6 +540,8 @@ pub fn compare_problem(
     for s in &mut solves {
         if s.backend != REFERENCE_BACKEND.name() && s.success {
             s.relative_difference = reference.map(|f| relative_difference(s.objective, f));
+            s.objective_gap =
+                reference.map(|f| (s.objective - f) / 1f64.max(s.objective.abs()).max(f.abs()));
         }
     }
     Ok(SampleResult { step, t, solves })
@@ -501,6 +566,18 @@ fn iteration_stats(steps: &[StepRecord]) -> IterationStats {
     }
 }
 
+fn second_order_stats(samples: &[SampleResult], backend: &str) -> SecondOrderStats {
+    let tested: Vec<bool> = samples
+        .iter()
+        .filter_map(|s| s.solves.iter().find(|x| x.backend == backend))
+        .filter_map(|s| s.second_order)
+        .collect();
+    SecondOrderStats {
+        verified: tested.iter().filter(|&&v| v).count(),
+        tested: tested.len(),
+    }
+}
+
 fn difference_stats(samples: &[SampleResult], backend: &str) -> Option<DifferenceStats> {
     if backend == REFERENCE_BACKEND.name() {
         return None;
@@ -512,12 +589,20 @@ fn difference_stats(samples: &[SampleResult], backend: &str) -> Option<Differenc
     let mut d: Vec<f64> = mine.iter().filter_map(|s| s.relative_difference).collect();
     d.sort_by(f64::total_cmp);
     let failed = mine.iter().filter(|s| !s.success).count();
+    let worst_gap = mine
+        .iter()
+        .filter_map(|s| s.objective_gap)
+        .fold(None, |acc: Option<f64>, g| {
+            Some(acc.map_or(g, |a| a.max(g)))
+        })
+        .unwrap_or(0.0);
     let stats = TimeStats::of(&d);
     Some(DifferenceStats {
         median: stats.median,
         max: stats.max,
         compared: d.len(),
         failed,
+        worst_gap,
     })
 }
 
@@ -604,6 +689,7 @@ pub fn compare(
                 solver_time_ms: TimeStats::of(&l.solver_time_ms),
                 iterations: iteration_stats(&l.record.steps),
                 objective_difference: difference_stats(&samples, &l.record.backend),
+                second_order: second_order_stats(&samples, &l.record.backend),
             })
             .collect();
         scenarios.push(ScenarioComparison {
@@ -643,8 +729,8 @@ impl CompareReport {
             "| scenario | backend | max lat. err (m) | corridor viol. (m) | stop overshoot (m) \
              | min gap (m) | min clearance (m) | final speed (m/s) | fallbacks \
              | step ms (median / p99 / max) | solver ms (median) | iterations (median / mean / max) \
-             | objective rel. diff. vs ipopt (median / max, n) |\n\
-             |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+             | objective rel. diff. vs ipopt (median / max, n) | verified 2nd-order points (sampled) |\n\
+             |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         );
         for sc in &self.scenarios {
             for r in &sc.runs {
@@ -652,10 +738,11 @@ impl CompareReport {
                 let diff = match &r.objective_difference {
                     None => "reference".to_string(),
                     Some(d) => format!(
-                        "{:.1e} / {:.1e}, {}{}",
+                        "{:.1e} / {:.1e}, {}; worst gap {:+.1e}{}",
                         d.median,
                         d.max,
                         d.compared,
+                        d.worst_gap,
                         if d.failed > 0 {
                             format!(" ({} not successful)", d.failed)
                         } else {
@@ -663,9 +750,14 @@ impl CompareReport {
                         }
                     ),
                 };
+                let second = if r.second_order.tested > 0 {
+                    format!("{} / {}", r.second_order.verified, r.second_order.tested)
+                } else {
+                    "–".to_string()
+                };
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {:.4} | {:.4} | {} | {} | {} | {:.3} | {} | {:.2} / {:.2} / {:.2} | {:.2} | {} / {:.2} / {} | {} |",
+                    "| {} | {} | {:.4} | {:.4} | {} | {} | {} | {:.3} | {} | {:.2} / {:.2} / {:.2} | {:.2} | {} / {:.2} / {} | {} | {} |",
                     sc.scenario,
                     r.backend,
                     m.max_lateral_error_m,
@@ -682,7 +774,8 @@ impl CompareReport {
                     r.iterations.median,
                     r.iterations.mean,
                     r.iterations.max,
-                    diff
+                    diff,
+                    second
                 );
             }
         }
@@ -708,8 +801,13 @@ impl CompareReport {
              stored MPC problem of that step (measured state, callables' answers, warm-start \
              guess) is solved once by every backend from the same guess without multipliers; \
              `|f - f_ipopt| / max(1, |f|, |f_ipopt|)` over the steps where both reported \
-             success. For RTI this is the objective after its single QP step from that guess \
-             (not a converged value).\n\
+             success, and the worst signed gap `(f - f_ipopt) / max(1, |f|, |f_ipopt|)` \
+             (positive: a worse point than Ipopt's). For RTI this is the objective after its \
+             single QP step from that guess (not a converged value).\n\
+             - *verified 2nd-order points*: of the successful solves of those sampled problems, \
+             how many returned a point where the Lagrangian's Hessian has no eigenvalue below \
+             `-1e-8 max(1, max |H_ii|)` on the null space of the active constraints (the test \
+             of `corridor_sqp::second_order`, run on every backend's point).\n\
              - RTI's plans are the QP's controls rolled out through the model from the measured \
              state, accepted only if that rollout keeps every constraint (see \
              `docs/architecture.md`, SQP backend).\n\n",
