@@ -48,7 +48,6 @@ fn full_sqp_drives_like_ipopt_on_every_scenario() {
 }
 
 #[test]
-#[ignore = "full SQP's line search fails on 1 of 333 steps at the stop sign (docs/formulation.md)"]
 fn full_sqp_drives_like_ipopt_at_the_stop_sign() {
     full_sqp_drives_like_ipopt(|name| name == "stop-sign");
 }
