@@ -58,10 +58,25 @@
 //!   [`SqpSettings::constraint_tolerance`]. Multipliers follow the Ipopt convention
 //!   (`grad f + J^T lambda - z_L + z_U = 0`), so [`corridor_nlp::kkt::residuals`] checks them.
 //!
+//! - **Second-order points** ([`SqpSettings::second_order`], on by default). At a point that
+//!   meets the termination test, the Lagrangian's Hessian is tested on the null space of the
+//!   active constraints ([`second_order`]: an envelope Cholesky of `H + rho A^T A + eps I`,
+//!   which certifies that the reduced Hessian has no eigenvalue below
+//!   `-eps = -1e-8 max(1, max_i |H_ii|)`). When the last QP's Hessian was convexified without
+//!   the identity shift, that factorisation (at the previous iterate) already is the
+//!   certificate and nothing is recomputed. Where the test fails, its failed pivot gives a
+//!   direction of negative curvature; a step along it, pulled back onto the linearised
+//!   constraints by a correction QP and accepted by the same l1 merit function, leaves the
+//!   saddle, and the iterations continue. The same stage runs (at most every 10 iterations)
+//!   at iterates within [`SqpSettings::acceptable_tolerance`] whose QP needed the identity
+//!   shift: there the shifted QPs only creep towards a saddle.
+//!
 //! # Statuses
 //!
-//! `Solved`; `Acceptable` (iteration or time limit with the error below
-//! [`SqpSettings::acceptable_tolerance`]); `MaxIterations`; `TimeLimit`; `Infeasible`;
+//! `Solved` (with [`SqpSettings::second_order`]: a verified second-order point, see
+//! [`SolveReport::second_order`]); `Acceptable` (iteration or time limit with the error below
+//! [`SqpSettings::acceptable_tolerance`], or a first-order point with negative curvature that
+//! no negative-curvature step could leave); `MaxIterations`; `TimeLimit`; `Infeasible`;
 //! `LineSearchFailed`; `NumericalError` (the QP solver failed, or no convexification worked);
 //! `InvalidNumber` (a function value or derivative is NaN or infinite); `Diverging`.
 //! Bad input (dimensions, patterns, bounds, warm-start lengths) is an `Err`, never a status.

@@ -347,6 +347,11 @@ struct Workspace {
     active: ActiveRows,
     /// Whether the current QP's `B` and linear term include the active rows' term.
     augmented: bool,
+    /// Whether the last QP of this solve had a Hessian convexified without the identity
+    /// shift (`delta = 0`): its factorisation then certified the Lagrangian's Hessian at the
+    /// previous iterate positive definite on the null space of the equality rows (and of the
+    /// estimated active rows), see `negative_curvature::second_order_stage`.
+    unshifted: bool,
     /// The second-order test ([`crate::second_order`]).
     curvature: CurvatureTest,
     /// The negative-curvature direction being tried (length `n`).
@@ -397,6 +402,7 @@ impl Workspace {
             rho_probe_in: 0,
             active,
             augmented: false,
+            unshifted: false,
             curvature,
             nc_dir: vec![0.0; n],
             zeros_n: vec![0.0; n],
@@ -764,6 +770,7 @@ impl SqpSolver {
         // `rho / 10` and `rho` only, instead of climbing from 0 every step.
         w.delta = 0.0;
         w.augmented = false;
+        w.unshifted = false;
         Ok(())
     }
 }
@@ -986,6 +993,7 @@ impl SqpSolver {
                 });
             };
             report.regularisation = reg;
+            w.unshifted = reg.1 == 0.0;
             // Near a first-order point where the convexification needed the identity shift
             // (negative curvature on its active-set estimate): a saddle is likely, and the
             // shifted QP would only creep towards it. Test and, if confirmed, leave it.
@@ -1277,9 +1285,15 @@ impl NlpSolver for SqpSolver {
                 });
             }
         };
-        let Some(w) = self.work.as_ref() else {
+        let Some(w) = self.work.as_mut() else {
             return Err(BackendFailure::WorkspaceMissing.into());
         };
+        if !outcome.status.is_success() {
+            // The `rho` a failed solve climbed to is no guide for the next problem of this
+            // shape: kept, it made the next solves' QPs ill-conditioned (see `prepare`).
+            w.rho = 0.0;
+            w.rho_probe_in = 0;
+        }
         fn fill(dst: &mut Vec<f64>, src: &[f64]) {
             dst.clear();
             dst.extend_from_slice(src);

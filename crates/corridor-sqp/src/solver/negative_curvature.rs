@@ -43,6 +43,15 @@ pub(super) fn second_order_stage(
     f: f64,
     deadline: Option<Instant>,
 ) -> Result<Stage, SolverError> {
+    if w.unshifted {
+        // The last QP's convexification factorised `H + rho J_E^T J_E` (or with the
+        // estimated active rows added) at the previous iterate and found it positive
+        // definite without a shift: the Lagrangian's Hessian there is positive definite on
+        // the null space of the equality rows, which contains that of the active set. The
+        // point is one converged step (of the size of the KKT error) away, so the test is
+        // not repeated: a normal step pays nothing for it.
+        return Ok(Stage::Stop(SecondOrder::Verified));
+    }
     nlp.hessian_values(&w.x, 1.0, &w.lambda, &mut w.hess)?;
     if w.hess.iter().any(|v| !v.is_finite()) {
         return Ok(Stage::Stop(SecondOrder::NotChecked));
