@@ -75,8 +75,9 @@
 //!
 //! `Solved` (with [`SqpSettings::second_order`]: a verified second-order point, see
 //! [`SolveReport::second_order`]); `Acceptable` (iteration or time limit with the error below
-//! [`SqpSettings::acceptable_tolerance`], or a first-order point with negative curvature that
-//! no negative-curvature step could leave); `MaxIterations`; `TimeLimit`; `Infeasible`;
+//! [`SqpSettings::acceptable_tolerance`]; more than 15 consecutive iterates within it without
+//! reaching the tolerance, like Ipopt's `acceptable_iter`; or a first-order point with negative
+//! curvature that no negative-curvature step could leave); `MaxIterations`; `TimeLimit`; `Infeasible`;
 //! `LineSearchFailed`; `NumericalError` (the QP solver failed, or no convexification worked);
 //! `InvalidNumber` (a function value or derivative is NaN or infinite); `Diverging`.
 //! Bad input (dimensions, patterns, bounds, warm-start lengths) is an `Err`, never a status.

@@ -34,6 +34,13 @@ const S_MAX: f64 = 100.0;
 /// then kept the multipliers from moving for hundreds of iterations (measured stalls:
 /// `docs/measurements/sqp.md`, "Tiny steps near a solution", "Second-order points").
 const TINY_STEP: f64 = 1e-8;
+/// A solve whose iterates stayed within [`SqpSettings::acceptable_tolerance`] for more than
+/// this many consecutive iterations without reaching [`SqpSettings::tolerance`] stops as
+/// `Acceptable` (after the second-order stage), like Ipopt's `acceptable_iter` (15). Why:
+/// where the KKT error has a floor just above the tolerance (2.1e-8 against 1e-8 on a
+/// keep-out step of the paper's obstacle scenario, steps of 1e-14), the remaining iterations
+/// up to the limit change nothing but the step's time (200 iterations, 30 ms).
+const ACCEPTABLE_ITERATIONS: usize = 15;
 /// After the second-order stage ran at an identity-shifted iterate near a first-order point
 /// (see `run`), it runs there again only this many iterations later: where the test passes
 /// (the shift was needed only for the convexification's smaller `rho`) it would otherwise
@@ -899,14 +906,29 @@ impl SqpSolver {
         // The first iteration at which an identity-shifted QP near a first-order point may
         // trigger the second-order stage (see `SHIFT_TEST_PERIOD`).
         let mut next_shift_test = 0usize;
+        // Consecutive iterates within the acceptable tolerance (see `ACCEPTABLE_ITERATIONS`).
+        let mut acceptable_run = 0usize;
         let mut iter = 0usize;
         loop {
             let (err, primal) = w.kkt_error(obj_scale);
-            if !settings.rti && err <= settings.tolerance && primal <= settings.constraint_tolerance
+            let converged = err <= settings.tolerance && primal <= settings.constraint_tolerance;
+            acceptable_run = if err <= settings.acceptable_tolerance
+                && primal <= settings.acceptable_tolerance
             {
+                acceptable_run + 1
+            } else {
+                0
+            };
+            let stalled = acceptable_run > ACCEPTABLE_ITERATIONS;
+            if !settings.rti && (converged || stalled) {
+                let done = if converged {
+                    SolveStatus::Solved
+                } else {
+                    SolveStatus::Acceptable
+                };
                 if !settings.second_order {
                     return Ok(Outcome {
-                        status: SolveStatus::Solved,
+                        status: done,
                         objective: f,
                         iterations: iter,
                     });
@@ -921,6 +943,7 @@ impl SqpSolver {
                     Stage::Moved(f_new) if iter < settings.max_iterations as usize => {
                         f = f_new;
                         iter += 1;
+                        acceptable_run = 0;
                         continue;
                     }
                     Stage::Moved(f_new) => {
@@ -936,7 +959,7 @@ impl SqpSolver {
                         // A first-order point with negative curvature that no step could
                         // leave: acceptable, not solved.
                         let status = if verdict == SecondOrder::Verified {
-                            SolveStatus::Solved
+                            done
                         } else {
                             SolveStatus::Acceptable
                         };
