@@ -1,14 +1,14 @@
 //! The second-order test at a first-order point: is the Hessian of the Lagrangian positive
-//! definite on the null space of the active constraints ([`CurvatureTest`])? And, for any
-//! NLP and a candidate solution, [`verify_second_order`].
+//! definite on the null space of the active constraints? Full SQP runs it at the end of a
+//! solve ([`crate::SqpSettings::second_order`]); [`verify_second_order`] runs it on any
+//! solver's solution.
 //!
 //! # The test and its tolerance
 //!
 //! Let `H` be the Hessian of the Lagrangian `f + lambda^T g` at `(x, lambda)` and `A` the
 //! Jacobian of the active set: the equality rows, the inequality rows that are active
-//! ([`ActiveSet`]: within [`ACTIVE_SLACK`] of a bound, or with a multiplier above
-//! [`ACTIVE_MULTIPLIER`] relative), and the unit rows of the variables at an active bound
-//! (same rule with `z`). The point passes when
+//! (within [`ACTIVE_SLACK`] of a bound, or with a multiplier above [`ACTIVE_MULTIPLIER`]
+//! relative), and the unit rows of the variables at an active bound (same rule with `z`). The point passes when
 //!
 //! ```text
 //! M = H + rho A^T A + eps I
@@ -199,9 +199,7 @@ impl CurvatureTest {
         for (j, row) in by_row.iter().enumerate() {
             for &(ea, ca) in row {
                 for &(eb, cb) in row {
-                    if ca > cb {
-                        terms.push((env.index(ca, cb), ea, eb, 1.0));
-                    } else if ca == cb && ea == eb {
+                    if ca > cb || (ca == cb && ea == eb) {
                         terms.push((env.index(ca, cb), ea, eb, 1.0));
                     } else if ca == cb && ea < eb {
                         // A repeated column in one row: both cross products on the diagonal.

@@ -86,7 +86,8 @@ pub(super) fn second_order_stage(
         *v *= scale;
     }
     let curvature = w.curvature.curvature(&w.hess, &w.nc_dir);
-    if !(curvature < 0.0) {
+    // (NaN fails too.)
+    if curvature.is_nan() || curvature >= 0.0 {
         return Ok(Stage::Stop(verdict));
     }
     // The correction QP's Hessian: the convexified one at this point.
