@@ -27,7 +27,11 @@ pub(crate) fn run(
         .map_err(|e| CliError::Input(e.to_string()))?;
     // Fail before the run, not after it, when the output directory cannot be made or
     // written, or a file name is too long or not ours to overwrite.
-    let stem = run_stem(&scenario.name, setup.formulation.name(), setup.comfort_weight);
+    let stem = run_stem(
+        &scenario.name,
+        setup.formulation.name(),
+        setup.comfort_weight,
+    );
     let names = [format!("{stem}.csv"), format!("{stem}.summary.json")];
     let mut dir = OutputDir::open(out, MARKER, "corridor run").map_err(crate::dir_error)?;
     for name in &names {
