@@ -1,5 +1,6 @@
 //! What a careless C caller gets: a status and a message naming what was wrong, never a crash
 //! and never a panic across the boundary.
+#![cfg(feature = "ipopt")]
 
 use corridor_capi::*;
 use std::ffi::{c_int, c_void, CStr, CString};

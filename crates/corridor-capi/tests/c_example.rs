@@ -1,6 +1,7 @@
 //! `examples/c/double_lane_change.c` compiles against the checked-in header, links the
 //! library, and drives the double lane change exactly as the same closed loop written in Rust
 //! does (same callables, same plant, no deadline).
+#![cfg(feature = "ipopt")]
 
 use corridor_api::{CorridorSample, NoConstraints, State};
 use corridor_backends::Backend;
