@@ -33,7 +33,15 @@ fn a_run_in_which_every_step_fell_back_exits_with_3_and_says_why() {
     let dir = scratch("exit-all-fallback");
     let file = write(&dir, "blocked.toml", BLOCKED);
     let out = dir.join("runs");
-    let output = corridor(&["run", &file, "--out", &out.to_string_lossy()]);
+    // The solver's verdict is asserted: no wall-clock deadline may cut it short under load.
+    let output = corridor(&[
+        "run",
+        &file,
+        "--deadline",
+        "off",
+        "--out",
+        &out.to_string_lossy(),
+    ]);
     let (stdout, stderr) = text(&output);
     assert_eq!(output.status.code(), Some(3), "{stdout}\n{stderr}");
     assert!(

@@ -115,7 +115,7 @@ fn an_unusable_out_directory_is_refused_before_running() {
 }
 
 /// Without `--deadline` the planner has the control period as its budget, as in a vehicle; a
-/// budget no step can meet (1 µs) makes every step a flagged fallback; a bad value is refused
+/// budget no step can meet (1 µs) makes every step a flagged fallback (exit status 3); a bad value is refused
 /// before running, naming the flag.
 #[test]
 fn the_planner_deadline_is_the_control_period_unless_told_otherwise() {
@@ -125,7 +125,7 @@ fn the_planner_deadline_is_the_control_period_unless_told_otherwise() {
         "stop.toml",
         &shortened_scenario("stop_sign.toml", 0.75),
     );
-    let summary = |args: &[&str], out: &str| -> serde_json::Value {
+    let summary = |args: &[&str], out: &str, status: i32| -> serde_json::Value {
         let out = dir.join(out);
         let mut all = vec!["run", file.as_str(), "--out"];
         let out_text = out.to_string_lossy().into_owned();
@@ -133,13 +133,14 @@ fn the_planner_deadline_is_the_control_period_unless_told_otherwise() {
         all.extend_from_slice(args);
         let output = corridor(&all);
         let (stdout, stderr) = text(&output);
-        assert_eq!(output.status.code(), Some(0), "{stdout}\n{stderr}");
+        assert_eq!(output.status.code(), Some(status), "{stdout}\n{stderr}");
         let json = std::fs::read_to_string(out.join("stop-sign_default_a1.summary.json")).unwrap();
         serde_json::from_str(&json).unwrap()
     };
-    let period = summary(&[], "period");
+    let period = summary(&[], "period", 0);
     assert_eq!(period["deadline_ms"], 75.0);
-    let starved = summary(&["--deadline", "0.001"], "starved");
+    // Every step fell back: the run completes, writes its output and exits with 3.
+    let starved = summary(&["--deadline", "0.001"], "starved", 3);
     assert_eq!(starved["deadline_ms"], 0.001);
     assert_eq!(starved["deadline_misses"], 10, "{starved}");
     assert_eq!(starved["fallbacks"], 10, "{starved}");
