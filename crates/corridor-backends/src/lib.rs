@@ -72,6 +72,20 @@ pub enum BackendError {
     },
 }
 
+#[cfg(any(feature = "sqp", feature = "ipopt"))]
+impl Default for Backend {
+    /// Full SQP ([`Backend::Sqp`]) when this build has it, else Ipopt: on the 1000-run
+    /// robustness campaign it falls back no more often than Ipopt at about a tenth of the
+    /// time per step (`docs/decisions/0021-full-sqp-the-default-backend.md`). Ipopt remains
+    /// the reference of `corridor reproduce` and `corridor compare`.
+    fn default() -> Self {
+        #[cfg(feature = "sqp")]
+        return Backend::Sqp;
+        #[cfg(all(not(feature = "sqp"), feature = "ipopt"))]
+        return Backend::Ipopt;
+    }
+}
+
 impl Backend {
     /// Every backend of this build, in the order of the CLI's help.
     pub fn all() -> &'static [Backend] {
@@ -188,6 +202,13 @@ impl FromStr for Backend {
 
 #[cfg(test)]
 mod tests {
+    #[cfg(feature = "sqp")]
+    #[test]
+    fn full_sqp_is_the_default_backend() {
+        assert_eq!(Backend::default(), Backend::Sqp);
+        assert_eq!(Backend::default().to_string(), "sqp");
+    }
+
     use super::*;
 
     #[test]

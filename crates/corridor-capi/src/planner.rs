@@ -115,7 +115,8 @@ pub struct CorridorOptions {
     pub vehicle: *const c_char,
     /// `default` or `paper`; NULL: `default`.
     pub formulation: *const c_char,
-    /// `ipopt`, `ipopt-mumps`, `ipopt-ldl`, `sqp` or `sqp-rti`; NULL: `ipopt`.
+    /// `ipopt`, `ipopt-mumps`, `ipopt-ldl`, `sqp` or `sqp-rti`; NULL: `sqp` (full SQP; `ipopt`
+    /// in a build without the SQP backends).
     pub backend: *const c_char,
     /// Comfort weight `a` of the paper's cost weighting (≥ 0, default 1; larger is smoother).
     pub comfort_weight: f64,
@@ -125,7 +126,7 @@ pub struct CorridorOptions {
     pub deadline_budget_s: f64,
 }
 
-/// The default options: the paper's car, the default formulation, Ipopt, comfort weight 1,
+/// The default options: the paper's car, the default formulation, full SQP, comfort weight 1,
 /// the control period as the deadline.
 #[no_mangle]
 pub extern "C" fn corridor_options_default() -> CorridorOptions {
@@ -183,10 +184,10 @@ unsafe fn settings_of(
             ))
         })?,
     };
-    let backend: Backend = backend
-        .unwrap_or("ipopt")
-        .parse()
-        .map_err(|e| Failure::invalid(format!("{e}")))?;
+    let backend = match backend {
+        None => Backend::default(),
+        Some(name) => name.parse().map_err(|e| Failure::invalid(format!("{e}")))?,
+    };
     if !(o.comfort_weight.is_finite() && o.comfort_weight >= 0.0) {
         return Err(Failure::invalid(format!(
             "`comfort_weight` must be finite and non-negative, got {}",

@@ -57,7 +57,7 @@ fn values(line: &str) -> Vec<(String, f64)> {
 fn rust_run() -> Vec<(String, f64)> {
     let car = KinematicBicycle::paper();
     let settings = PlannerSettings::default().with_deadline(Deadline::Off);
-    let backend = Backend::Ipopt.build().expect("ipopt");
+    let backend = Backend::default().build().expect("the default backend");
     let mut planner = KinematicPlanner::new(car, settings, backend).expect("planner");
     let plant = Plant::new(car, 10).expect("plant");
     let speed = |_: f64, _: f64, _: usize| 10.0;

@@ -5,12 +5,12 @@
 //!
 //! ```text
 //! corridor reproduce [--out DIR] [--backend ipopt] [--max-duration SECONDS] [--vehicle NAME|FILE]
-//! corridor run FILE.toml [--comfort-weight A] [--formulation paper|default] [--backend B] [--out DIR] [--vehicle NAME|FILE] [--deadline period|off|MS]
+//! corridor run FILE.toml [--comfort-weight A] [--formulation paper|default] [--backend sqp] [--out DIR] [--vehicle NAME|FILE] [--deadline period|off|MS]
 //! corridor solve PROBLEM.json [--backend B]
 //! corridor bench [--backend B] [--formulation paper|default] [--repeats R] [--quick] [--out FILE.json]
 //! corridor compare [--out DIR] [--max-duration SECONDS]
-//! corridor campaign [--runs N] [--seed S] [--backend B] [--out DIR] [--shard K/N] [--jobs J] [--max-duration SECONDS] [--planner-car dry|paper] [--deadline-ms MS]
-//! corridor campaign --replay SEED:INDEX [--backend B] [--out DIR] [--max-duration SECONDS] [--planner-car dry|paper] [--deadline-ms MS]
+//! corridor campaign [--runs N] [--seed S] [--backend sqp] [--out DIR] [--shard K/N] [--jobs J] [--max-duration SECONDS] [--planner-car dry|paper] [--deadline-ms MS]
+//! corridor campaign --replay SEED:INDEX [--backend sqp] [--out DIR] [--max-duration SECONDS] [--planner-car dry|paper] [--deadline-ms MS]
 //! corridor campaign merge DIR... [--out DIR]
 //! ```
 //!
@@ -192,8 +192,9 @@ enum Command {
         /// closed-loop weaknesses).
         #[arg(long, value_enum, default_value_t = FormulationArg::Default)]
         formulation: FormulationArg,
-        /// Solver backend.
-        #[arg(long, value_name = "NAME", default_value = "ipopt")]
+        /// Solver backend (default `sqp`, full SQP: on the 1000-run campaign it falls back no
+        /// more often than Ipopt at a tenth of the time per step; `ipopt` is the paper's toolchain).
+        #[arg(long, value_name = "NAME", default_value = "sqp")]
         backend: Backend,
         /// Output directory for `<stem>.csv` and `<stem>.summary.json` (created if needed).
         #[arg(long, value_name = "DIR", default_value = "runs")]
@@ -296,8 +297,9 @@ struct CampaignArgs {
     /// Campaign seed: run i is generated from (seed, i) alone.
     #[arg(long, value_name = "S", default_value_t = 1)]
     seed: u64,
-    /// Solver backend.
-    #[arg(long, value_name = "NAME", default_value = "ipopt")]
+    /// Solver backend (default `sqp`, full SQP: on the 1000-run campaign it falls back no
+    /// more often than Ipopt at a tenth of the time per step; `ipopt` is the paper's toolchain).
+    #[arg(long, value_name = "NAME", default_value = "sqp")]
     backend: Backend,
     /// Output directory for campaign.json and campaign.md (created if needed).
     #[arg(long, value_name = "DIR", default_value = "campaign")]

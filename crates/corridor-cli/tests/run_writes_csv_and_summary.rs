@@ -48,7 +48,7 @@ fn run_writes_the_trajectory_and_the_summary() {
     assert_eq!(summary["scenario"], "stop-sign");
     assert_eq!(summary["formulation"], "paper");
     assert_eq!(summary["comfort_weight"], 10.0);
-    assert_eq!(summary["backend"], "ipopt");
+    assert_eq!(summary["backend"], "sqp", "full SQP is the default backend");
     assert_eq!(summary["stop_overshoot_m"], 0.0);
     assert!(summary["final_speed_mps"].as_f64().unwrap() > 3.0);
     assert_eq!(summary["fallbacks"], 0);
