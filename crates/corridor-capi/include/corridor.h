@@ -105,7 +105,8 @@ typedef struct CorridorOptions {
   const char *vehicle;
   // `default` or `paper`; NULL: `default`.
   const char *formulation;
-  // `ipopt`, `ipopt-mumps`, `ipopt-ldl`, `sqp` or `sqp-rti`; NULL: `ipopt`.
+  // `ipopt`, `ipopt-mumps`, `ipopt-ldl`, `sqp` or `sqp-rti`; NULL: `sqp` (full SQP; `ipopt`
+  // in a build without the SQP backends).
   const char *backend;
   // Comfort weight `a` of the paper's cost weighting (≥ 0, default 1; larger is smoother).
   double comfort_weight;
@@ -304,7 +305,7 @@ enum CorridorStatus corridor_constraints_min_gap_behind(struct CorridorConstrain
 enum CorridorStatus corridor_constraints_custom(struct CorridorConstraints *out,
                                                 struct CorridorExpr *g);
 
-// The default options: the paper's car, the default formulation, Ipopt, comfort weight 1,
+// The default options: the paper's car, the default formulation, full SQP, comfort weight 1,
 // the control period as the deadline.
 struct CorridorOptions corridor_options_default(void);
 
@@ -462,7 +463,7 @@ enum CorridorStatus corridor_constraints_min_gap_behind(struct CorridorConstrain
 enum CorridorStatus corridor_constraints_custom(struct CorridorConstraints *out,
                                                 struct CorridorExpr *g);
 
-// The default options: the paper's car, the default formulation, Ipopt, comfort weight 1,
+// The default options: the paper's car, the default formulation, full SQP, comfort weight 1,
 // the control period as the deadline.
 struct CorridorOptions corridor_options_default(void);
 
