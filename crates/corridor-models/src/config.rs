@@ -273,6 +273,10 @@ pub struct VehicleConfig {
     pub model: ModelKind,
     /// Geometry.
     pub geometry: Geometry,
+    /// The body's outline (`[body]`), if given: the footprint the planner keeps clear of the
+    /// corridor's edges and of obstacles; without it only the reference point is known.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub body: Option<crate::Body>,
     /// Speed and actuator limits (of the vehicle; the road may lower them, see
     /// [`VehicleConfig::effective_limits`]).
     pub limits: Limits,
@@ -370,6 +374,9 @@ impl VehicleConfig {
             });
         }
         let road = take_optional_table(&mut root, "road")?;
+        let body = take_optional_table(&mut root, "body")?
+            .map(body_of)
+            .transpose()?;
         if let Some(key) = root.keys().next() {
             return Err(ConfigError::UnknownKey { key: key.clone() });
         }
@@ -443,6 +450,7 @@ impl VehicleConfig {
             name,
             model,
             geometry: geometry_out,
+            body,
             limits: limits_out,
             dynamics,
             road,
@@ -481,6 +489,9 @@ impl VehicleConfig {
     /// [`ConfigError::OutOfRange`] naming the key.
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.geometry.validate()?;
+        if let Some(body) = &self.body {
+            body.validate(&self.geometry)?;
+        }
         validate_limits(&self.limits)?;
         match (self.model, &self.dynamics) {
             (ModelKind::DynamicBicycle, None) => return Err(missing("dynamics")),
@@ -581,6 +592,17 @@ fn finite(key: &str, value: f64) -> Result<(), ConfigError> {
     } else {
         Err(out_of_range(key, value, "must be finite"))
     }
+}
+
+/// The `[body]` table.
+fn body_of(mut t: toml::Table) -> Result<crate::Body, ConfigError> {
+    let body = crate::Body {
+        width_m: take_number(&mut t, "body", "width_m")?,
+        front_m: take_number(&mut t, "body", "front_m")?,
+        rear_m: take_number(&mut t, "body", "rear_m")?,
+    };
+    reject_rest(&t, "body")?;
+    Ok(body)
 }
 
 fn out_of_range(key: &str, value: f64, requirement: &str) -> ConfigError {

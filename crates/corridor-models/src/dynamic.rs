@@ -96,6 +96,7 @@ impl DynamicBicycle {
             name: None,
             model: ModelKind::DynamicBicycle,
             geometry,
+            body: None,
             limits,
             dynamics: Some(dynamics),
             road: None,
@@ -190,6 +191,7 @@ impl DynamicBicycle {
                 cornering_stiffness_front_n_per_rad: self.c_f,
                 cornering_stiffness_rear_n_per_rad: self.c_r,
             }),
+            body: None,
             road: None,
         }
     }

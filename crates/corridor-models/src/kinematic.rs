@@ -91,6 +91,7 @@ impl KinematicBicycle {
                 l_r_m: self.l_r,
             },
             limits: self.limits,
+            body: None,
             dynamics: None,
             road: None,
         }

@@ -38,6 +38,7 @@
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
+mod body;
 mod config;
 mod dynamic;
 mod integrate;
@@ -45,6 +46,7 @@ mod kinematic;
 mod model;
 mod scalar;
 
+pub use body::{Body, BodyCircle, MAX_BODY_DIMENSION_M};
 pub use config::{
     validate_limits, ConfigError, DynamicParams, Geometry, ModelKind, RoadCondition, VehicleConfig,
     FRICTION_UTILISATION, GRAVITY_MPS2, PAPER_CAR_TOML, PRESETS, SEDAN_TOML, SEDAN_WET_TOML,

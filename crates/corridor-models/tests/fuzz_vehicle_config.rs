@@ -151,14 +151,15 @@ proptest! {
         let text = apply(BASES[b], &m);
         match VehicleConfig::from_toml_str(&text) {
             Ok(cfg) => {
-                // Accepted: only changes that may be (optional keys and sections removed,
+                // Accepted: only changes that may be (optional keys and sections — the name, the
+                // road, the body — removed,
                 // numbers in range) — and then the model builds and the file round-trips.
                 // The model-owned limits are optional, and `inf` means "no limit".
                 let optional_limit = |p: &str| {
                     ["limits.lateral_accel_max_mps2", "limits.steer_rate_max_radps"].contains(&p)
                 };
                 let acceptable = match &m {
-                    Mutation::Remove(p) => ["name", "road"]
+                    Mutation::Remove(p) => ["name", "road", "body"]
                         .contains(&p.as_str()) || optional_limit(p) || p == "dynamics" && cfg.model == ModelKind::KinematicBicycle,
                     Mutation::Number(p, v) => v.is_finite() || optional_limit(p) && *v == f64::INFINITY,
                     Mutation::Retype(p, toml::Value::String(_)) => p == "name" || p == "road.condition",
@@ -176,12 +177,14 @@ proptest! {
                 };
                 let key = key_of(&e).unwrap_or("");
                 // The error names the changed key, or (a number that breaks a relation between
-                // two keys, a removed section) a key of the same section.
+                // two keys, a removed section) a key of the same section, or the relation's
+                // other key and the changed one in its message (a body shorter than an axle).
                 let section = changed.split('.').next().unwrap();
                 let named = key == changed
                     || key.starts_with(&format!("{section}."))
                     || key.starts_with(section)
-                    || (matches!(m, Mutation::Unknown(_)) && key.contains("speling_mistake"));
+                    || (matches!(m, Mutation::Unknown(_)) && key.contains("speling_mistake"))
+                    || e.to_string().contains(&format!("{changed} ="));
                 prop_assert!(named, "{m:?} refused with `{e}` (key `{key}`)");
                 prop_assert!(e.to_string().contains(key), "{e}");
             }

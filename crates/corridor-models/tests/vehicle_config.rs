@@ -180,3 +180,70 @@ fn the_constructor_validates_like_the_file() {
         Err(ConfigError::OutOfRange { ref key, .. }) if key == "limits.speed_max_mps"
     ));
 }
+
+#[test]
+fn every_preset_has_a_body_around_its_axles() {
+    for name in VehicleConfig::preset_names() {
+        let cfg = VehicleConfig::preset(name).expect("preset");
+        let body = cfg.body.unwrap_or_else(|| panic!("{name} has no [body]"));
+        assert!(body.front_m >= cfg.geometry.l_f_m && body.rear_m >= cfg.geometry.l_r_m);
+        assert!((1.5..=2.6).contains(&body.width_m), "{name}: {body:?}");
+        let again = VehicleConfig::from_toml_str(&cfg.to_toml_string().unwrap()).unwrap();
+        assert_eq!(again.body, cfg.body, "{name} round-trips its body");
+    }
+    // A file without [body] describes only the reference point.
+    let bare = VehicleConfig::from_toml_str(&with("[body]\nwidth_m = 1.85 # mirrors folded, m\nfront_m = 3.57 # centre of mass to the front bumper, m\nrear_m = 3.10 # centre of mass to the rear bumper, m\n", ""))
+        .expect("the body is optional");
+    assert_eq!(bare.body, None);
+}
+
+#[test]
+fn a_bad_body_is_named_by_its_key() {
+    for (from, to, key) in [
+        ("width_m = 1.85", "width_m = -1.0", "body.width_m"),
+        ("width_m = 1.85", "width_m = 600.0", "body.width_m"),
+        ("front_m = 3.57", "front_m = 2.0", "body.front_m"),
+        ("rear_m = 3.10", "rear_m = nan", "body.rear_m"),
+        ("rear_m = 3.10", "rear_m = 3.10\nmirror_m = 0.2", "mirror_m"),
+        ("width_m = 1.85 # mirrors folded, m\n", "", "body.width_m"),
+    ] {
+        let err = VehicleConfig::from_toml_str(&with(from, to)).unwrap_err();
+        assert!(err.to_string().contains(key), "{from} -> {to}: {err}");
+    }
+    let err = VehicleConfig::from_toml_str(&with("front_m = 3.57", "front_m = 2.0")).unwrap_err();
+    assert!(
+        err.to_string().contains("geometry.l_f_m"),
+        "names the axle: {err}"
+    );
+}
+
+#[test]
+fn the_covering_circles_cover_the_body_and_tighten_with_their_number() {
+    let body = corridor_models::Body {
+        width_m: 1.85,
+        front_m: 3.57,
+        rear_m: 3.10,
+    };
+    let mut previous = f64::INFINITY;
+    for n in 1..=6 {
+        let circles = body.covering_circles(n);
+        assert_eq!(circles.len(), n);
+        let r = circles[0].radius_m;
+        assert!(r < previous, "{n} circles: radius {r}");
+        previous = r;
+        // Every point of the rectangle (a 201 x 41 grid, edges and corners included) lies in
+        // some circle, and the circles stay within half a circle of the body.
+        for i in 0..=200 {
+            let along = -body.rear_m + body.length_m() * i as f64 / 200.0;
+            for j in 0..=40 {
+                let across = body.width_m * (j as f64 / 40.0 - 0.5);
+                let covered = circles.iter().any(|c| {
+                    (along - c.offset_m).powi(2) + across.powi(2) <= c.radius_m.powi(2) + 1e-12
+                });
+                assert!(covered, "{n} circles miss ({along}, {across})");
+            }
+        }
+        assert!((circles[0].offset_m - circles[0].radius_m) >= -body.rear_m - r);
+    }
+    assert_eq!(body.covering_circles(0).len(), 1, "at least one circle");
+}
