@@ -160,6 +160,16 @@ fn deadline(o: &CorridorOptions) -> Result<Deadline, Failure> {
     }
 }
 
+/// The backend of NULL `options->backend`: full SQP, or Ipopt in a build without it.
+fn default_backend() -> Result<Backend, Failure> {
+    #[cfg(any(feature = "sqp", feature = "ipopt"))]
+    return Ok(Backend::default());
+    #[cfg(not(any(feature = "sqp", feature = "ipopt")))]
+    Err(Failure::invalid(
+        "this build of corridor-capi has no backend (features `ipopt`, `sqp`)",
+    ))
+}
+
 /// The planner settings and backend `o` asks for, and its vehicle's name.
 ///
 /// # Safety
@@ -185,7 +195,7 @@ unsafe fn settings_of(
         })?,
     };
     let backend = match backend {
-        None => Backend::default(),
+        None => default_backend()?,
         Some(name) => name.parse().map_err(|e| Failure::invalid(format!("{e}")))?,
     };
     if !(o.comfort_weight.is_finite() && o.comfort_weight >= 0.0) {

@@ -148,6 +148,11 @@ fn wheelbases_that_cannot_be_meant_are_refused() {
             .join("../corridor-models/presets/paper_car.toml"),
     )
     .unwrap();
+    // The wheelbase alone is wrong: the body, which would be refused first for not reaching
+    // the axles, is left out.
+    let start = preset.find("[body]").expect("the preset has a body");
+    let end = start + preset[start..].find("\n\n").expect("a blank line after it");
+    let preset = format!("{}{}", &preset[..start], &preset[end + 2..]);
     for l in ["1e-300", "1e308"] {
         let text = preset
             .replacen("l_f_m = 2.67", &format!("l_f_m = {l}"), 1)

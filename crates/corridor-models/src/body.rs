@@ -22,6 +22,17 @@ pub struct Body {
     pub rear_m: f64,
 }
 
+/// `v` for a message: plainly when it reads well, else with three digits and an exponent
+/// (never a 300-digit number).
+fn short(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 || (1e-3..1e6).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
 /// One circle of a [`Body::covering_circles`] cover.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BodyCircle {
@@ -84,7 +95,8 @@ impl Body {
             if let Some((axle_key, axle)) = axle {
                 if value < axle {
                     return Err(bad(format!(
-                        "must reach at least the axle ({axle_key} = {axle} m)"
+                        "must reach at least the axle ({axle_key} = {} m)",
+                        short(axle)
                     )));
                 }
             }
