@@ -752,6 +752,31 @@ pub fn bench_double_lane_change(
     })
 }
 
+/// The pooled statistics of `config.repeats` warm closed loops of `periods` periods on `world`
+/// with horizon `horizon`.
+fn warm_stats(
+    world: &World,
+    config: &BenchConfig,
+    horizon: usize,
+    periods: usize,
+    progress: &mut dyn FnMut(),
+) -> Result<ModeStats, BenchError> {
+    let mut samples = Samples::new(StartMode::Warm, horizon);
+    for _ in 0..config.repeats {
+        let mode = StartMode::Warm;
+        closed_loop(
+            world,
+            config,
+            horizon,
+            mode,
+            periods,
+            Some(&mut samples),
+            progress,
+        )?;
+    }
+    Ok(samples.stats())
+}
+
 /// Per-step time against the horizon: for each `N` in `config.horizons` (dt = 0.075 s), warm,
 /// `config.repeats` closed loops over the first `config.horizon_duration_s` of the double lane
 /// change.
@@ -767,19 +792,7 @@ pub fn bench_horizons(
     let n = periods(config.horizon_duration_s);
     let mut out = Vec::with_capacity(config.horizons.len());
     for &horizon in &config.horizons {
-        let mut samples = Samples::new(StartMode::Warm, horizon);
-        for _ in 0..config.repeats {
-            closed_loop(
-                &world,
-                config,
-                horizon,
-                StartMode::Warm,
-                n,
-                Some(&mut samples),
-                progress,
-            )?;
-        }
-        out.push(samples.stats());
+        out.push(warm_stats(&world, config, horizon, n, progress)?);
     }
     Ok(out)
 }
@@ -809,21 +822,9 @@ pub fn bench_out_of_reach(
                 .out_of_reach_duration_s
                 .unwrap_or(scenario.duration_s),
         );
-        let mut samples = Samples::new(StartMode::Warm, horizon);
-        for _ in 0..config.repeats {
-            closed_loop(
-                &world,
-                config,
-                horizon,
-                StartMode::Warm,
-                n,
-                Some(&mut samples),
-                progress,
-            )?;
-        }
         out.push(ScenarioStats {
             scenario: scenario.name,
-            stats: samples.stats(),
+            stats: warm_stats(&world, config, horizon, n, progress)?,
         });
     }
     Ok(out)
