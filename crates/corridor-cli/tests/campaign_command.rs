@@ -291,15 +291,7 @@ fn huge_run_counts_are_refused_naming_the_limit() {
     }
     let dir = scratch("campaign-huge-header");
     let shard = dir.join("shard");
-    let output = corridor(&[
-        "campaign",
-        "--runs",
-        "1",
-        "--max-duration",
-        "0.3",
-        "--out",
-        &shard.to_string_lossy(),
-    ]);
+    let output = one_run_campaign(&shard);
     assert_eq!(output.status.code(), Some(0), "{:?}", text(&output));
     let path = shard.join("campaign.json");
     let mut report: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();

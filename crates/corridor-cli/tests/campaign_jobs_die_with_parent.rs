@@ -114,15 +114,7 @@ fn a_directory_held_by_a_live_campaign_is_refused() {
         format!("{}\n", std::process::id()),
     )
     .unwrap();
-    let output = corridor(&[
-        "campaign",
-        "--runs",
-        "1",
-        "--max-duration",
-        "0.3",
-        "--out",
-        &out.to_string_lossy(),
-    ]);
+    let output = one_run_campaign(&out);
     let (stdout, stderr) = text(&output);
     assert_eq!(output.status.code(), Some(2), "{stdout}\n{stderr}");
     assert!(stderr.contains("another campaign"), "{stderr}");

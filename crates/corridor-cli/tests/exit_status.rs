@@ -137,15 +137,7 @@ fn an_output_that_is_not_a_writable_directory_is_refused_before_running() {
 fn a_campaign_with_a_collision_exits_with_3() {
     let dir = scratch("exit-campaign-collision");
     let shard = dir.join("shard");
-    let output = corridor(&[
-        "campaign",
-        "--runs",
-        "1",
-        "--max-duration",
-        "0.3",
-        "--out",
-        &shard.to_string_lossy(),
-    ]);
+    let output = one_run_campaign(&shard);
     assert_eq!(output.status.code(), Some(0), "{:?}", text(&output));
     let path = shard.join("campaign.json");
     let mut report: serde_json::Value =

@@ -21,6 +21,20 @@ pub fn text(output: &Output) -> (String, String) {
     )
 }
 
+/// `corridor campaign` of one run cut to 0.3 s into `out`: the smallest real campaign.
+pub fn one_run_campaign(out: &Path) -> Output {
+    let out = out.to_string_lossy();
+    corridor(&[
+        "campaign",
+        "--runs",
+        "1",
+        "--max-duration",
+        "0.3",
+        "--out",
+        &out,
+    ])
+}
+
 /// A fresh, empty scratch directory for test `name`.
 pub fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("corridor-cli-{name}-{}", std::process::id()));
