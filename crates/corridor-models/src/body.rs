@@ -44,6 +44,14 @@ pub struct BodyCircle {
 }
 
 impl Body {
+    /// The paper car's outline (ours, the paper gives none; [`crate::PAPER_CAR_TOML`]): a
+    /// mid-size sedan's width and overhangs on the paper's axle positions.
+    pub const PAPER_CAR: Body = Body {
+        width_m: 1.85,
+        front_m: 3.57,
+        rear_m: 3.10,
+    };
+
     /// Overall length, m.
     pub fn length_m(&self) -> f64 {
         self.front_m + self.rear_m

@@ -4,7 +4,7 @@
 use crate::config::{ConfigError, DynamicParams, Geometry, ModelKind, VehicleConfig};
 use crate::kinematic::KinematicBicycle;
 use crate::model::{Limits, VehicleModel, NU};
-use crate::Scalar;
+use crate::{Body, Scalar};
 use corridor_api::State;
 
 /// Centre of the low-speed blend, m/s: at this longitudinal speed the dynamics are half the
@@ -78,6 +78,7 @@ pub struct DynamicBicycle {
     c_f: f64,
     c_r: f64,
     limits: Limits,
+    body: Option<Body>,
 }
 
 impl DynamicBicycle {
@@ -110,7 +111,24 @@ impl DynamicBicycle {
             c_f: dynamics.cornering_stiffness_front_n_per_rad,
             c_r: dynamics.cornering_stiffness_rear_n_per_rad,
             limits,
+            body: None,
         })
+    }
+
+    /// The same bicycle with the body outline `body` (`None`: the reference point only).
+    ///
+    /// # Errors
+    /// [`ConfigError::OutOfRange`] naming the `body.*` key of a dimension that is not finite
+    /// and positive or does not reach an axle ([`Body::validate`]).
+    pub fn with_body(mut self, body: Option<Body>) -> Result<Self, ConfigError> {
+        if let Some(b) = &body {
+            b.validate(&Geometry {
+                l_f_m: self.l_f,
+                l_r_m: self.l_r,
+            })?;
+        }
+        self.body = body;
+        Ok(self)
     }
 
     /// The bicycle described by a vehicle configuration, with the road's limits applied
@@ -129,13 +147,15 @@ impl DynamicBicycle {
                 found: config.model.key().to_string(),
             });
         };
-        Self::new(config.geometry, dynamics, config.effective_limits())
+        Self::new(config.geometry, dynamics, config.effective_limits())?.with_body(config.body)
     }
 
     /// The kinematic bicycle with the same geometry and limits (what a planner that does not
     /// know the tyres would use for this vehicle).
     pub fn kinematic_equivalent(&self) -> KinematicBicycle {
-        KinematicBicycle::new(self.l_f, self.l_r, self.limits).expect("validated at construction")
+        KinematicBicycle::new(self.l_f, self.l_r, self.limits)
+            .and_then(|k| k.with_body(self.body))
+            .expect("validated at construction")
     }
 
     /// The weight `w(v_x)` of the dynamic part (dimensionless, in (0, 1)) at longitudinal
@@ -191,7 +211,7 @@ impl DynamicBicycle {
                 cornering_stiffness_front_n_per_rad: self.c_f,
                 cornering_stiffness_rear_n_per_rad: self.c_r,
             }),
-            body: None,
+            body: self.body,
             road: None,
         }
     }
@@ -267,6 +287,10 @@ impl VehicleModel for DynamicBicycle {
 
     fn limits(&self) -> &Limits {
         &self.limits
+    }
+
+    fn body(&self) -> Option<&Body> {
+        self.body.as_ref()
     }
 
     /// `v_x`, index 3.

@@ -2,7 +2,7 @@
 
 use crate::config::{ConfigError, Geometry, ModelKind, VehicleConfig};
 use crate::model::{Limits, VehicleModel, NU};
-use crate::Scalar;
+use crate::{Body, Scalar};
 use corridor_api::State;
 
 /// The kinematic bicycle (paper eq. 1–2, Kong et al. 2015), state `z = [x, y, psi, v]`:
@@ -22,16 +22,19 @@ pub struct KinematicBicycle {
     l_f: f64,
     l_r: f64,
     limits: Limits,
+    body: Option<Body>,
 }
 
 impl KinematicBicycle {
-    /// The paper's car: `l_r = 2.10` m, `l_f = 2.67` m, [`Limits::PAPER`]. Identical to
-    /// the embedded preset [`crate::PAPER_CAR_TOML`].
+    /// The paper's car: `l_r = 2.10` m, `l_f = 2.67` m, [`Limits::PAPER`], and the body
+    /// outline of the embedded preset [`crate::PAPER_CAR_TOML`] (ours: the paper gives no
+    /// dimensions), with which it is identical.
     pub const fn paper() -> Self {
         Self {
             l_f: 2.67,
             l_r: 2.10,
             limits: Limits::PAPER,
+            body: Some(Body::PAPER_CAR),
         }
     }
 
@@ -48,7 +51,24 @@ impl KinematicBicycle {
             l_f: l_f_m,
             l_r: l_r_m,
             limits,
+            body: None,
         })
+    }
+
+    /// The same bicycle with the body outline `body` (`None`: the reference point only).
+    ///
+    /// # Errors
+    /// [`ConfigError::OutOfRange`] naming the `body.*` key of a dimension that is not finite
+    /// and positive or does not reach an axle ([`Body::validate`]).
+    pub fn with_body(mut self, body: Option<Body>) -> Result<Self, ConfigError> {
+        if let Some(b) = &body {
+            b.validate(&Geometry {
+                l_f_m: self.l_f,
+                l_r_m: self.l_r,
+            })?;
+        }
+        self.body = body;
+        Ok(self)
     }
 
     /// The bicycle described by a vehicle configuration, with the road's limits applied
@@ -68,7 +88,8 @@ impl KinematicBicycle {
             config.geometry.l_f_m,
             config.geometry.l_r_m,
             config.effective_limits(),
-        )
+        )?
+        .with_body(config.body)
     }
 
     /// Distance from the centre of mass to the front axle, m.
@@ -91,7 +112,7 @@ impl KinematicBicycle {
                 l_r_m: self.l_r,
             },
             limits: self.limits,
-            body: None,
+            body: self.body,
             dynamics: None,
             road: None,
         }
@@ -142,6 +163,10 @@ impl VehicleModel for KinematicBicycle {
 
     fn limits(&self) -> &Limits {
         &self.limits
+    }
+
+    fn body(&self) -> Option<&Body> {
+        self.body.as_ref()
     }
 
     /// `v`, index 3.

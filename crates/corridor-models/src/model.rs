@@ -166,4 +166,11 @@ pub trait VehicleModel: Clone + Debug + Send + Sync {
     fn api_state(&self, z: &Self::Vector<f64>) -> State {
         State::from_array(self.api_array(z))
     }
+
+    /// The body's outline around the reference point of [`VehicleModel::api_array`], if the
+    /// vehicle has one: what the planner keeps inside the corridor and clear of obstacles.
+    /// Default `None` (only the reference point is known).
+    fn body(&self) -> Option<&crate::Body> {
+        None
+    }
 }

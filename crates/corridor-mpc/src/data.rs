@@ -157,6 +157,79 @@ impl CorridorConstraint {
     }
 }
 
+/// Which points of the vehicle the corridor rows keep inside the corridor.
+///
+/// - [`CorridorFootprint::ReferencePoint`]: the model's reference point `(x_k, y_k)`, two rows
+///   per step (the paper's section V).
+/// - [`CorridorFootprint::Rectangle`]: the body rectangle around the reference point, aligned
+///   with the heading `psi_k`: its two left corners against the left boundary and its two
+///   right corners against the right one, four rows per step, each
+///   `a · (p_k + R(psi_k) o) - b <= 0` with `o` the corner in the body frame. A convex
+///   polygon is inside a half-plane exactly when its corners are, and for a heading within
+///   90° of the corridor's the left corners are the leftmost, so the rows are exact for any
+///   vehicle not driving backwards along the road. They are nonlinear in `psi_k` only (its
+///   second derivative enters the Hessian of the Lagrangian).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum CorridorFootprint {
+    /// The reference point alone.
+    #[default]
+    ReferencePoint,
+    /// The body rectangle.
+    Rectangle {
+        /// From the reference point forward to the front bumper, m (> 0).
+        front_m: f64,
+        /// From the reference point back to the rear bumper, m (> 0).
+        rear_m: f64,
+        /// Half the body's width, m (> 0).
+        half_width_m: f64,
+    },
+}
+
+impl CorridorFootprint {
+    /// The body-frame points `(forward, left)` (m) each corridor row of a step keeps inside:
+    /// the left boundary's rows first, then the right one's. One point per side for the
+    /// reference point, two (front and rear corner) for a rectangle.
+    pub fn row_points(&self) -> Vec<[f64; 2]> {
+        match *self {
+            CorridorFootprint::ReferencePoint => vec![[0.0, 0.0]; 2],
+            CorridorFootprint::Rectangle {
+                front_m,
+                rear_m,
+                half_width_m: w,
+            } => vec![[front_m, w], [-rear_m, w], [front_m, -w], [-rear_m, -w]],
+        }
+    }
+
+    /// Corridor rows per side of a step: 1 or 2.
+    pub fn points_per_side(&self) -> usize {
+        match self {
+            CorridorFootprint::ReferencePoint => 1,
+            CorridorFootprint::Rectangle { .. } => 2,
+        }
+    }
+
+    fn validate(&self) -> Result<(), DataError> {
+        if let CorridorFootprint::Rectangle {
+            front_m,
+            rear_m,
+            half_width_m,
+        } = *self
+        {
+            for (name, value) in [
+                ("front_m", front_m),
+                ("rear_m", rear_m),
+                ("half_width_m", half_width_m),
+            ] {
+                if !(value.is_finite() && value > 0.0) {
+                    return Err(DataError::InvalidFootprint { name, value });
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
 /// What the planner knows about horizon step `k` (1-based).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StepData {
@@ -218,6 +291,10 @@ pub struct ProblemData {
     /// Hard or soft corridor rows (hard when absent).
     #[serde(default)]
     pub corridor: CorridorConstraint,
+    /// Which points of the vehicle the corridor rows keep inside (the reference point when
+    /// absent).
+    #[serde(default)]
+    pub footprint: CorridorFootprint,
     /// The margin `m` of [`SpeedTerm::Directional`], m/s (`>= 0`, 0 when absent; the other
     /// speed terms ignore it).
     #[serde(default)]
@@ -274,6 +351,7 @@ impl ProblemData {
             speed_term: SpeedTerm::Paper,
             initial_guess: None,
             corridor: CorridorConstraint::Hard,
+            footprint: CorridorFootprint::ReferencePoint,
             directional_margin_mps: 0.0,
             directional_deficit_weight: 0.0,
         }
@@ -329,6 +407,7 @@ impl ProblemData {
             }
         }
         self.weights.validate()?;
+        self.footprint.validate()?;
         let m = self.directional_margin_mps;
         if !(m.is_finite() && m >= 0.0) {
             return Err(DataError::InvalidDirectionalMargin { value: m });
@@ -438,6 +517,14 @@ pub enum DataError {
         /// Index in the model state.
         index: usize,
         /// The offending value.
+        value: f64,
+    },
+    /// A dimension of the corridor footprint is not finite and positive.
+    #[error("corridor footprint `{name}` = {value} m is not finite and positive")]
+    InvalidFootprint {
+        /// The field name (`front_m`, `rear_m`, `half_width_m`).
+        name: &'static str,
+        /// The offending value, m.
         value: f64,
     },
     /// The soft corridor's penalty is not finite and positive.

@@ -21,7 +21,10 @@ use std::ops::Range;
 /// 1. initial state, `nx` rows: `z_0 - z_init = 0`;
 /// 2. dynamics, `nx` rows per `k = 0..N-1`: `z_{k+1} - F(z_k, u_k) = 0`;
 /// 3. corridor, 2 rows per `k = 1..=N` (left, then right boundary):
-///    `a_x x_k + a_y y_k - b <= 0` (hard), `a_x x_k + a_y y_k - b - s_k <= 0` (soft);
+///    `a_x x_k + a_y y_k - b <= 0` (hard), `a_x x_k + a_y y_k - b - s_k <= 0` (soft); with the
+///    body's outline ([`Layout::with_corridor_points_per_side`] 2), 4 rows per step: the left
+///    boundary at the body's front and rear left corners, then the right boundary at its
+///    front and rear right corners ([`crate::CorridorFootprint`]);
 /// 4. user constraints `g(z_k) <= 0`, for `k = 1..=N` in order, as many per step as given;
 /// 5. model-owned stage constraints (only when the vehicle has the limit, see
 ///    [`Layout::with_model_rows`]), after every other row so that the rows above keep their
@@ -43,6 +46,20 @@ pub struct Layout {
     steer_rate: bool,
     /// One corridor slack per step at the end of `w`.
     slacks: bool,
+    /// Corridor rows per boundary and step: 1 (the reference point) or 2 (the body's front
+    /// and rear corners).
+    corridor_per_side: usize,
+}
+
+/// Which point of the vehicle a corridor row keeps inside its boundary.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum CorridorPoint {
+    /// The model's reference point.
+    ReferencePoint,
+    /// The body's front corner on the boundary's side.
+    FrontCorner,
+    /// The body's rear corner on the boundary's side.
+    RearCorner,
 }
 
 /// What a constraint row is (see [`Layout`]).
@@ -66,6 +83,8 @@ pub enum RowKind {
         k: usize,
         /// `0`: left boundary, `1`: right boundary.
         side: usize,
+        /// The point of the vehicle the row keeps inside.
+        point: CorridorPoint,
     },
     /// User constraint number `index` at step `k = 1..=N`.
     User {
@@ -99,11 +118,22 @@ impl std::fmt::Display for RowKind {
             RowKind::Dynamics { k, i } => {
                 write!(f, "dynamics of state component {i} from step k = {k}")
             }
-            RowKind::Corridor { k, side } => write!(
-                f,
-                "corridor {} boundary at step k = {k}",
-                if side == 0 { "left" } else { "right" }
-            ),
+            RowKind::Corridor { k, side, point } => {
+                let side = if side == 0 { "left" } else { "right" };
+                match point {
+                    CorridorPoint::ReferencePoint => {
+                        write!(f, "corridor {side} boundary at step k = {k}")
+                    }
+                    CorridorPoint::FrontCorner => write!(
+                        f,
+                        "corridor {side} boundary at the body's front {side} corner at step k = {k}"
+                    ),
+                    CorridorPoint::RearCorner => write!(
+                        f,
+                        "corridor {side} boundary at the body's rear {side} corner at step k = {k}"
+                    ),
+                }
+            }
             RowKind::User { k, index } => write!(f, "user constraint {index} at step k = {k}"),
             RowKind::LateralAccel { k, end } => write!(
                 f,
@@ -146,7 +176,26 @@ impl Layout {
             lateral: false,
             steer_rate: false,
             slacks: false,
+            corridor_per_side: 1,
         }
+    }
+
+    /// The same layout with `points` (1 or 2; anything else counts as 1) corridor rows per
+    /// boundary and step: 2 for the body's outline ([`crate::CorridorFootprint::Rectangle`]).
+    pub fn with_corridor_points_per_side(mut self, points: usize) -> Self {
+        let points = if points == 2 { 2 } else { 1 };
+        let extra = 2 * self.horizon * points;
+        let before = 2 * self.horizon * self.corridor_per_side;
+        for s in &mut self.user_start {
+            *s = *s - before + extra;
+        }
+        self.corridor_per_side = points;
+        self
+    }
+
+    /// Corridor rows per boundary and step: 1 (the reference point) or 2 (the body's corners).
+    pub fn corridor_points_per_side(&self) -> usize {
+        self.corridor_per_side
     }
 
     /// The same layout with the model-owned rows: `lateral` adds the `2N`
@@ -246,18 +295,20 @@ impl Layout {
     pub fn all_dynamics_rows(&self) -> Range<usize> {
         self.nx..self.nx * (1 + self.horizon)
     }
-    /// The two corridor rows (left, right) of step `k = 1..=N` (empty for any other `k`).
+    /// The corridor rows of step `k = 1..=N` (empty for any other `k`): left then right
+    /// boundary, [`Layout::corridor_points_per_side`] rows each.
     pub fn corridor_rows(&self, k: usize) -> Range<usize> {
         if k == 0 || k > self.horizon {
             return 0..0;
         }
-        let s = self.nx * (1 + self.horizon) + 2 * (k - 1);
-        s..s + 2
+        let per_step = 2 * self.corridor_per_side;
+        let s = self.nx * (1 + self.horizon) + per_step * (k - 1);
+        s..s + per_step
     }
     /// All corridor rows.
     pub fn all_corridor_rows(&self) -> Range<usize> {
         let s = self.nx * (1 + self.horizon);
-        s..s + 2 * self.horizon
+        s..s + 2 * self.corridor_per_side * self.horizon
     }
     /// The user-constraint rows of step `k = 1..=N` (empty for any other `k`).
     pub fn user_rows(&self, k: usize) -> Range<usize> {
@@ -318,9 +369,16 @@ impl Layout {
         }
         if self.all_corridor_rows().contains(&row) {
             let r = row - self.all_corridor_rows().start;
+            let p = self.corridor_per_side;
+            let point = match (p, r % p) {
+                (1, _) => CorridorPoint::ReferencePoint,
+                (_, 0) => CorridorPoint::FrontCorner,
+                _ => CorridorPoint::RearCorner,
+            };
             return Some(RowKind::Corridor {
-                k: r / 2 + 1,
-                side: r % 2,
+                k: r / (2 * p) + 1,
+                side: (r / p) % 2,
+                point,
             });
         }
         if row >= self.num_constraints() {

@@ -57,10 +57,10 @@ mod transcription;
 pub use corridor_nlp::{EvalError, Nlp, SparsityPattern};
 
 pub use data::{
-    CorridorConstraint, CostWeights, DataError, ProblemData, SpeedTerm, StepData, PAPER_DT,
-    PAPER_HORIZON,
+    CorridorConstraint, CorridorFootprint, CostWeights, DataError, ProblemData, SpeedTerm,
+    StepData, PAPER_DT, PAPER_HORIZON,
 };
-pub use layout::{Layout, RowKind};
+pub use layout::{CorridorPoint, Layout, RowKind};
 pub use transcription::{
     CostTerms, KinematicTranscription, MpcTranscription, Rebuilt, Violation, ViolationAt,
     DIRECTIONAL_EPSILON_MPS,

@@ -1,6 +1,6 @@
 //! The layout's index helpers partition the variables and the rows as documented.
 
-use corridor_mpc::{Layout, RowKind};
+use corridor_mpc::{CorridorPoint, Layout, RowKind};
 
 #[test]
 fn variables_and_rows_are_partitioned_in_the_documented_order() {
@@ -29,11 +29,10 @@ fn variables_and_rows_are_partitioned_in_the_documented_order() {
         );
     }
     for k in 1..=4 {
-        kinds.extend(
-            l.corridor_rows(k)
-                .enumerate()
-                .map(|(side, r)| (r, RowKind::Corridor { k, side })),
-        );
+        kinds.extend(l.corridor_rows(k).enumerate().map(|(side, r)| {
+            let point = CorridorPoint::ReferencePoint;
+            (r, RowKind::Corridor { k, side, point })
+        }));
     }
     for k in 1..=4 {
         assert_eq!(l.user_rows(k).len(), counts[k - 1]);
@@ -101,4 +100,46 @@ fn model_rows_follow_every_other_row() {
     assert_eq!(lat_only.num_constraints(), plain.num_constraints() + 6);
     assert_eq!(plain.clone().with_model_rows(false, false), plain);
     assert!(plain.all_model_rows().is_empty() && plain.lateral_accel_rows(0).is_empty());
+}
+
+#[test]
+fn the_body_outline_has_four_corridor_rows_per_step_and_the_user_rows_follow() {
+    let counts = [1, 0, 2];
+    let l = Layout::new(3, 4, 2, &counts).with_corridor_points_per_side(2);
+    let point = Layout::new(3, 4, 2, &counts);
+    assert_eq!(l.num_constraints(), point.num_constraints() + 2 * 3);
+    assert_eq!(l.corridor_rows(2).len(), 4);
+    assert_eq!(l.all_corridor_rows().end, l.all_user_rows().start);
+    use CorridorPoint::{FrontCorner, RearCorner};
+    let expected = [
+        (0, FrontCorner),
+        (0, RearCorner),
+        (1, FrontCorner),
+        (1, RearCorner),
+    ];
+    for (row, (side, point)) in l.corridor_rows(2).zip(expected) {
+        assert_eq!(
+            l.row_kind(row),
+            Some(RowKind::Corridor { k: 2, side, point })
+        );
+    }
+    for k in 1..=3 {
+        assert_eq!(l.user_rows(k).len(), counts[k - 1]);
+        let first = l.user_rows(k).start;
+        if !l.user_rows(k).is_empty() {
+            assert_eq!(l.row_kind(first), Some(RowKind::User { k, index: 0 }));
+        }
+    }
+    // Back to the reference point: the layout it started from.
+    assert_eq!(l.with_corridor_points_per_side(1), point);
+    let text = RowKind::Corridor {
+        k: 3,
+        side: 1,
+        point: RearCorner,
+    }
+    .to_string();
+    assert_eq!(
+        text,
+        "corridor right boundary at the body's rear right corner at step k = 3"
+    );
 }

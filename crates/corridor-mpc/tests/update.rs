@@ -5,7 +5,7 @@ mod common;
 
 use common::*;
 use corridor_api::{Constraint, CorridorSample, State};
-use corridor_mpc::{DataError, Nlp, Rebuilt, RowKind, ViolationAt};
+use corridor_mpc::{CorridorPoint, DataError, Nlp, Rebuilt, RowKind, ViolationAt};
 
 #[test]
 fn same_shape_refills_numbers_only() {
@@ -203,7 +203,11 @@ fn max_violation_finds_the_worst_row_or_bound() {
     assert!((v.max - 1.5).abs() < 1e-12, "{v:?}");
     assert_eq!(
         v.at,
-        Some(ViolationAt::Row(RowKind::Corridor { k: 1, side: 0 }))
+        Some(ViolationAt::Row(RowKind::Corridor {
+            k: 1,
+            side: 0,
+            point: CorridorPoint::ReferencePoint
+        }))
     );
     let l = nlp.layout().clone();
     w[l.control_index(1)] = -9.0; // 4 m/s² beyond the braking limit

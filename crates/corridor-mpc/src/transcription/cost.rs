@@ -168,6 +168,20 @@ pub(super) fn corridor_row<S: Scalar>(p: &[S; 4], h: &HalfPlane) -> S {
     p[0] * h.ax + p[1] * h.ay - h.b
 }
 
+/// A corridor row at the body point `o = (forward, left)` (m, body frame) of the API state
+/// `p`: [`corridor_row`] at `(x, y) + R(psi) o`, m. The reference point itself (`o = 0`)
+/// takes the linear path, so its rows and their derivatives are those of [`corridor_row`].
+#[inline]
+pub(super) fn body_corridor_row<S: Scalar>(p: &[S; 4], h: &HalfPlane, o: [f64; 2]) -> S {
+    if o == [0.0, 0.0] {
+        return corridor_row(p, h);
+    }
+    let (s, c) = p[2].sin_cos();
+    let px = p[0] + c * o[0] - s * o[1];
+    let py = p[1] + s * o[0] + c * o[1];
+    px * h.ax + py * h.ay - h.b
+}
+
 impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
     /// The unweighted value of each of the five cost terms at `w` (the soft-corridor
     /// penalty, when present, is not one of them; see [`MpcTranscription::corridor_excess`]).

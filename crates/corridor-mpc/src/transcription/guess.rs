@@ -60,14 +60,14 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         true
     }
 
-    /// The corridor excess of step `k = 1..=N` at `w`: how far `(x_k, y_k)` lies outside the
-    /// step's corridor, `max(0, a_x x_k + a_y y_k - b)` over both boundaries, m.
+    /// The corridor excess of step `k = 1..=N` at `w`: how far the footprint's points lie
+    /// outside the step's corridor, the largest corridor row or 0, m.
     pub(super) fn step_excess(&self, w: &[f64], k: usize) -> f64 {
         let p = self.api_f64(w, k);
         let st = &self.steps[k - 1];
-        corridor_row(&p, &st.planes[0])
-            .max(corridor_row(&p, &st.planes[1]))
-            .max(0.0)
+        (0..self.layout.corridor_rows(k).len())
+            .map(|r| self.corridor_row_at(&p, st, r))
+            .fold(0.0, f64::max)
     }
 
     /// Soft corridor: sets each slack `s_k` to the corridor excess of `(x_k, y_k)` (`exact`),

@@ -1,10 +1,11 @@
 //! The Hessian of the Lagrangian, one stage at a time: the stage Lagrangian in parts, each
 //! differentiated on second-order duals over only the stage inputs it has curvature in.
 
-use super::cost::{accuracy_cost, corridor_row, lateral_offset, speed_cost, speed_cost_at};
+use super::cost::{accuracy_cost, lateral_offset, speed_cost, speed_cost_at};
 use super::structure::OffsetReduction;
 use super::MpcTranscription;
 use crate::ad::{Dual2, Dual2Packed};
+use crate::data::CorridorFootprint;
 use corridor_api::{evaluate_postfix_with, ExprScalar};
 use corridor_models::{rk4_step, Scalar, VehicleModel, NU};
 
@@ -81,8 +82,8 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         let vel = self.stage_velocity(k, z, u);
         let mut rest = speed_cost(&p, vel, st, self.speed_term) * (self.weights.speed * sigma);
         let rows = self.layout.corridor_rows(k);
-        for (side, plane) in st.planes.iter().enumerate() {
-            rest = rest + corridor_row(&p, plane) * lambda[rows.start + side];
+        for (r, row) in rows.enumerate() {
+            rest = rest + self.corridor_row_at(&p, st, r) * lambda[row];
         }
         rest
     }
@@ -139,14 +140,17 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
 
     /// Adds the Hessian of the speed part of stage `k >= 1`'s Lagrangian
     /// ([`Self::speed_lagrangian`]) to `block` by `Dual2Packed<K, T>` over the lateral offset
-    /// and `r.active` (see [`OffsetReduction`]; `K = 1 + r.active.len()`). The corridor rows
-    /// are left out: under the reduction's conditions they are affine in the stage inputs.
+    /// and `r.active` (see [`OffsetReduction`]; `K = 1 + r.active.len()`). Under the
+    /// reduction's conditions the corridor rows are affine in the position, so only the body
+    /// points' rotation (through the heading, one of `r.active`) has curvature; they are added
+    /// with the position held constant.
     fn add_speed_curvature_by_offset<const K: usize, const T: usize>(
         &self,
         r: &OffsetReduction,
         w: &[f64],
         k: usize,
         sigma: f64,
+        lambda: &[f64],
         block: &mut [[f64; NS]; NS],
     ) {
         type D<const K: usize, const T: usize> = Dual2Packed<K, T>;
@@ -155,7 +159,12 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         let n = D::<K, T>::variable(lateral_offset(&self.api_f64(w, k), st), 0);
         let p = self.model.api_array(&z);
         let vel = self.stage_velocity(k, &z, &u);
-        let lag = speed_cost_at(n, &p, vel, st, self.speed_term) * (self.weights.speed * sigma);
+        let mut lag = speed_cost_at(n, &p, vel, st, self.speed_term) * (self.weights.speed * sigma);
+        if self.footprint != CorridorFootprint::ReferencePoint {
+            for (row, index) in self.layout.corridor_rows(k).enumerate() {
+                lag = lag + self.corridor_row_at(&p, st, row) * lambda[index];
+            }
+        }
         for (x, &i) in r.active.iter().enumerate() {
             for (y, &j) in r.active.iter().enumerate() {
                 block[i][j] += lag.hessian(x + 1, y + 1);
@@ -272,7 +281,7 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
             self.add_dynamics_block(w, k, lambda, block);
         }
         if k >= 1 {
-            let by_offset = self.add_speed_block_by_offset(w, k, sigma, block);
+            let by_offset = self.add_speed_block_by_offset(w, k, sigma, lambda, block);
             for which in 0..2 {
                 if which == 1 && by_offset {
                     continue;
@@ -311,18 +320,20 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         w: &[f64],
         k: usize,
         sigma: f64,
+        lambda: &[f64],
         block: &mut [[f64; NS]; NS],
     ) -> bool {
         let Some(r) = &self.structure.offset else {
             return false;
         };
+        let l = lambda;
         match r.active.len() {
-            0 => self.add_speed_curvature_by_offset::<1, 1>(r, w, k, sigma, block),
-            1 => self.add_speed_curvature_by_offset::<2, 3>(r, w, k, sigma, block),
-            2 => self.add_speed_curvature_by_offset::<3, 6>(r, w, k, sigma, block),
-            3 => self.add_speed_curvature_by_offset::<4, 10>(r, w, k, sigma, block),
-            4 => self.add_speed_curvature_by_offset::<5, 15>(r, w, k, sigma, block),
-            5 => self.add_speed_curvature_by_offset::<6, 21>(r, w, k, sigma, block),
+            0 => self.add_speed_curvature_by_offset::<1, 1>(r, w, k, sigma, l, block),
+            1 => self.add_speed_curvature_by_offset::<2, 3>(r, w, k, sigma, l, block),
+            2 => self.add_speed_curvature_by_offset::<3, 6>(r, w, k, sigma, l, block),
+            3 => self.add_speed_curvature_by_offset::<4, 10>(r, w, k, sigma, l, block),
+            4 => self.add_speed_curvature_by_offset::<5, 15>(r, w, k, sigma, l, block),
+            5 => self.add_speed_curvature_by_offset::<6, 21>(r, w, k, sigma, l, block),
             _ => return false,
         }
         true

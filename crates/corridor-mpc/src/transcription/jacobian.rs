@@ -1,7 +1,6 @@
 //! The Jacobian values, in the pattern's row order (see [`super::structure`]): each row
 //! group's stage functions on [`Dual`] over the inputs its pattern lists.
 
-use super::cost::corridor_row;
 use super::structure::bits;
 use super::MpcTranscription;
 use crate::ad::Dual;
@@ -59,8 +58,8 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         let soft = self.layout.has_corridor_slacks();
         for (i, st) in self.steps.iter().enumerate() {
             let p = self.model.api_array(&self.seed_state(w, i + 1));
-            for plane in &st.planes {
-                let r = corridor_row(&p, plane);
+            for row in 0..self.row_points.len() {
+                let r = self.corridor_row_at(&p, st, row);
                 for j in bits(corridor_dep) {
                     values[at] = r.eps[j];
                     at += 1;

@@ -23,7 +23,9 @@ pub use cost::{CostTerms, DIRECTIONAL_EPSILON_MPS};
 pub use violation::{Violation, ViolationAt};
 
 use crate::ad::{Dual, Dual2};
-use crate::data::{CorridorConstraint, CostWeights, DataError, ProblemData, SpeedTerm};
+use crate::data::{
+    CorridorConstraint, CorridorFootprint, CostWeights, DataError, ProblemData, SpeedTerm,
+};
 use crate::layout::Layout;
 use crate::EvalError;
 use corridor_api::HalfPlane;
@@ -129,6 +131,11 @@ pub struct MpcTranscription<M: VehicleModel, const NS: usize = 6> {
     speed_term: SpeedTerm,
     /// Soft-corridor penalty `rho` per metre of slack (0: hard corridor, no slacks).
     penalty: f64,
+    /// The footprint the corridor rows keep inside.
+    footprint: CorridorFootprint,
+    /// Per corridor row of a step: the body-frame point it keeps inside
+    /// ([`CorridorFootprint::row_points`]).
+    row_points: Vec<[f64; 2]>,
     steps: Vec<StepNumbers>,
     user: UserSet<NS>,
     user_spare: UserSet<NS>,
@@ -161,8 +168,9 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         let () = Self::DIMENSIONS_MATCH;
         let horizon = data.horizon();
         let counts: Vec<usize> = data.steps.iter().map(|s| s.constraints.len()).collect();
-        let layout =
-            layout_of(&model, horizon, &counts).with_corridor_slacks(data.corridor.is_soft());
+        let layout = layout_of(&model, horizon, &counts)
+            .with_corridor_slacks(data.corridor.is_soft())
+            .with_corridor_points_per_side(data.footprint.points_per_side());
         data.validate_numbers(model.limits(), layout.num_variables())?;
         validate_model_state::<M>(data)?;
         let mut guess = vec![0.0; layout.num_variables()];
@@ -182,6 +190,8 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
             weights: data.weights,
             speed_term: data.speed_term,
             penalty: data.corridor.penalty(),
+            footprint: data.footprint,
+            row_points: data.footprint.row_points(),
             steps: Vec::with_capacity(horizon),
             user,
             user_spare: UserSet::default(),
@@ -211,6 +221,7 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
     pub fn update(&mut self, data: &ProblemData) -> Result<Rebuilt, DataError> {
         if data.horizon() != self.layout.horizon()
             || data.corridor.is_soft() != self.layout.has_corridor_slacks()
+            || data.footprint.points_per_side() != self.layout.corridor_points_per_side()
         {
             *self = Self::new(self.model.clone(), data)?;
             return Ok(Rebuilt::Everything);
@@ -234,7 +245,8 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
             let counts: Vec<usize> = data.steps.iter().map(|s| s.constraints.len()).collect();
             Some(
                 layout_of(&self.model, data.horizon(), &counts)
-                    .with_corridor_slacks(self.layout.has_corridor_slacks()),
+                    .with_corridor_slacks(self.layout.has_corridor_slacks())
+                    .with_corridor_points_per_side(self.layout.corridor_points_per_side()),
             )
         };
         let compiled = compile_user(
@@ -256,6 +268,8 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         self.weights = data.weights;
         self.speed_term = data.speed_term;
         self.penalty = data.corridor.penalty();
+        self.footprint = data.footprint;
+        self.row_points = data.footprint.row_points();
         self.refill_numbers(data);
         self.reserve_stacks();
         if same {
@@ -333,6 +347,19 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         } else {
             CorridorConstraint::Hard
         }
+    }
+
+    /// The footprint the corridor rows keep inside the corridor.
+    pub fn footprint(&self) -> CorridorFootprint {
+        self.footprint
+    }
+
+    /// Corridor row `r` (`0..2P`, [`Layout::corridor_rows`] order) of step `st` at the API
+    /// state `p`: the step's left (`r < P`) or right boundary at the row's body point.
+    #[inline(always)]
+    fn corridor_row_at<S: Scalar>(&self, p: &[S; 4], st: &StepNumbers, r: usize) -> S {
+        let side = r / self.layout.corridor_points_per_side();
+        cost::body_corridor_row(p, &st.planes[side], self.row_points[r])
     }
 
     /// The model state `z_k` of a point `w` mapped to the API state.

@@ -1,7 +1,6 @@
 //! The [`Nlp`] implementation: bounds, starting point, values and the derivative entry
 //! points (their bodies are in [`super::jacobian`] and [`super::hessian`]).
 
-use super::cost::corridor_row;
 use super::structure::ctrl_global;
 use super::MpcTranscription;
 use crate::ad::Dual;
@@ -164,8 +163,9 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
             let p = self.api_f64(w, k);
             let rows = self.layout.corridor_rows(k);
             let slack = self.layout.slack_index(k).map_or(0.0, |i| w[i]);
-            g[rows.start] = corridor_row(&p, &st.planes[0]) - slack;
-            g[rows.start + 1] = corridor_row(&p, &st.planes[1]) - slack;
+            for (r, row) in rows.enumerate() {
+                g[row] = self.corridor_row_at(&p, st, r) - slack;
+            }
             for c in self.user_programs(k) {
                 let ops = &self.user.ops[self.user.programs[c].clone()];
                 g[first_user + c] =

@@ -2,7 +2,7 @@
 //! element derivatives to pattern positions: derived once per problem shape from one
 //! evaluation of the stage functions on [`Trace`].
 
-use super::cost::{control_cost, corridor_row, state_cost};
+use super::cost::{body_corridor_row, control_cost, state_cost};
 use super::user::UserSet;
 use super::StepNumbers;
 use crate::ad::{Dual, Trace};
@@ -220,7 +220,13 @@ fn stage_structure<M: VehicleModel, const NS: usize>(
     let (acc, paper) = state_cost(&p, None, &st, SpeedTerm::Paper);
     let (_, vv) = state_cost(&p, None, &st, SpeedTerm::VelocityVector);
     let (_, dir) = state_cost(&p, None, &st, SpeedTerm::Directional);
-    let row = corridor_row(&p, &st.planes[0]);
+    // With the body's outline the rows also depend on the heading (through its corners).
+    let body_point = if layout.corridor_points_per_side() == 2 {
+        [1.0, 1.0]
+    } else {
+        [0.0, 0.0]
+    };
+    let row = body_corridor_row(&p, &st.planes[0], body_point);
     let state_union = acc + paper + vv + dir + row;
     // Stages with a control: the speed terms through the dynamics' velocity couple z_k and u_k.
     let xdot = model.api_array(&model.dynamics(&z, &u));
