@@ -67,9 +67,14 @@ impl NlpSolver for SlowProblems {
     }
 }
 
-fn slow_planner(backend: Backend, deadline: Option<Duration>) -> TrajectoryPlanner {
+fn slow_planner(
+    backend: Backend,
+    deadline: Option<Duration>,
+    footprint: corridor::planner::Footprint,
+) -> TrajectoryPlanner {
     let settings = PlannerSettings {
         deadline: deadline.map_or(Deadline::Off, Deadline::Budget),
+        footprint,
         ..Default::default()
     };
     let solver = SlowProblems {
@@ -98,8 +103,11 @@ fn a_tiny_deadline_bounds_a_slow_step() {
     let _serial = one_at_a_time();
     let world = common::world("double-lane-change");
     let deadline = Duration::from_millis(2);
+    // The reference point: the start is 1.5 m off the centre line turned 0.3 rad away, where
+    // the paper car's 6.7 m body would already stick out of the corridor.
+    let point = corridor::planner::Footprint::ReferencePoint;
     for backend in [Backend::Ipopt, Backend::Sqp] {
-        let full = first_step(&mut slow_planner(backend, None), &world);
+        let full = first_step(&mut slow_planner(backend, None, point), &world);
         let d = &full.diagnostics;
         assert!(
             matches!(d.status, PlanStatus::Optimal(_)),
@@ -110,7 +118,7 @@ fn a_tiny_deadline_bounds_a_slow_step() {
         // Each iteration evaluates the objective and the Hessian at least once (>= 6 ms).
         let per_iteration = d.solve_time / d.iterations as u32;
 
-        let limited = first_step(&mut slow_planner(backend, Some(deadline)), &world);
+        let limited = first_step(&mut slow_planner(backend, Some(deadline), point), &world);
         let l = &limited.diagnostics;
         assert_eq!(
             l.status,
@@ -172,7 +180,11 @@ fn multi_start_guesses_are_skipped_once_the_budget_is_spent() {
         z = plant.step(&z, &plan.control, 0.075);
     }
     let (state, t) = found.expect("the obstacle scenario reaches a multi-start step");
-    let mut slow = slow_planner(Backend::Ipopt, Some(Duration::from_millis(5)));
+    let mut slow = slow_planner(
+        Backend::Ipopt,
+        Some(Duration::from_millis(5)),
+        corridor::planner::Footprint::Body,
+    );
     let plan = slow
         .step(
             &state,

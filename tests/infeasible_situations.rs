@@ -31,9 +31,12 @@ fn world(toml: &str) -> World {
 
 fn planner(corridor: CorridorConstraint) -> TrajectoryPlanner<KinematicBicycle> {
     let careful = CarefulOptions::default().with_corridor(corridor);
+    // The situations below are laid out for the car's reference point (obstacles and lines
+    // at distances from it): the planner keeps that point, as the paper's convention does.
     let settings = PlannerSettings::default()
         .with_formulation(Formulation::Careful(careful))
-        .with_deadline(corridor::planner::Deadline::Off);
+        .with_deadline(corridor::planner::Deadline::Off)
+        .with_footprint(corridor::planner::Footprint::ReferencePoint);
     TrajectoryPlanner::new(
         KinematicBicycle::paper(),
         settings,
@@ -155,8 +158,9 @@ radius_m = 4.0
         check_record(&r);
         let m = &r.metrics;
         let circle = w.obstacles()[0];
+        // From the reference point to the circle's edge.
         let clearance = m.min_obstacle_clearance_m.unwrap();
-        assert!(clearance >= circle.radius - 0.01, "clearance {clearance}");
+        assert!(clearance >= -0.01, "clearance {clearance}");
         if corridor == CorridorConstraint::Hard {
             // Stopped before the circle's near edge on the centre line (36 m).
             let end = r.steps.last().expect("steps");

@@ -9,8 +9,10 @@ fn default_formulation_passes_the_obstacle_and_returns_to_the_lane() {
     let run = common::run(&world, Formulation::default(), 1.0);
     let m = &run.metrics;
     let circle = world.obstacles()[0];
+    // The car's body stays clear of the obstacle's own circle (clearance to its edge).
+    assert_eq!(run.footprint, "body");
     assert!(
-        m.min_obstacle_clearance_m.unwrap() >= circle.radius - 0.01,
+        m.min_obstacle_clearance_m.unwrap() >= -0.01,
         "clearance {:?}",
         m.min_obstacle_clearance_m
     );

@@ -16,7 +16,9 @@ mod common;
 use corridor::backends::Backend;
 use corridor::sim::{RunRecord, Scenario};
 
-const MIN_GAP_M: f64 = 8.0;
+/// The scenarios' `min_gap_m`: from the car's front bumper to the lead (the default planner
+/// keeps its body; the paper's 8 m between reference points less the 3.57 m front overhang).
+const MIN_GAP_M: f64 = 4.43;
 
 /// The comfort band, m/s³: the largest jerk of the paper's stop-sign run under the default
 /// formulation before its reference speed was jerk-limited (4.46 m/s³; 2.15 m/s³ since).

@@ -370,8 +370,9 @@ fn the_same_scenarios_drive_every_vehicle_within_its_limits() {
                 m.max_corridor_violation_m
             );
             assert_eq!(m.fallbacks, 0, "{scenario}, {}", r.vehicle);
+            // Every vehicle's body clear of the obstacle's own circle, from one scenario.
             if let Some(c) = m.min_obstacle_clearance_m {
-                assert!(c >= 2.0 - 0.01, "{scenario}, {}: clearance {c}", r.vehicle);
+                assert!(c >= -0.01, "{scenario}, {}: clearance {c}", r.vehicle);
             }
             // Reached the end of the road at a usable speed (passed the obstacle).
             assert!(

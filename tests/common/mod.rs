@@ -17,10 +17,17 @@ pub fn world(name: &str) -> World {
 /// Runs `world` in closed loop with the paper's car, Ipopt and comfort weight `a`.
 pub fn run(world: &World, formulation: Formulation, a: f64) -> RunRecord {
     // Tests assert what a run does, not how fast this machine is: no deadline.
+    // The paper's formulation with the paper's convention (the reference point, obstacles
+    // grown for it by the scenario), the default one with the car's body.
+    let footprint = match formulation {
+        Formulation::Paper => corridor::planner::Footprint::ReferencePoint,
+        Formulation::Careful(_) => corridor::planner::Footprint::Body,
+    };
     let settings = PlannerSettings::default()
         .with_deadline(corridor::planner::Deadline::Off)
         .with_comfort_weight(a)
-        .with_formulation(formulation);
+        .with_formulation(formulation)
+        .with_footprint(footprint);
     let backend = Backend::Ipopt.build().expect("ipopt backend");
     let mut planner =
         TrajectoryPlanner::<KinematicBicycle>::new(KinematicBicycle::paper(), settings, backend)

@@ -210,6 +210,13 @@ enum Command {
         #[arg(long, value_name = "period|off|MS", default_value = "period",
               value_parser = parse_deadline, allow_negative_numbers = true)]
         deadline: Deadline,
+        /// What the planner keeps in the corridor and clear of obstacles: `body` (the
+        /// vehicle's outline; the scenario's obstacles at their own size, gaps bumper to
+        /// bumper) or `reference-point` (the paper's convention: obstacles grown for the
+        /// reference point by the scenario's `point_mass_radius_m`). Default: `reference-point`
+        /// with `--formulation paper`, else `body`.
+        #[arg(long, value_enum)]
+        footprint: Option<FootprintArg>,
     },
     /// Solve one stored MPC problem (JSON) and print status, cost terms and KKT residuals.
     ///
@@ -398,6 +405,24 @@ fn parse_jobs(text: &str) -> Result<usize, String> {
     }
 }
 
+/// The planner's footprint, as a command-line value.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum FootprintArg {
+    /// The vehicle's body outline.
+    Body,
+    /// The reference point alone (the paper's convention).
+    ReferencePoint,
+}
+
+impl From<FootprintArg> for corridor_planner::Footprint {
+    fn from(f: FootprintArg) -> Self {
+        match f {
+            FootprintArg::Body => corridor_planner::Footprint::Body,
+            FootprintArg::ReferencePoint => corridor_planner::Footprint::ReferencePoint,
+        }
+    }
+}
+
 /// The planner formulation, as a command-line value.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 enum FormulationArg {
@@ -574,17 +599,15 @@ pub fn run(cli: Cli) -> ExitCode {
             out,
             vehicle,
             deadline,
-        } => run_cmd::run(
-            &file,
-            &RunSetup {
-                formulation: formulation.into(),
-                comfort_weight,
-                deadline,
-            },
-            backend,
-            &out,
-            vehicle.as_deref(),
-        ),
+            footprint,
+        } => {
+            let mut setup =
+                RunSetup::reproducible(formulation.into(), comfort_weight).with_deadline(deadline);
+            if let Some(f) = footprint {
+                setup = setup.with_footprint(f.into());
+            }
+            run_cmd::run(&file, &setup, backend, &out, vehicle.as_deref())
+        }
         Command::Solve { problem, backend } => solve_cmd::run(&problem, backend),
         Command::Bench {
             backend,

@@ -39,6 +39,8 @@ fn a_run_in_which_every_step_fell_back_exits_with_3_and_says_why() {
         &file,
         "--deadline",
         "off",
+        "--footprint",
+        "reference-point",
         "--out",
         &out.to_string_lossy(),
     ]);

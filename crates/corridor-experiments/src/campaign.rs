@@ -137,8 +137,8 @@ use corridor_sim::closed_loop::{ClosedLoop, Observer, Period, Sensor, PLANT_SUBS
 use corridor_sim::output::RunRecord;
 use corridor_sim::plot::{Chart, PlotError, Series};
 use corridor_sim::scenario::{
-    lead_motion, Circle, ConstraintSpec, InitialState, LeadSpeedChange, RoadSpec, Scenario,
-    ScenarioError, SpeedSpec, World,
+    lead_motion, Circle, ConstraintSpec, InitialState, LeadSpeedChange, ObstacleSizes, RoadSpec,
+    Scenario, ScenarioError, SpeedSpec, World,
 };
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
@@ -160,6 +160,9 @@ pub const DESIGN_DECEL_MPS2: f64 = 2.5;
 /// Footprint radius of the car around its reference point for obstacles, m (half width
 /// 0.9 m + 0.1 m).
 pub const CAR_RADIUS_M: f64 = 1.0;
+/// The paper car's front overhang, m (its body's `front_m`): the lead's gap is kept from the
+/// front bumper ([`corridor_planner::Footprint::Body`]), so a lead case starts that much further.
+pub const CAR_FRONT_M: f64 = 3.57;
 /// Margin the keep-out radius adds beyond the car's footprint and the obstacle, m.
 pub const KEEP_OUT_MARGIN_M: f64 = 0.25;
 /// Smallest free band (reference point) beside every obstacle's keep-out circle, m.
@@ -633,7 +636,8 @@ pub fn generate(seed: u64, index: u64, car: &PlannerCar) -> CampaignCase {
                 constraints.push(ConstraintSpec::KeepOutCircle {
                     s_m,
                     lateral_m: lateral,
-                    radius_m: keep_out,
+                    radius_m: r,
+                    point_mass_radius_m: Some(keep_out),
                 });
                 obstacle_radii_m.push(r);
                 s_from = s_m + keep_out;
@@ -678,11 +682,13 @@ pub fn generate(seed: u64, index: u64, car: &PlannerCar) -> CampaignCase {
                 (LeadProfile::Accelerate, vec![change(t_change, high, accel)])
             };
             let closing = lead_witness_closing_m(v0, v_lead, &speed_changes, duration_s);
-            let gap0 = min_gap_m + closing + GAP_MARGIN_M + rng.uniform(0.0, 15.0);
+            // The gap is kept from the planner's front bumper: the start leaves room for it.
+            let gap0 = min_gap_m + CAR_FRONT_M + closing + GAP_MARGIN_M + rng.uniform(0.0, 15.0);
             constraints.push(ConstraintSpec::LeadVehicle {
                 start_s_m: s0 + gap0,
                 speed_mps: v_lead,
                 min_gap_m,
+                point_mass_min_gap_m: None,
                 speed_changes,
             });
             lead_profile = Some(profile);
@@ -850,7 +856,7 @@ impl CampaignCase {
         let start = world.initial_state();
         // Per obstacle: (rear edge s, road before its front edge, swerve aims).
         let mut passes: Vec<(f64, f64, Vec<f64>)> = Vec::new();
-        let obstacles = world.obstacles();
+        let obstacles = world.obstacles_sized(ObstacleSizes::PointMass);
         if obstacles.len() != self.obstacle_radii_m.len() {
             return fail("one physical radius per obstacle".into());
         }
@@ -1500,7 +1506,7 @@ impl<'a> ContactWatch<'a> {
         Self {
             case,
             world,
-            obstacles: world.obstacles(),
+            obstacles: world.obstacles_sized(ObstacleSizes::PointMass),
             contacts: Contacts::default(),
             end: None,
         }
@@ -2188,11 +2194,15 @@ pub fn replay_chart(case: &CampaignCase, world: &World, record: &RunRecord) -> C
         )))
         .collect();
     let mut circles: Vec<(f64, f64, f64)> = world
-        .obstacles()
+        .obstacles_sized(ObstacleSizes::PointMass)
         .iter()
         .map(|o| (o.x, o.y, o.radius))
         .collect();
-    for (o, r) in world.obstacles().iter().zip(&case.obstacle_radii_m) {
+    for (o, r) in world
+        .obstacles_sized(ObstacleSizes::PointMass)
+        .iter()
+        .zip(&case.obstacle_radii_m)
+    {
         circles.push((o.x, o.y, *r));
     }
     let mut series = vec![
@@ -2310,10 +2320,15 @@ mod tests {
         };
         *lateral_m = 0.0; // centred: no free band on a narrow corridor or too little on any
         bad.obstacle_radii_m[0] = 5.0 - CAR_RADIUS_M - KEEP_OUT_MARGIN_M;
-        if let ConstraintSpec::KeepOutCircle { radius_m, s_m, .. } =
-            &mut bad.scenario.constraints[0]
+        if let ConstraintSpec::KeepOutCircle {
+            radius_m,
+            point_mass_radius_m,
+            s_m,
+            ..
+        } = &mut bad.scenario.constraints[0]
         {
-            *radius_m = 5.0;
+            *radius_m = bad.obstacle_radii_m[0];
+            *point_mass_radius_m = Some(5.0);
             *s_m += 10.0; // still beyond the stopping distance
         }
         let err = bad.check_feasibility().unwrap_err();
@@ -2330,10 +2345,13 @@ mod tests {
         close.scenario.initial_state.lateral_m = 0.0;
         close.scenario.constraints.truncate(1);
         close.obstacle_radii_m.truncate(1);
-        if let ConstraintSpec::KeepOutCircle { s_m, radius_m, .. } =
-            &mut close.scenario.constraints[0]
+        if let ConstraintSpec::KeepOutCircle {
+            s_m,
+            point_mass_radius_m: Some(keep_out),
+            ..
+        } = &mut close.scenario.constraints[0]
         {
-            *s_m = start_s + v0 * v0 / (2.0 * DESIGN_DECEL_MPS2) + 5.0 + *radius_m + 0.01;
+            *s_m = start_s + v0 * v0 / (2.0 * DESIGN_DECEL_MPS2) + 5.0 + *keep_out + 0.01;
         }
         let err = close.check_feasibility().unwrap_err();
         assert!(err.what.contains("swerve"), "{err}");

@@ -494,10 +494,13 @@ fn obstacle_figures(runs: &[FigureRun<'_>]) -> Vec<(String, Chart)> {
             formulation_color(&r.record.formulation),
         ));
     }
-    let circles = first
-        .world
+    // The obstacle's own circle (what the default runs keep the body clear of) and the one
+    // grown for the reference point (what the paper's runs keep the point out of).
+    let world = &first.world;
+    let circles = world
         .obstacles()
         .iter()
+        .chain(&world.obstacles_sized(corridor_sim::ObstacleSizes::PointMass))
         .map(|c| (c.x, c.y, c.radius))
         .collect();
     vec![(
@@ -574,6 +577,7 @@ mod tests {
             backend: "test".into(),
             dt,
             deadline_ms: None,
+            footprint: "reference-point".into(),
             final_state: steps[5].state,
             steps,
             metrics: Metrics::default(),
@@ -659,8 +663,9 @@ mod tests {
         let gap = &get("fig14b_following_gap").series[0].points;
         assert!((gap[0].1 - 12.0).abs() < 1e-6 && (gap[2].1 - 11.75).abs() < 1e-6);
         let obstacle = get("fig_obstacle_path");
-        assert_eq!(obstacle.circles.len(), 1);
-        assert!((obstacle.circles[0].2 - 2.0).abs() < 1e-12);
+        assert_eq!(obstacle.circles.len(), 2);
+        assert!((obstacle.circles[0].2 - 1.0).abs() < 1e-12);
+        assert!((obstacle.circles[1].2 - 2.0).abs() < 1e-12);
         for (stem, _) in FIGURES {
             assert!(!describe(stem).is_empty());
         }

@@ -33,14 +33,19 @@ pub use error::ReproduceError;
 pub use reproduce::{reproduce, reproduce_with_vehicles, ReproducePlan, RunSpec, VehicleOptions};
 pub use scenario_kind::ScenarioKind;
 
-/// The planner of one experiment run: formulation, comfort weight and per-step deadline.
+/// The planner of one experiment run: formulation, comfort weight, per-step deadline and
+/// footprint.
 ///
 /// ```
 /// use corridor_experiments::RunSetup;
-/// use corridor_planner::{Deadline, Formulation};
+/// use corridor_planner::{Deadline, Footprint, Formulation};
 /// let setup = RunSetup::reproducible(Formulation::Paper, 10.0);
 /// assert_eq!(setup.deadline, Deadline::Off);
 /// assert_eq!(setup.settings().weights.steering, 10.0);
+/// // The paper's runs keep its convention: the reference point, obstacles grown for it.
+/// assert_eq!(setup.footprint, Footprint::ReferencePoint);
+/// let careful = RunSetup::reproducible(Formulation::default(), 1.0);
+/// assert_eq!(careful.footprint, Footprint::Body);
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RunSetup {
@@ -50,18 +55,34 @@ pub struct RunSetup {
     pub comfort_weight: f64,
     /// How long one planner step may take on the wall clock.
     pub deadline: corridor_planner::Deadline,
+    /// What the planner keeps in the corridor and clear of obstacles.
+    pub footprint: corridor_planner::Footprint,
 }
 
 impl RunSetup {
     /// `formulation` with comfort weight `comfort_weight` and no deadline, so that the
     /// numbers depend on the scenario alone, not on the machine's speed (the setup of
-    /// reproduction, comparisons and the vehicle comparison; their reports say so).
+    /// reproduction, comparisons and the vehicle comparison; their reports say so). The
+    /// paper's formulation keeps the paper's convention, the reference point with obstacles
+    /// grown for it by the scenario ([`corridor_planner::Footprint::ReferencePoint`]), so its
+    /// numbers are the paper's; the default formulation keeps the vehicle's body in place.
     pub fn reproducible(formulation: corridor_planner::Formulation, comfort_weight: f64) -> Self {
+        let footprint = match formulation {
+            corridor_planner::Formulation::Paper => corridor_planner::Footprint::ReferencePoint,
+            corridor_planner::Formulation::Careful(_) => corridor_planner::Footprint::Body,
+        };
         Self {
             formulation,
             comfort_weight,
             deadline: corridor_planner::Deadline::Off,
+            footprint,
         }
+    }
+
+    /// With a footprint.
+    pub fn with_footprint(mut self, footprint: corridor_planner::Footprint) -> Self {
+        self.footprint = footprint;
+        self
     }
 
     /// With a per-step deadline.
@@ -76,5 +97,6 @@ impl RunSetup {
             .with_comfort_weight(self.comfort_weight)
             .with_formulation(self.formulation)
             .with_deadline(self.deadline)
+            .with_footprint(self.footprint)
     }
 }

@@ -550,6 +550,15 @@ fn summary_document(
          sign: on a straight road it should stay near 0); (3) also solves from guesses to the \
          left and right of a keep-out circle and keeps the best, so the car does not get stuck \
          in front of an obstacle (compare final speed and clearance in the obstacle rows).\n\n\
+         Footprint: the `paper` runs keep the paper's convention, `reference-point`: the \
+         corridor and the constraints hold the car's reference point, with the scenario's \
+         obstacles and gaps grown for it (`point_mass_radius_m`, `point_mass_min_gap_m`). \
+         The `default` runs keep the car's `body` (the paper car's outline is ours: 6.67 × \
+         1.85 m) inside the corridor and clear of each obstacle's own circle, with gaps from \
+         its front bumper. The metrics measure that footprint: corridor violation of the \
+         worst corner, gap and stop overshoot from the front bumper, obstacle clearance from \
+         the outline to the circle's edge (`reference-point`: from the point to the grown \
+         circle's edge).\n\n\
          No planner deadline: every run is a function of its scenario alone, whatever the \
          machine's speed (a planner's default deadline is its control period; the solve \
          times below show how much of it a step used).\n\n\

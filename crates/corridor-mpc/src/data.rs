@@ -190,15 +190,16 @@ impl CorridorFootprint {
     /// The body-frame points `(forward, left)` (m) each corridor row of a step keeps inside:
     /// the left boundary's rows first, then the right one's. One point per side for the
     /// reference point, two (front and rear corner) for a rectangle.
-    pub fn row_points(&self) -> Vec<[f64; 2]> {
-        match *self {
-            CorridorFootprint::ReferencePoint => vec![[0.0, 0.0]; 2],
+    pub fn row_points(&self) -> impl Iterator<Item = [f64; 2]> {
+        let points = match *self {
+            CorridorFootprint::ReferencePoint => [[0.0, 0.0]; 4],
             CorridorFootprint::Rectangle {
                 front_m,
                 rear_m,
                 half_width_m: w,
-            } => vec![[front_m, w], [-rear_m, w], [front_m, -w], [-rear_m, -w]],
-        }
+            } => [[front_m, w], [-rear_m, w], [front_m, -w], [-rear_m, -w]],
+        };
+        points.into_iter().take(2 * self.points_per_side())
     }
 
     /// Corridor rows per side of a step: 1 or 2.

@@ -18,6 +18,7 @@ mod solve;
 mod tests;
 mod warm_start;
 
+use crate::footprint::{BodyOutline, Footprint};
 use crate::longitudinal::SpeedProfile;
 use crate::plan::{FallbackReason, Plan, PlanError};
 use crate::settings::PlannerSettings;
@@ -70,6 +71,9 @@ struct Previous {
 pub struct TrajectoryPlanner<M: VehicleModel = KinematicBicycle, const NS: usize = 6> {
     model: M,
     settings: PlannerSettings,
+    /// The body outline the problems use ([`PlannerSettings::footprint`]), `None`: the
+    /// reference point.
+    outline: Option<BodyOutline>,
     solver: Box<dyn NlpSolver + Send>,
     transcription: Option<MpcTranscription<M, NS>>,
     previous: Option<Previous>,
@@ -106,6 +110,12 @@ struct Scratch {
     g: Vec<f64>,
     /// Arc length of each step's corridor sample (index `k - 1`), m.
     arc_lengths: Vec<f64>,
+    /// With a body outline: each step's constraints as they constrain the reference point
+    /// ([`BodyOutline::point_equivalent`]; index `k - 1`), for the longitudinal stage and the
+    /// multi-start. Empty without one (they read the problem's constraints).
+    point_constraints: Vec<Vec<corridor_api::Constraint>>,
+    /// With a body outline: each step's corridor narrowed by half the body's width.
+    point_corridors: Vec<corridor_api::CorridorSample>,
     /// The default formulation's longitudinal stage.
     profile: SpeedProfile,
 }
@@ -153,12 +163,18 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             speed_term: settings.formulation.speed_term(),
             initial_guess: None,
             corridor: settings.formulation.corridor(),
+            footprint: corridor_mpc::CorridorFootprint::ReferencePoint,
             directional_margin_mps: 0.0,
             directional_deficit_weight: 0.0,
+        };
+        let outline = match settings.footprint {
+            Footprint::Body => model.body().copied().map(BodyOutline::new),
+            Footprint::ReferencePoint => None,
         };
         Ok(Self {
             model,
             settings,
+            outline,
             solver,
             transcription: None,
             previous: None,
@@ -180,6 +196,13 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
     /// The vehicle model.
     pub fn model(&self) -> &M {
         &self.model
+    }
+
+    /// The body outline the problems keep in the corridor and clear of obstacles, `None` when
+    /// they constrain the reference point ([`PlannerSettings::footprint`], or a vehicle
+    /// without a body).
+    pub fn outline(&self) -> Option<&BodyOutline> {
+        self.outline.as_ref()
     }
 
     /// The backend's name.

@@ -1,5 +1,6 @@
 //! Planner settings, formulations and driving modes.
 
+use crate::footprint::Footprint;
 use crate::longitudinal::ReferenceSpeedSettings;
 use crate::settings_error::{AllowedRange, SettingsError};
 use corridor_mpc::{CorridorConstraint, CostWeights, SpeedTerm, PAPER_DT, PAPER_HORIZON};
@@ -259,6 +260,12 @@ pub struct PlannerSettings {
     /// 0.75 m at 10 m/s). On by default: on the double lane change it saves about 10 % of
     /// Ipopt's and 15 % of full SQP's iterations (`docs/measurements/`).
     pub rolled_out_warm_start: bool,
+    /// Which part of the vehicle the corridor rows and the constraints of higher-level
+    /// software keep in place (default [`Footprint::Body`]: the body outline when the vehicle
+    /// has one, so scenarios give obstacles their own size; [`Footprint::ReferencePoint`]
+    /// reproduces the paper, whose scenarios inflate them by the vehicle's). See
+    /// [`crate::footprint`].
+    pub footprint: Footprint,
 }
 
 impl Default for PlannerSettings {
@@ -272,6 +279,7 @@ impl Default for PlannerSettings {
             cold_start_min_speed_mps: 0.0,
             deadline: Deadline::ControlPeriod,
             rolled_out_warm_start: true,
+            footprint: Footprint::Body,
         }
     }
 }
@@ -321,6 +329,12 @@ impl PlannerSettings {
             Deadline::Budget(d) => Some(d),
             Deadline::Off => None,
         }
+    }
+
+    /// Sets [`PlannerSettings::footprint`].
+    pub fn with_footprint(mut self, footprint: Footprint) -> Self {
+        self.footprint = footprint;
+        self
     }
 
     /// Sets [`PlannerSettings::rolled_out_warm_start`].

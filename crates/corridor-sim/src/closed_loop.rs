@@ -10,7 +10,7 @@
 use crate::metrics::{Metrics, StepRecord};
 use crate::output::RunRecord;
 use crate::run::SimError;
-use crate::scenario::{ScenarioSpeed, World};
+use crate::scenario::{ObstacleSizes, ScenarioSpeed, World};
 use corridor_api::{Control, State};
 use corridor_models::{Plant, VehicleModel};
 use corridor_planner::{Plan, TrajectoryPlanner};
@@ -179,7 +179,12 @@ impl<'a, M: VehicleModel, const NS: usize, P: VehicleModel> ClosedLoop<'a, M, NS
             progress(index + 1, periods);
         }
         let final_state = model.api_state(&z);
-        let metrics = Metrics::compute(world, dt, &steps, &final_state);
+        let body = self.planner.outline().map(|o| *o.body());
+        let metrics = Metrics::compute_for(world, dt, &steps, &final_state, body.as_ref());
+        let footprint = match body {
+            Some(_) => corridor_planner::Footprint::Body,
+            None => corridor_planner::Footprint::ReferencePoint,
+        };
         let formulation = match self.formulation {
             Some(f) => f,
             None => self.planner.settings().formulation.name().to_string(),
@@ -191,6 +196,7 @@ impl<'a, M: VehicleModel, const NS: usize, P: VehicleModel> ClosedLoop<'a, M, NS
             backend: self.planner.backend_name().to_string(),
             dt,
             deadline_ms: (self.planner.settings().step_budget()).map(|d| d.as_secs_f64() * 1e3),
+            footprint: footprint.name().to_string(),
             steps,
             final_state,
             metrics,
@@ -208,7 +214,12 @@ impl<'a, M: VehicleModel, const NS: usize, P: VehicleModel> ClosedLoop<'a, M, NS
         z: &P::Vector<f64>,
     ) -> Result<Plan, SimError> {
         let world = self.world;
-        let constraints = world.constraint_generator(t, self.planner.settings().dt);
+        // The scenario sizes obstacles as the planner expects: their own size for one that
+        // keeps its body clear, grown for one that keeps only its reference point clear.
+        let sizes = ObstacleSizes::for_outline(self.planner.outline().is_some());
+        let constraints = world
+            .constraint_generator(t, self.planner.settings().dt)
+            .sized(sizes);
         match &mut self.sensor {
             Sensor::Exact => self.planner.step(state, speed, &world.road, &constraints),
             Sensor::Measured(measure) => {

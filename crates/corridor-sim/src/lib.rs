@@ -11,7 +11,7 @@ pub mod scenario;
 
 pub use road::{Road, RoadPoint};
 pub use scenario::{
-    Circle, ConstraintSpec, RoadSpec, Scenario, ScenarioError, SpeedSpec, World,
+    Circle, ConstraintSpec, ObstacleSizes, RoadSpec, Scenario, ScenarioError, SpeedSpec, World,
     MAX_SCENARIO_MAGNITUDE,
 };
 pub mod metrics;

@@ -1,7 +1,8 @@
 //! What a closed-loop run recorded, and the metrics computed from it.
 
-use crate::scenario::World;
+use crate::scenario::{Circle, ObstacleSizes, World};
 use corridor_api::{Control, DesiredSpeed, State};
+use corridor_models::Body;
 use corridor_planner::Plan;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -105,16 +106,21 @@ pub struct Metrics {
     pub max_abs_jerk_mps3: f64,
     /// Largest |change of applied steering angle| / dt, deg/s (first period against `delta = 0`).
     pub max_steering_rate_deg_s: f64,
-    /// Largest distance outside the corridor, m (0 when always inside).
+    /// Largest distance of the footprint outside the corridor, m (0 when always inside):
+    /// the reference point's, or with a body outline its worst corner's (see
+    /// [`Metrics::compute_for`]).
     pub max_corridor_violation_m: f64,
-    /// Smallest distance along the road to the lead vehicle, m (following scenarios).
+    /// Smallest distance along the road from the footprint's front (the reference point, or
+    /// the front bumper) to the lead vehicle's position, m (following scenarios).
     pub min_gap_m: Option<f64>,
-    /// Largest distance past the stop line, m, 0 if never past (stop-sign scenarios).
+    /// Largest distance of the footprint's front past the stop line, m, 0 if never past
+    /// (stop-sign scenarios).
     pub stop_overshoot_m: Option<f64>,
     /// Speed at the end of the run, m/s.
     pub final_speed_mps: f64,
-    /// Smallest distance from the vehicle's reference point to an obstacle's centre, m
-    /// (compare with the keep-out radius; obstacle scenarios).
+    /// Smallest distance from the footprint to an obstacle's edge, m: from the reference
+    /// point to the keep-out circle the planner was given, or from the body rectangle to the
+    /// obstacle's own circle (negative when it reaches into the circle; obstacle scenarios).
     pub min_obstacle_clearance_m: Option<f64>,
     /// Planner time per period, ms.
     pub solve_time_ms: TimeStats,
@@ -131,9 +137,25 @@ pub struct Metrics {
 }
 
 impl Metrics {
-    /// Computes the metrics of a run in `world` whose control period is `dt` (s).
-    /// `steps` are the recorded periods; `final_state` is the plant state after the last one.
+    /// Computes the metrics of a run in `world` whose control period is `dt` (s), on the
+    /// reference point ([`Metrics::compute_for`] without a body).
     pub fn compute(world: &World, dt: f64, steps: &[StepRecord], final_state: &State) -> Self {
+        Self::compute_for(world, dt, steps, final_state, None)
+    }
+
+    /// Computes the metrics of a run in `world` whose control period is `dt` (s), measured
+    /// on the footprint the planner kept in place: with `body`, the body rectangle (its
+    /// corners against the corridor, its front bumper against the stop line and the lead,
+    /// its outline against each obstacle's own circle); without, the reference point
+    /// against the keep-out circles grown for it ([`ObstacleSizes::PointMass`]).
+    /// `steps` are the recorded periods; `final_state` is the plant state after the last one.
+    pub fn compute_for(
+        world: &World,
+        dt: f64,
+        steps: &[StepRecord],
+        final_state: &State,
+        body: Option<&Body>,
+    ) -> Self {
         let mut m = Metrics::default();
         if steps.is_empty() {
             m.final_speed_mps = final_state.v;
@@ -148,25 +170,25 @@ impl Metrics {
             )))
             .collect();
         let mut sum_sq = 0.0;
-        let obstacles = world.obstacles();
+        let obstacles = world.obstacles_sized(ObstacleSizes::for_outline(body.is_some()));
         let stop_line = world.stop_line_s();
         for (t, z) in &states {
             let p = world.road.project(z.x, z.y);
-            let c = world.road.at(p.s);
             m.max_lateral_error_m = m.max_lateral_error_m.max(p.lateral.abs());
             sum_sq += p.lateral * p.lateral;
-            let outside = (p.lateral - c.left).max(-p.lateral - c.right).max(0.0);
+            let outside = corridor_excess(world, z, body);
             m.max_corridor_violation_m = m.max_corridor_violation_m.max(outside);
+            let front_s = front_arc_length(world, z, body);
             if let Some((lead, _)) = world.lead_s(*t) {
-                let gap = lead - p.s;
+                let gap = lead - front_s;
                 m.min_gap_m = Some(m.min_gap_m.map_or(gap, |g: f64| g.min(gap)));
             }
             if let Some(line) = stop_line {
-                let over = (p.s - line).max(0.0);
+                let over = (front_s - line).max(0.0);
                 m.stop_overshoot_m = Some(m.stop_overshoot_m.map_or(over, |o: f64| o.max(over)));
             }
             for o in &obstacles {
-                let d = ((z.x - o.x).powi(2) + (z.y - o.y).powi(2)).sqrt();
+                let d = clearance(z, body, o);
                 m.min_obstacle_clearance_m =
                     Some(m.min_obstacle_clearance_m.map_or(d, |c: f64| c.min(d)));
             }
@@ -196,10 +218,98 @@ impl Metrics {
     }
 }
 
+/// The body's corners `(x, y)` at state `z`: front left, front right, rear left, rear right.
+fn corners(z: &State, body: &Body) -> [(f64, f64); 4] {
+    let (s, c) = z.psi.sin_cos();
+    let w = 0.5 * body.width_m;
+    [
+        [body.front_m, w],
+        [body.front_m, -w],
+        [-body.rear_m, w],
+        [-body.rear_m, -w],
+    ]
+    .map(|[f, l]| (z.x + c * f - s * l, z.y + s * f + c * l))
+}
+
+/// How far a point lies outside the road's corridor where it projects, m (0 inside).
+fn point_excess(world: &World, x: f64, y: f64) -> f64 {
+    let p = world.road.project(x, y);
+    let c = world.road.at(p.s);
+    (p.lateral - c.left).max(-p.lateral - c.right).max(0.0)
+}
+
+/// The footprint's distance outside the corridor, m: the worst corner's with a body.
+fn corridor_excess(world: &World, z: &State, body: Option<&Body>) -> f64 {
+    match body {
+        None => point_excess(world, z.x, z.y),
+        Some(b) => corners(z, b)
+            .iter()
+            .map(|&(x, y)| point_excess(world, x, y))
+            .fold(0.0, f64::max),
+    }
+}
+
+/// The arc length of the footprint's front: the reference point's, or the further front
+/// corner's, m.
+fn front_arc_length(world: &World, z: &State, body: Option<&Body>) -> f64 {
+    match body {
+        None => world.road.project(z.x, z.y).s,
+        Some(b) => corners(z, b)[..2]
+            .iter()
+            .map(|&(x, y)| world.road.project(x, y).s)
+            .fold(f64::NEG_INFINITY, f64::max),
+    }
+}
+
+/// The footprint's distance to the circle's edge, m: negative when it reaches into the
+/// circle (down to `-radius` when the circle's centre is inside the body).
+fn clearance(z: &State, body: Option<&Body>, o: &Circle) -> f64 {
+    let (dx, dy) = (o.x - z.x, o.y - z.y);
+    let d = match body {
+        None => dx.hypot(dy),
+        Some(b) => {
+            // The circle's centre in the body frame, against the rectangle.
+            let (s, c) = z.psi.sin_cos();
+            let (u, v) = (c * dx + s * dy, -s * dx + c * dy);
+            let du = (u - b.front_m).max(-b.rear_m - u).max(0.0);
+            let dv = (v.abs() - 0.5 * b.width_m).max(0.0);
+            du.hypot(dv)
+        }
+    };
+    d - o.radius
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::Scenario;
+
+    #[test]
+    fn the_body_is_measured_by_its_corners_front_and_outline() {
+        let world = Scenario::paper_named("obstacle").unwrap().world().unwrap();
+        let body = Body {
+            width_m: 2.0,
+            front_m: 3.0,
+            rear_m: 1.0,
+        };
+        // Along the straight road (x = s, left 5.25 m, right 1.75 m) at the centre line.
+        let z = State::new(10.0, 0.0, 0.0, 5.0);
+        assert_eq!(corridor_excess(&world, &z, None), 0.0);
+        assert!(corridor_excess(&world, &z, Some(&body)).abs() < 1e-9);
+        let low = State::new(10.0, -1.2, 0.0, 5.0);
+        assert!((corridor_excess(&world, &low, Some(&body)) - 0.45).abs() < 1e-9);
+        assert!((front_arc_length(&world, &z, Some(&body)) - 13.0).abs() < 1e-9);
+        let o = Circle {
+            x: 15.0,
+            y: 0.5,
+            radius: 1.0,
+        };
+        assert!((clearance(&z, Some(&body), &o) - 1.0).abs() < 1e-9);
+        assert!((clearance(&z, None, &o) - (5.0f64.hypot(0.5) - 1.0)).abs() < 1e-9);
+        // The circle's centre inside the body: as deep as it can be.
+        let over = State::new(12.5, 0.0, 0.0, 5.0);
+        assert_eq!(clearance(&over, Some(&body), &o), -1.0);
+    }
 
     #[test]
     fn time_stats() {

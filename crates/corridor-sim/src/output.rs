@@ -42,12 +42,23 @@ pub struct RunRecord {
     /// depends on its inputs alone, not on the machine's speed).
     #[serde(default)]
     pub deadline_ms: Option<f64>,
+    /// What the planner kept in the corridor and clear of obstacles, and what the metrics
+    /// measure: `body` (the vehicle's outline) or `reference-point` (the paper's convention:
+    /// obstacles grown for the reference point by the scenario).
+    #[serde(default = "reference_point")]
+    pub footprint: String,
     /// One record per control period.
     pub steps: Vec<StepRecord>,
     /// Plant state after the last period.
     pub final_state: State,
     /// Metrics of the run.
     pub metrics: Metrics,
+}
+
+fn reference_point() -> String {
+    corridor_planner::Footprint::ReferencePoint
+        .name()
+        .to_string()
 }
 
 impl RunRecord {
@@ -122,6 +133,9 @@ pub struct RunSummary {
     /// The planner's per-step budget, ms (`None`: no deadline).
     #[serde(default)]
     pub deadline_ms: Option<f64>,
+    /// What the planner kept in place and the metrics measure (see [`RunRecord::footprint`]).
+    #[serde(default = "reference_point")]
+    pub footprint: String,
     /// The metrics.
     #[serde(flatten)]
     pub metrics: Metrics,
@@ -135,6 +149,7 @@ impl From<&RunRecord> for RunSummary {
             comfort_weight: r.comfort_weight,
             backend: r.backend.clone(),
             deadline_ms: r.deadline_ms,
+            footprint: r.footprint.clone(),
             metrics: r.metrics.clone(),
         }
     }
@@ -147,10 +162,10 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 /// The metrics table (Markdown) of a set of runs.
 pub fn summary_markdown(runs: &[RunSummary]) -> String {
     let mut s = String::from(
-        "| scenario | formulation | a | backend | max lat. err (m) | rms lat. err (m) | max abs a (m/s²) | max jerk (m/s³) | max steer rate (deg/s) | corridor viol. (m) | min gap (m) | stop overshoot (m) | final v (m/s) | min obstacle dist. (m) | solve ms median / p99 / max | iters (median) | statuses | fallbacks |\n",
+        "| scenario | formulation | a | backend | footprint | max lat. err (m) | rms lat. err (m) | max abs a (m/s²) | max jerk (m/s³) | max steer rate (deg/s) | corridor viol. (m) | min gap (m) | stop overshoot (m) | final v (m/s) | min obstacle clearance (m) | solve ms median / p99 / max | iters (median) | statuses | fallbacks |\n",
     );
     s.push_str(
-        "|---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---|---:|\n",
+        "|---|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---|---:|\n",
     );
     for r in runs {
         let m = &r.metrics;
@@ -161,11 +176,12 @@ pub fn summary_markdown(runs: &[RunSummary]) -> String {
             .collect();
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {:.3} | {:.3} | {:.2} | {:.1} | {:.1} | {:.3} | {} | {} | {:.3} | {} | {:.2} / {:.2} / {:.2} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {:.3} | {:.3} | {:.2} | {:.1} | {:.1} | {:.3} | {} | {} | {:.3} | {} | {:.2} / {:.2} / {:.2} | {} | {} | {} |",
             r.scenario,
             r.formulation,
             r.comfort_weight,
             r.backend,
+            r.footprint,
             m.max_lateral_error_m,
             m.rms_lateral_error_m,
             m.max_abs_accel_mps2,
@@ -289,6 +305,7 @@ mod tests {
             backend: "ipopt".into(),
             dt: 0.075,
             deadline_ms: None,
+            footprint: "reference-point".into(),
             steps: vec![step],
             final_state: State::new(0.3, 0.1, 0.0, 3.96),
             metrics,

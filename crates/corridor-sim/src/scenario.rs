@@ -59,7 +59,9 @@ fn invalid(key: impl Into<String>, message: impl Into<String>) -> ScenarioError 
 pub const MAX_SCENARIO_MAGNITUDE: f64 = 1e6;
 
 /// The keys holding a number in the `kind`-selected sections, over all their kinds.
-const NUMERIC_KEYS: [&str; 14] = [
+const NUMERIC_KEYS: [&str; 16] = [
+    "point_mass_radius_m",
+    "point_mass_min_gap_m",
     "length_m",
     "left_m",
     "right_m",
@@ -222,8 +224,16 @@ pub enum ConstraintSpec {
         start_s_m: f64,
         /// Its speed at `t = 0`, m/s.
         speed_mps: f64,
-        /// Minimum distance between the two vehicles' reference points, m.
+        /// Minimum distance behind the lead's position (taken as its rear bumper), m: from
+        /// the ego vehicle's front bumper when the planner keeps its body in place
+        /// ([`corridor_planner::Footprint::Body`]), from its reference point otherwise (the
+        /// paper's convention, unless `point_mass_min_gap_m` says otherwise).
         min_gap_m: f64,
+        /// The gap a planner that keeps only its reference point behind the lead is given, m:
+        /// `min_gap_m` plus the ego vehicle's front overhang, as the paper's convention
+        /// (between the vehicles' reference points) needs. Default: `min_gap_m`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        point_mass_min_gap_m: Option<f64>,
         /// Speed changes in the order they start (default: none, constant speed).
         #[serde(default, skip_serializing_if = "Vec::is_empty")]
         speed_changes: Vec<LeadSpeedChange>,
@@ -234,8 +244,13 @@ pub enum ConstraintSpec {
         s_m: f64,
         /// Lateral offset of its centre from the centre line, m (positive left).
         lateral_m: f64,
-        /// Keep-out radius around the vehicle's reference point, m.
+        /// The obstacle's own radius, m: what a planner that keeps its body clear is given.
         radius_m: f64,
+        /// The radius a planner that keeps only its reference point clear is given, m: the
+        /// obstacle grown by the vehicle's half width and a margin, as the paper's scenarios
+        /// do (higher-level software then has to know the vehicle). Default: `radius_m`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        point_mass_radius_m: Option<f64>,
     },
 }
 
@@ -590,11 +605,15 @@ impl Scenario {
                     start_s_m,
                     speed_mps,
                     min_gap_m,
+                    point_mass_min_gap_m,
                     ref speed_changes,
                 } => {
                     finite(&key("start_s_m"), start_s_m)?;
                     non_negative(&key("speed_mps"), speed_mps)?;
                     positive(&key("min_gap_m"), min_gap_m)?;
+                    if let Some(g) = point_mass_min_gap_m {
+                        positive(&key("point_mass_min_gap_m"), g)?;
+                    }
                     let mut previous = 0.0;
                     for (j, change) in speed_changes.iter().enumerate() {
                         let key = |field: &str| key(&format!("speed_changes[{j}].{field}"));
@@ -617,10 +636,24 @@ impl Scenario {
                     s_m,
                     lateral_m,
                     radius_m,
+                    point_mass_radius_m,
                 } => {
                     finite(&key("s_m"), s_m)?;
                     finite(&key("lateral_m"), lateral_m)?;
                     positive(&key("radius_m"), radius_m)?;
+                    if let Some(r) = point_mass_radius_m {
+                        positive(&key("point_mass_radius_m"), r)?;
+                        if r < radius_m {
+                            return Err(invalid(
+                                key("point_mass_radius_m"),
+                                format!(
+                                    "is {} m, smaller than the obstacle itself (radius_m = {} m)",
+                                    human_number(r),
+                                    human_number(radius_m)
+                                ),
+                            ));
+                        }
+                    }
                 }
             }
         }
@@ -683,6 +716,7 @@ impl Scenario {
                     s_m,
                     lateral_m,
                     radius_m,
+                    ..
                 } if (s_m - i.s_m).hypot(lateral_m - i.lateral_m) < radius_m => {
                     return Err(invalid(
                         format!("constraints[{n}]"),
@@ -847,35 +881,52 @@ impl World {
             })
     }
 
-    /// Arc length of the lead vehicle at time `t` (s), if there is one, with its minimum gap.
+    /// Arc length of the lead vehicle at time `t` (s), if there is one, with its minimum gap
+    /// for a planner that keeps only its reference point behind it ([`ObstacleSizes::PointMass`]).
     pub fn lead_s(&self, t: f64) -> Option<(f64, f64)> {
         self.lead_at(t).map(|(s, _, gap)| (s, gap))
     }
 
     /// Arc length (m) and speed (m/s) of the lead vehicle at time `t` (s), if there is one,
-    /// with its minimum gap (m) ([`lead_motion`]).
+    /// with its minimum gap (m) for a planner that keeps only its reference point behind it
+    /// ([`lead_motion`]; [`World::lead_at_sized`] for the other convention).
     pub fn lead_at(&self, t: f64) -> Option<(f64, f64, f64)> {
+        self.lead_at_sized(t, ObstacleSizes::PointMass)
+    }
+
+    /// [`World::lead_at`] with the minimum gap of the convention `sizes`.
+    pub fn lead_at_sized(&self, t: f64, sizes: ObstacleSizes) -> Option<(f64, f64, f64)> {
         self.scenario.constraints.iter().find_map(|c| match c {
             ConstraintSpec::LeadVehicle {
                 start_s_m,
                 speed_mps,
                 min_gap_m,
+                point_mass_min_gap_m,
                 speed_changes,
             } => {
+                let gap = match sizes {
+                    ObstacleSizes::Own => *min_gap_m,
+                    ObstacleSizes::PointMass => point_mass_min_gap_m.unwrap_or(*min_gap_m),
+                };
                 if speed_changes.is_empty() {
                     // The constant-speed formula as before (bit for bit).
-                    Some((start_s_m + speed_mps * t, *speed_mps, *min_gap_m))
+                    Some((start_s_m + speed_mps * t, *speed_mps, gap))
                 } else {
                     let (s, v) = lead_motion(*start_s_m, *speed_mps, speed_changes, t);
-                    Some((s, v, *min_gap_m))
+                    Some((s, v, gap))
                 }
             }
             _ => None,
         })
     }
 
-    /// The keep-out circles in world coordinates.
+    /// The keep-out circles in world coordinates, each with the obstacle's own radius.
     pub fn obstacles(&self) -> Vec<Circle> {
+        self.obstacles_sized(ObstacleSizes::Own)
+    }
+
+    /// The keep-out circles in world coordinates, sized by `sizes`.
+    pub fn obstacles_sized(&self, sizes: ObstacleSizes) -> Vec<Circle> {
         self.scenario
             .constraints
             .iter()
@@ -884,13 +935,18 @@ impl World {
                     s_m,
                     lateral_m,
                     radius_m,
+                    point_mass_radius_m,
                 } => {
                     let p = self.road.at(s_m);
                     let (sn, cs) = p.heading.sin_cos();
+                    let radius = match sizes {
+                        ObstacleSizes::Own => radius_m,
+                        ObstacleSizes::PointMass => point_mass_radius_m.unwrap_or(radius_m),
+                    };
                     Some(Circle {
                         x: p.x - sn * lateral_m,
                         y: p.y + cs * lateral_m,
-                        radius: radius_m,
+                        radius,
                     })
                 }
                 _ => None,
@@ -904,9 +960,39 @@ impl World {
     }
 
     /// The constraint-generator callable for the control period starting at time `t` (s),
-    /// for a planner whose horizon steps are `dt` s apart (step `k` is at `t + k dt`).
+    /// for a planner whose horizon steps are `dt` s apart (step `k` is at `t + k dt`), giving
+    /// obstacles their own size ([`ScenarioConstraints::sized`] for the paper's convention).
     pub fn constraint_generator(&self, t: f64, dt: f64) -> ScenarioConstraints<'_> {
-        ScenarioConstraints { world: self, t, dt }
+        ScenarioConstraints {
+            world: self,
+            t,
+            dt,
+            sizes: ObstacleSizes::Own,
+        }
+    }
+}
+
+/// How the scenario's higher-level software sizes keep-out circles for the planner.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ObstacleSizes {
+    /// Their own size (`radius_m`): for a planner that keeps its body clear of them.
+    #[default]
+    Own,
+    /// Grown for a planner that keeps only its reference point clear (`point_mass_radius_m`):
+    /// the paper's convention.
+    PointMass,
+}
+
+impl ObstacleSizes {
+    /// The sizes a planner expects: its own size when it has a body outline
+    /// ([`corridor_planner::TrajectoryPlanner::outline`]), else grown for its reference point.
+    pub fn for_outline(has_outline: bool) -> Self {
+        if has_outline {
+            ObstacleSizes::Own
+        } else {
+            ObstacleSizes::PointMass
+        }
     }
 }
 
@@ -942,6 +1028,15 @@ pub struct ScenarioConstraints<'a> {
     world: &'a World,
     t: f64,
     dt: f64,
+    sizes: ObstacleSizes,
+}
+
+impl ScenarioConstraints<'_> {
+    /// The same generator with keep-out circles sized by `sizes`.
+    pub fn sized(mut self, sizes: ObstacleSizes) -> Self {
+        self.sizes = sizes;
+        self
+    }
 }
 
 impl ConstraintGenerator for ScenarioConstraints<'_> {
@@ -961,8 +1056,13 @@ impl ConstraintGenerator for ScenarioConstraints<'_> {
                     start_s_m,
                     speed_mps,
                     min_gap_m,
+                    point_mass_min_gap_m,
                     ref speed_changes,
                 } => {
+                    let min_gap_m = match self.sizes {
+                        ObstacleSizes::Own => min_gap_m,
+                        ObstacleSizes::PointMass => point_mass_min_gap_m.unwrap_or(min_gap_m),
+                    };
                     // "At least `min_gap` behind the lead, along the road", linearised at the
                     // planner's estimate `z` of the car at this step: the half-plane's normal is
                     // the road's direction at the car's projection, so moving sideways changes
@@ -1001,14 +1101,15 @@ impl ConstraintGenerator for ScenarioConstraints<'_> {
                     s_m,
                     lateral_m,
                     radius_m,
+                    point_mass_radius_m,
                 } => {
                     let p = road.at(s_m);
                     let (sn, cs) = p.heading.sin_cos();
-                    Constraint::keep_out_circle(
-                        p.x - sn * lateral_m,
-                        p.y + cs * lateral_m,
-                        radius_m,
-                    )
+                    let radius = match self.sizes {
+                        ObstacleSizes::Own => radius_m,
+                        ObstacleSizes::PointMass => point_mass_radius_m.unwrap_or(radius_m),
+                    };
+                    Constraint::keep_out_circle(p.x - sn * lateral_m, p.y + cs * lateral_m, radius)
                 }
             })
             .collect()
@@ -1077,13 +1178,18 @@ mod tests {
     #[test]
     fn lead_vehicle_constraint_moves_with_time() {
         let world = Scenario::paper_named("following").unwrap().world().unwrap();
-        let (s0, gap) = world.lead_s(0.0).unwrap();
-        let g = world.constraint_generator(2.0, 0.1);
-        let c = &g.constraint_generator(&State::default(), 10)[0];
-        let (s3, _) = world.lead_s(3.0).unwrap();
-        // Exactly `gap` behind the lead at t = 2 + 10 * 0.1 = 3 s is on the boundary.
-        assert!(c.evaluate(&State::new(s3 - gap, 0.0, 0.0, 0.0)).abs() < 1e-9);
-        assert!(s3 > s0);
+        for sizes in [ObstacleSizes::Own, ObstacleSizes::PointMass] {
+            let (s0, _, gap) = world.lead_at_sized(0.0, sizes).unwrap();
+            let g = world.constraint_generator(2.0, 0.1).sized(sizes);
+            let c = &g.constraint_generator(&State::default(), 10)[0];
+            let (s3, _) = world.lead_s(3.0).unwrap();
+            // Exactly `gap` behind the lead at t = 2 + 10 * 0.1 = 3 s is on the boundary.
+            assert!(c.evaluate(&State::new(s3 - gap, 0.0, 0.0, 0.0)).abs() < 1e-9);
+            assert!(s3 > s0);
+        }
+        // The paper's convention counts the car's front overhang in the gap.
+        let own = world.lead_at_sized(0.0, ObstacleSizes::Own).unwrap().2;
+        assert!((world.lead_at(0.0).unwrap().2 - own - 3.57).abs() < 1e-9);
     }
 
     #[test]
@@ -1172,7 +1278,7 @@ mod tests {
             accel_mps2: 1.5,
         });
         let world = scenario.world().unwrap();
-        let (s2, v2, gap) = world.lead_at(2.0).unwrap();
+        let (s2, v2, gap) = world.lead_at_sized(2.0, ObstacleSizes::Own).unwrap();
         let (s_ref, v_ref) = lead_motion(start_s_m, speed_mps, speed_changes_of(&world), 2.0);
         assert_eq!((s2, v2), (s_ref, v_ref));
         assert!(v2 < speed_mps);

@@ -201,7 +201,9 @@ proptest! {
             Ok(s) => {
                 let acceptable = match &m {
                     Mutation::Remove(p) => matches!(p, Path::Top(k) if k == "description" || k == "constraints")
-                        || matches!(p, Path::Section(s, k) if s == "initial_state" && (k == "lateral_m" || k == "heading_deg")),
+                        || matches!(p, Path::Section(s, k) if s == "initial_state" && (k == "lateral_m" || k == "heading_deg"))
+                        // The paper convention's sizes are optional (default: the own sizes).
+                        || matches!(p, Path::Constraint(_, k) if k.starts_with("point_mass_")),
                     Mutation::Number(_, v) => v.is_finite(),
                     Mutation::Retype(p, toml::Value::String(_)) => matches!(p, Path::Top(k) if k == "name" || k == "description"),
                     _ => false,
@@ -267,7 +269,7 @@ fn found_by_fuzzing() {
     }
     // 2. A value of the wrong type inside a `kind`-selected section was reported against the
     //    section header (`[[constraints]]`), not the key. Now the key is named.
-    let retyped = obstacle.replacen("radius_m = 2.0", "radius_m = \"big\"", 1);
+    let retyped = obstacle.replacen("radius_m = 1.0", "radius_m = \"big\"", 1);
     match Scenario::from_toml_str(&retyped) {
         Err(e @ ScenarioError::WrongType { .. }) => {
             assert!(e.to_string().contains("constraints[0].radius_m"), "{e}")

@@ -58,7 +58,7 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         let soft = self.layout.has_corridor_slacks();
         for (i, st) in self.steps.iter().enumerate() {
             let p = self.model.api_array(&self.seed_state(w, i + 1));
-            for row in 0..self.row_points.len() {
+            for row in 0..2 * self.layout.corridor_points_per_side() {
                 let r = self.corridor_row_at(&p, st, row);
                 for j in bits(corridor_dep) {
                     values[at] = r.eps[j];

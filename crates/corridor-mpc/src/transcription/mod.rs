@@ -134,8 +134,8 @@ pub struct MpcTranscription<M: VehicleModel, const NS: usize = 6> {
     /// The footprint the corridor rows keep inside.
     footprint: CorridorFootprint,
     /// Per corridor row of a step: the body-frame point it keeps inside
-    /// ([`CorridorFootprint::row_points`]).
-    row_points: Vec<[f64; 2]>,
+    /// ([`CorridorFootprint::row_points`]; the first `2 P` entries are used).
+    row_points: [[f64; 2]; 4],
     steps: Vec<StepNumbers>,
     user: UserSet<NS>,
     user_spare: UserSet<NS>,
@@ -191,7 +191,7 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
             speed_term: data.speed_term,
             penalty: data.corridor.penalty(),
             footprint: data.footprint,
-            row_points: data.footprint.row_points(),
+            row_points: row_points(&data.footprint),
             steps: Vec::with_capacity(horizon),
             user,
             user_spare: UserSet::default(),
@@ -269,7 +269,7 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         self.speed_term = data.speed_term;
         self.penalty = data.corridor.penalty();
         self.footprint = data.footprint;
-        self.row_points = data.footprint.row_points();
+        self.row_points = row_points(&data.footprint);
         self.refill_numbers(data);
         self.reserve_stacks();
         if same {
@@ -460,6 +460,15 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         };
         (z, u)
     }
+}
+
+/// [`CorridorFootprint::row_points`] in a fixed array (no allocation per update).
+fn row_points(footprint: &CorridorFootprint) -> [[f64; 2]; 4] {
+    let mut out = [[0.0; 2]; 4];
+    for (o, p) in out.iter_mut().zip(footprint.row_points()) {
+        *o = p;
+    }
+    out
 }
 
 /// The layout for `model`: the model-owned rows exist exactly when the model has the limit.

@@ -4,9 +4,8 @@
 use super::solve::{Round, StepClock};
 use super::TrajectoryPlanner;
 use crate::plan::StartKind;
-use corridor_api::{CorridorSample, State};
+use corridor_api::{Constraint, CorridorSample, State};
 use corridor_models::{VehicleModel, NU};
-use corridor_mpc::StepData;
 
 /// A keep-out circle of the user constraints, m.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -113,7 +112,8 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         });
         let (sh, ch) = state.psi.sin_cos();
         let mut out = Vec::new();
-        for circle in keep_out_circles(steps) {
+        let lists = (0..steps.len()).map(|i| self.reference_step(i).1);
+        for circle in keep_out_circles(lists) {
             let Circle {
                 x: ox,
                 y: oy,
@@ -124,7 +124,8 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                 continue;
             }
             // The corridor sample nearest to the circle decides the room on each side.
-            let nearest = steps.iter().map(|s| &s.corridor).min_by(|a, b| {
+            let corridors = (0..steps.len()).map(|i| self.reference_step(i).0);
+            let nearest = corridors.min_by(|a, b| {
                 let da = (a.center_x - ox).powi(2) + (a.center_y - oy).powi(2);
                 let db = (b.center_x - ox).powi(2) + (b.center_y - oy).powi(2);
                 da.total_cmp(&db)
@@ -140,11 +141,15 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         out
     }
 
-    /// Pushes every guessed position that lies within a keep-out circle (plus the margin) to
-    /// the circle's `side` of the corridor heading. Returns whether any point moved.
+    /// Pushes every guessed position whose footprint lies within a keep-out circle (plus the
+    /// margin) to the circle's `side` of the corridor heading: the reference point, or with a
+    /// body outline each covering circle's centre on the body's axis (the circles are the
+    /// reference-point equivalents, grown by the covering radius). Returns whether any point
+    /// moved.
     fn push_guess(&self, w: &mut [f64], circles: &[Circle], side: Side, margin: f64) -> bool {
         let stride = M::NX + NU;
         let mut moved = false;
+        let offsets = self.outline.as_ref().map(|o| o.circles());
         for k in 1..=self.settings.horizon {
             let start = k * stride;
             let z = M::vector(|i| w[start + i]);
@@ -152,11 +157,31 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             let c: &CorridorSample = &self.data.steps[k - 1].corridor;
             let (nx, ny) = c.left_normal();
             let (mut x, mut y) = (api.x, api.y);
+            let (sh, ch) = api.psi.sin_cos();
             for o in circles {
-                let (dx, dy) = (x - o.x, y - o.y);
-                if dx * dx + dy * dy < (o.radius + margin).powi(2) {
-                    let lateral = nx * dx + ny * dy;
-                    let shift = side.sign() * (o.radius + margin) - lateral;
+                // The body points' offsets along the heading (the reference point alone
+                // without an outline); the largest push any of them needs moves them all.
+                let mut shift: Option<f64> = None;
+                let along = offsets.into_iter().flatten().map(|b| b.offset_m);
+                for d in along.chain(offsets.is_none().then_some(0.0)) {
+                    let (dx, dy) = (x + d * ch - o.x, y + d * sh - o.y);
+                    if dx * dx + dy * dy < (o.radius + margin).powi(2) {
+                        let lateral = nx * dx + ny * dy;
+                        let need = side.sign() * (o.radius + margin) - lateral;
+                        shift =
+                            Some(shift.map_or(
+                                need,
+                                |s| {
+                                    if need.abs() > s.abs() {
+                                        need
+                                    } else {
+                                        s
+                                    }
+                                },
+                            ));
+                    }
+                }
+                if let Some(shift) = shift {
                     x += shift * nx;
                     y += shift * ny;
                     moved = true;
@@ -177,10 +202,10 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
 }
 
 /// The distinct keep-out circles among the steps' constraints, from their kinds' geometry.
-fn keep_out_circles(steps: &[StepData]) -> Vec<Circle> {
+fn keep_out_circles<'a>(steps: impl Iterator<Item = &'a [Constraint]>) -> Vec<Circle> {
     let mut out: Vec<Circle> = Vec::new();
     for s in steps {
-        for c in s.constraints.iter().filter_map(|c| c.kind().circle()) {
+        for c in s.iter().filter_map(|c| c.kind().circle()) {
             let circle = Circle {
                 x: c.center_x,
                 y: c.center_y,

@@ -12,11 +12,16 @@ use corridor_mpc::StepData;
 /// within 0.50 m with this, drifts to 0.65 m with 1e-3).
 const REFERENCE_BELOW_DESIRED_MPS: f64 = 0.05;
 
-/// The sampled horizon as the longitudinal stage reads it.
+/// The sampled horizon as the longitudinal stage reads it: with a body outline, the
+/// constraints and corridors as they constrain the reference point.
 struct SampledHorizon<'a> {
     steps: &'a [StepData],
     arc_lengths: &'a [f64],
     dt: f64,
+    /// Per step, the reference-point equivalents of the constraints (empty: the steps' own).
+    point_constraints: &'a [Vec<corridor_api::Constraint>],
+    /// Per step, the corridor narrowed by the body (empty: the steps' own).
+    point_corridors: &'a [corridor_api::CorridorSample],
 }
 
 impl ProfileInput for SampledHorizon<'_> {
@@ -28,10 +33,13 @@ impl ProfileInput for SampledHorizon<'_> {
         let st = &self.steps[i];
         ProfileStep {
             s_m: self.arc_lengths[i],
-            corridor: &st.corridor,
+            corridor: self.point_corridors.get(i).unwrap_or(&st.corridor),
             curvature: st.curvature,
             desired_speed_mps: st.desired_speed,
-            constraints: &st.constraints,
+            constraints: self
+                .point_constraints
+                .get(i)
+                .map_or(&st.constraints[..], |c| &c[..]),
             dt_s: self.dt,
         }
     }
@@ -59,6 +67,8 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             steps: &self.data.steps,
             arc_lengths: &self.scratch.arc_lengths,
             dt: self.settings.dt,
+            point_constraints: &self.scratch.point_constraints,
+            point_corridors: &self.scratch.point_corridors,
         };
         let profile_limits = ProfileLimits {
             speed_max_mps: limits.speed_max_mps,

@@ -5,11 +5,11 @@
 use super::TrajectoryPlanner;
 use crate::plan::{PlanError, SpeedClamp};
 use corridor_api::{
-    panic_message, wrap_angle, ApiError, ConstraintGenerator, CorridorSample, DesiredSpeed,
-    DriveableCorridor, State,
+    panic_message, wrap_angle, ApiError, Constraint, ConstraintGenerator, CorridorSample,
+    DesiredSpeed, DriveableCorridor, State,
 };
 use corridor_models::{Limits, VehicleModel, NU};
-use corridor_mpc::StepData;
+use corridor_mpc::{CorridorFootprint, StepData};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// Shortest look-ahead distance of the lane-return vector field, m.
@@ -172,6 +172,12 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         self.data.weights = self.settings.weights;
         self.data.speed_term = self.settings.formulation.speed_term();
         self.data.corridor = self.settings.formulation.corridor();
+        self.data.footprint = self
+            .outline
+            .as_ref()
+            .map_or(CorridorFootprint::ReferencePoint, |o| {
+                o.corridor_footprint()
+            });
     }
 
     /// Steps `1..=N`: each callable at the guessed state (the corridor at the guess's arc
@@ -186,6 +192,8 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         let mut arc = ArcLength::from(state);
         let mut curvature = Curvature::default();
         self.scratch.arc_lengths.clear();
+        self.scratch.point_constraints.clear();
+        self.scratch.point_corridors.clear();
         for k in 1..=self.settings.horizon {
             let zk = self.guess_state(k);
             let s = arc.to(&zk);
@@ -203,6 +211,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             for (i, c) in cons.iter().enumerate() {
                 c.validate(k, i)?;
             }
+            let cons = self.on_footprint(cons, &sample);
             let desired_heading = self.desired_heading(&sample, &zk, v_des);
             // Careful formulation: the centre line's curvature between the previous sample
             // and this one (set on the previous step; the last step repeats it).
@@ -222,6 +231,26 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         Ok(clamp)
     }
 
+    /// The rows of `cons` on the body outline ([`BodyOutline::applied`]), recording their
+    /// reference-point equivalents and the narrowed corridor for the planner's own reasoning;
+    /// `cons` itself without an outline.
+    fn on_footprint(&mut self, cons: Vec<Constraint>, sample: &CorridorSample) -> Vec<Constraint> {
+        let Some(outline) = &self.outline else {
+            return cons;
+        };
+        let mut rows = Vec::with_capacity(cons.len() * outline.circles().len());
+        for c in &cons {
+            outline.applied(c, &mut rows);
+        }
+        let point = cons
+            .iter()
+            .map(|c| outline.point_equivalent(c, sample.heading))
+            .collect();
+        self.scratch.point_constraints.push(point);
+        self.scratch.point_corridors.push(outline.narrowed(sample));
+        rows
+    }
+
     /// Careful formulation: the desired velocity points back towards the centre line (a
     /// vector field closing a lateral offset over `lane_return_time_s` of travel), rad.
     fn desired_heading(&self, sample: &CorridorSample, zk: &State, v_des: f64) -> Option<f64> {
@@ -229,6 +258,21 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         let offset = sample.lateral_offset(zk.x, zk.y);
         let lookahead = (v_des.max(zk.v) * t).max(RETURN_LOOKAHEAD_MIN_M);
         Some(sample.heading - (offset / lookahead).atan())
+    }
+
+    /// Step `i + 1`'s corridor and constraints as they constrain the reference point: with a
+    /// body outline, the narrowed corridor and the constraints' point equivalents (see
+    /// [`BodyOutline::point_equivalent`](crate::BodyOutline::point_equivalent)), else the
+    /// problem's own.
+    pub(super) fn reference_step(&self, i: usize) -> (&CorridorSample, &[Constraint]) {
+        let st = &self.data.steps[i];
+        match (
+            self.scratch.point_corridors.get(i),
+            self.scratch.point_constraints.get(i),
+        ) {
+            (Some(c), Some(cons)) => (c, cons),
+            _ => (&st.corridor, &st.constraints),
+        }
     }
 
     /// The API state of the guess at step `k`.

@@ -79,9 +79,11 @@ fn solution_at(
 const PLANNER_TEST_N: usize = 20;
 
 fn plan_with(fake: Fake) -> Plan {
+    // The 1 m wide road is narrower than the car: the reference point only.
     let settings = PlannerSettings::default()
         .with_horizon(PLANNER_TEST_N, 0.075)
-        .with_deadline(crate::Deadline::Off);
+        .with_deadline(crate::Deadline::Off)
+        .with_footprint(crate::Footprint::ReferencePoint);
     let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
         KinematicBicycle::paper(),
         settings,
