@@ -11,6 +11,7 @@ use corridor_models::{
     DynamicBicycle, KinematicBicycle, ModelKind, Plant, VehicleConfig, VehicleModel,
 };
 use corridor_planner::{Plan, PlanError, PlannerSettings, TrajectoryPlanner};
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::{Mutex, PoisonError};
@@ -188,6 +189,18 @@ impl PyPlanner {
         driveable_corridor: Py<PyAny>,
         constraint_generator: Option<Py<PyAny>>,
     ) -> PyResult<PyPlan> {
+        for (name, f) in [
+            ("desired_speed", Some(&desired_speed)),
+            ("driveable_corridor", Some(&driveable_corridor)),
+            ("constraint_generator", constraint_generator.as_ref()),
+        ] {
+            if let Some(f) = f.filter(|f| !f.bind(py).is_callable()) {
+                return Err(PyTypeError::new_err(format!(
+                    "`{name}` must be callable, got {}",
+                    crate::expr::type_name(f.bind(py))
+                )));
+            }
+        }
         let callables = PyCallables::new(desired_speed, driveable_corridor, constraint_generator);
         let state = State::from_array(state);
         let outcome = py.detach(|| {
