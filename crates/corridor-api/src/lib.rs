@@ -53,6 +53,8 @@ mod callables;
 mod constraint;
 mod error;
 mod expr;
+#[cfg(feature = "nalgebra")]
+pub mod nalgebra;
 mod panic;
 mod scalar;
 mod types;

@@ -93,6 +93,8 @@
 #![forbid(unsafe_code)]
 
 pub mod longitudinal;
+#[cfg(feature = "nalgebra")]
+pub mod nalgebra;
 mod plan;
 mod planner;
 mod settings;
