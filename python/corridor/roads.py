@@ -51,6 +51,9 @@ class PolylineRoad:
         self._t_min[0] = -np.inf
         self._t_max = np.ones(n)
         self._t_max[-1] = np.inf
+        # The planner asks for all samples of a step from the same measured (x, y): the
+        # projection of the last point asked for is kept.
+        self._last = (math.nan, math.nan, 0.0, 0.0)
 
     @classmethod
     def from_curve(
@@ -104,6 +107,8 @@ class PolylineRoad:
         """``(s, lateral)``: the arc length of the closest centre-line point (m; beyond the
         ends on their straight extensions) and the signed offset from it (m, left positive).
         Of equally close segments the first."""
+        if (x, y) == self._last[:2]:
+            return self._last[2], self._last[3]
         ex, ey = x - self.x[:-1], y - self.y[:-1]
         with np.errstate(divide="ignore", invalid="ignore"):
             t = np.clip((ex * self._dx + ey * self._dy) / self._len2, self._t_min, self._t_max)
@@ -114,7 +119,8 @@ class PolylineRoad:
         length = math.sqrt(float(self._len2[i]))
         dx, dy = float(self._dx[i]), float(self._dy[i])
         lateral = (dx * float(ey[i]) - dy * float(ex[i])) / length
-        return self.s[i] + float(t[i]) * length, lateral
+        self._last = (x, y, self.s[i] + float(t[i]) * length, lateral)
+        return self._last[2], lateral
 
     def driveable_corridor(self, x: float, y: float, s: float):
         """The corridor ``s`` m ahead of the point of the centre line closest to ``(x, y)``:
