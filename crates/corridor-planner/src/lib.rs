@@ -94,6 +94,8 @@
 
 pub mod footprint;
 pub mod longitudinal;
+#[cfg(feature = "nalgebra")]
+pub mod nalgebra;
 mod plan;
 mod planner;
 mod settings;
