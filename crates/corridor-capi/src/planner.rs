@@ -358,7 +358,7 @@ pub unsafe extern "C" fn corridor_planner_step(
         handle.step(&state.into(), &callables)?;
         if let Some(b) = &buffers {
             // SAFETY: forwarded from this function's contract; lengths checked above.
-            unsafe { write_buffers(b, &handle.plan) };
+            unsafe { write_buffers(b, &state, &handle.plan) };
         }
         let summary = handle.info();
         // SAFETY: `info` is non-NULL and, by the contract, valid for one aligned write.
@@ -383,18 +383,20 @@ fn check_buffers(b: &CorridorPlanBuffers, n: usize) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Copies the plan into the caller's buffers.
+/// Copies the plan into the caller's buffers: the measured `start` and the planned states
+/// `z_1..z_N` into `states` (`N + 1`, as documented), the controls into `controls`.
 ///
 /// # Safety
 /// Each non-NULL buffer pointer is valid for writes of at least as many elements as the
 /// plan has (checked against its `_len` by [`check_buffers`]), aligned, and not overlapping
 /// the other buffer or the plan.
-unsafe fn write_buffers(b: &CorridorPlanBuffers, plan: &Plan) {
+unsafe fn write_buffers(b: &CorridorPlanBuffers, start: &CorridorState, plan: &Plan) {
     if !b.states.is_null() {
-        for (i, s) in plan.states.iter().enumerate().take(b.states_len) {
+        let states = std::iter::once(*start).chain(plan.states.iter().map(|&s| s.into()));
+        for (i, s) in states.enumerate().take(b.states_len) {
             // SAFETY: `i < states_len`, within the caller's buffer; `write` needs no prior
             // initialisation of the target.
-            unsafe { b.states.add(i).write((*s).into()) };
+            unsafe { b.states.add(i).write(s) };
         }
     }
     if !b.controls.is_null() {

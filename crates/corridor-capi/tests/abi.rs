@@ -274,7 +274,10 @@ fn a_plan_goes_into_the_callers_buffers_and_short_ones_are_refused() {
     let info = step(p, &c, Some(&buffers)).expect("a plan");
     assert!(!info.fallback);
     assert_eq!(controls[0], info.control);
-    assert!((states[0].v - 10.0).abs() < 1e-9, "{:?}", states[0]);
+    // The measured state first, then z_1..z_N: the last one planned, ahead of the start.
+    assert_eq!(states[0].v, 10.0);
+    assert_eq!((states[0].x, states[0].y), (0.0, 0.0));
+    assert!(states[30].x > 15.0, "{:?}", states[30]);
     // The parked car is avoided on every planned state (the constraint built in C terms).
     assert!(states
         .iter()
