@@ -19,7 +19,7 @@
 //!
 //! Every row is an expression of `(x, y, psi)`, so the transcription differentiates it exactly
 //! like any user constraint. The longitudinal stage and the multi-start, which reason about
-//! the reference point, see the same world shrunk to it ([`PointEquivalent`]).
+//! the reference point, see the same world shrunk to it ([`BodyOutline::point_equivalent`]).
 
 use corridor_api::{Circle, Constraint, ConstraintKind, CorridorSample, Expr, HalfPlane};
 use corridor_models::Body;
