@@ -214,6 +214,7 @@ class ScenarioRun(TypedDict):
     backend: str
     dt: float
     deadline_ms: Optional[float]
+    footprint: str
 
 def run_scenario(
     path: str,

@@ -84,8 +84,10 @@ def test_a_numpy_state_and_a_corridor_sample_are_accepted():
 
 
 def test_a_keep_out_circle_is_avoided():
+    # The obstacle's own size; the planner keeps the car's body clear of it (a 1.85 m wide
+    # car passes a 1 m circle reaching 1 m into the 5 m road).
     planner = corridor.Planner(deadline=None)
-    obstacle = corridor.Constraint.keep_out_circle(12.0, 0.0, 1.5)
+    obstacle = corridor.Constraint.keep_out_circle(20.0, 2.0, 1.0)
     plan = planner.step((0.0, 0.0, 0.0, 10.0), ten, straight_road, lambda z, k: [obstacle])
     assert not plan.is_fallback
     assert all(obstacle.evaluate(z) <= 1e-6 for z in plan.states[1:])

@@ -36,7 +36,8 @@ def cli_metrics(cli, tmp_path, scenario, *args):
                    capture_output=True, text=True)
     (summary,) = out.glob("*.summary.json")
     data = json.loads(summary.read_text())
-    for label in ("scenario", "formulation", "comfort_weight", "backend", "deadline_ms"):
+    for label in ("scenario", "formulation", "comfort_weight", "backend", "deadline_ms",
+                  "footprint"):
         data.pop(label)
     return data
 

@@ -74,6 +74,22 @@ impl Body {
             .collect()
     }
 
+    /// `body` checked against axles `l_f_m`, `l_r_m` (m) from the reference point; `None`
+    /// passes.
+    ///
+    /// # Errors
+    /// As [`Body::validate`].
+    pub fn checked(
+        body: Option<Body>,
+        l_f_m: f64,
+        l_r_m: f64,
+    ) -> Result<Option<Body>, ConfigError> {
+        if let Some(b) = &body {
+            b.validate(&Geometry { l_f_m, l_r_m })?;
+        }
+        Ok(body)
+    }
+
     /// Checks each dimension, and that both axles of `geometry` are inside the body.
     ///
     /// # Errors

@@ -121,13 +121,7 @@ impl DynamicBicycle {
     /// [`ConfigError::OutOfRange`] naming the `body.*` key of a dimension that is not finite
     /// and positive or does not reach an axle ([`Body::validate`]).
     pub fn with_body(mut self, body: Option<Body>) -> Result<Self, ConfigError> {
-        if let Some(b) = &body {
-            b.validate(&Geometry {
-                l_f_m: self.l_f,
-                l_r_m: self.l_r,
-            })?;
-        }
-        self.body = body;
+        self.body = Body::checked(body, self.l_f, self.l_r)?;
         Ok(self)
     }
 

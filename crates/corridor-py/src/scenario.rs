@@ -148,7 +148,8 @@ fn to_python<'py, T: serde::Serialize>(py: Python<'py>, value: &T) -> PyResult<B
 /// and metrics) and returns a dict: `metrics` (the keys of `summary.json`), `time` (`P + 1`
 /// instants, s), `states` (`(P + 1) x 4`: the state at each instant, the last the final one),
 /// `controls` (`P x 2`, applied in each period), `status` (the `P` plan status labels),
-/// `scenario`, `formulation`, `comfort_weight`, `backend`, `dt`, `deadline_ms`.
+/// `scenario`, `formulation`, `comfort_weight`, `backend`, `dt`, `deadline_ms`, `footprint`
+/// (`body` or `reference-point`: what the planner kept in place and the metrics measure).
 ///
 /// `vehicle=None` is the paper's car (as `corridor run` without `--vehicle`). The GIL is
 /// released while it runs.
@@ -239,5 +240,6 @@ fn run_dict<'py>(py: Python<'py>, r: &RunRecord) -> PyResult<Bound<'py, PyDict>>
     d.set_item("backend", &r.backend)?;
     d.set_item("dt", r.dt)?;
     d.set_item("deadline_ms", r.deadline_ms)?;
+    d.set_item("footprint", &r.footprint)?;
     Ok(d)
 }
