@@ -904,10 +904,7 @@ impl World {
                 point_mass_min_gap_m,
                 speed_changes,
             } => {
-                let gap = match sizes {
-                    ObstacleSizes::Own => *min_gap_m,
-                    ObstacleSizes::PointMass => point_mass_min_gap_m.unwrap_or(*min_gap_m),
-                };
+                let gap = sizes.pick(*min_gap_m, *point_mass_min_gap_m);
                 if speed_changes.is_empty() {
                     // The constant-speed formula as before (bit for bit).
                     Some((start_s_m + speed_mps * t, *speed_mps, gap))
@@ -939,10 +936,7 @@ impl World {
                 } => {
                     let p = self.road.at(s_m);
                     let (sn, cs) = p.heading.sin_cos();
-                    let radius = match sizes {
-                        ObstacleSizes::Own => radius_m,
-                        ObstacleSizes::PointMass => point_mass_radius_m.unwrap_or(radius_m),
-                    };
+                    let radius = sizes.pick(radius_m, point_mass_radius_m);
                     Some(Circle {
                         x: p.x - sn * lateral_m,
                         y: p.y + cs * lateral_m,
@@ -992,6 +986,15 @@ impl ObstacleSizes {
             ObstacleSizes::Own
         } else {
             ObstacleSizes::PointMass
+        }
+    }
+
+    /// The size of this convention from a scenario's own size and its optional point-mass
+    /// one (which defaults to the own size).
+    fn pick(self, own: f64, point_mass: Option<f64>) -> f64 {
+        match self {
+            ObstacleSizes::Own => own,
+            ObstacleSizes::PointMass => point_mass.unwrap_or(own),
         }
     }
 }
@@ -1059,10 +1062,7 @@ impl ConstraintGenerator for ScenarioConstraints<'_> {
                     point_mass_min_gap_m,
                     ref speed_changes,
                 } => {
-                    let min_gap_m = match self.sizes {
-                        ObstacleSizes::Own => min_gap_m,
-                        ObstacleSizes::PointMass => point_mass_min_gap_m.unwrap_or(min_gap_m),
-                    };
+                    let min_gap_m = self.sizes.pick(min_gap_m, point_mass_min_gap_m);
                     // "At least `min_gap` behind the lead, along the road", linearised at the
                     // planner's estimate `z` of the car at this step: the half-plane's normal is
                     // the road's direction at the car's projection, so moving sideways changes
@@ -1105,10 +1105,7 @@ impl ConstraintGenerator for ScenarioConstraints<'_> {
                 } => {
                     let p = road.at(s_m);
                     let (sn, cs) = p.heading.sin_cos();
-                    let radius = match self.sizes {
-                        ObstacleSizes::Own => radius_m,
-                        ObstacleSizes::PointMass => point_mass_radius_m.unwrap_or(radius_m),
-                    };
+                    let radius = self.sizes.pick(radius_m, point_mass_radius_m);
                     Constraint::keep_out_circle(p.x - sn * lateral_m, p.y + cs * lateral_m, radius)
                 }
             })
