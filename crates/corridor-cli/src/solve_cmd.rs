@@ -33,9 +33,9 @@ pub(crate) fn run(path: &Path, backend: Backend) -> Result<ExitCode, CliError> {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "problem: N = {}, dt = {} s, {} variables, {} constraints",
+        "problem: N = {}, {}, {} variables, {} constraints",
         data.horizon(),
-        data.dt,
+        grid_text(&data.grid),
         nlp.num_variables(),
         nlp.num_constraints()
     );
@@ -78,4 +78,18 @@ pub(crate) fn run(path: &Path, backend: Backend) -> Result<ExitCode, CliError> {
         );
         ExitCode::from(1)
     })
+}
+
+/// The time grid in one phrase: `dt = 0.075 s`, or the first and last intervals and the
+/// lookahead of an explicit grid.
+fn grid_text(grid: &corridor_mpc::TimeGrid) -> String {
+    match grid {
+        corridor_mpc::TimeGrid::Uniform { dt } => format!("dt = {dt} s"),
+        corridor_mpc::TimeGrid::Intervals(v) => format!(
+            "dt = {} .. {} s over {:.3} s",
+            v.first().copied().unwrap_or(f64::NAN),
+            v.last().copied().unwrap_or(f64::NAN),
+            v.iter().sum::<f64>()
+        ),
+    }
 }

@@ -82,7 +82,7 @@ fn malformed_json_is_refused_with_its_line() {
 fn invalid_problem_data_is_refused() {
     let dir = scratch("solve-bad-data");
     let mut data = problem();
-    data.dt = -1.0;
+    data.grid = corridor_mpc::TimeGrid::Uniform { dt: -1.0 };
     let file = write(&dir, "problem.json", &serde_json::to_string(&data).unwrap());
     let output = corridor(&["solve", &file]);
     let (_, stderr) = text(&output);

@@ -1,5 +1,6 @@
 //! The per-step data of one MPC problem, explicit and serializable.
 
+use crate::grid::TimeGrid;
 use corridor_api::{ApiError, Constraint, Control, CorridorSample, State};
 use corridor_models::Limits;
 use serde::{Deserialize, Serialize};
@@ -189,8 +190,10 @@ pub struct StepData {
 /// The horizon is `N = steps.len()`; `steps[k - 1]` holds step `k = 1..=N`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ProblemData {
-    /// Time step `dt`, s (the paper: 0.075).
-    pub dt: f64,
+    /// The time grid: in JSON `"dt"` (a uniform step, s; the paper: 0.075) or `"intervals"`
+    /// (one per stage, s; see [`TimeGrid`]).
+    #[serde(flatten)]
+    pub grid: TimeGrid,
     /// The measured state the plan starts from, as higher-level software sees it.
     pub initial_state: State,
     /// The full measured model state `z_init` (length `nx`), for a model with more states
@@ -265,7 +268,7 @@ impl ProblemData {
             })
             .collect();
         Self {
-            dt,
+            grid: TimeGrid::Uniform { dt },
             initial_state,
             initial_model_state: None,
             previous_control: None,
@@ -279,8 +282,37 @@ impl ProblemData {
         }
     }
 
+    /// [`ProblemData::on_road`] on the time grid `grid` (`horizon` stages): step `k` asks the
+    /// corridor at `s = v_des t_k` ([`TimeGrid::time`]).
+    pub fn on_road_with_grid(
+        initial_state: State,
+        corridor: &dyn corridor_api::DriveableCorridor,
+        desired_speed: f64,
+        grid: TimeGrid,
+        horizon: usize,
+        comfort: f64,
+    ) -> Self {
+        let mut data = Self::on_road(initial_state, corridor, desired_speed, 0, 1.0, comfort);
+        data.steps = (1..=horizon)
+            .map(|k| StepData {
+                corridor: corridor.driveable_corridor(
+                    initial_state.x,
+                    initial_state.y,
+                    desired_speed * grid.time(k),
+                ),
+                desired_speed,
+                constraints: Vec::new(),
+                desired_heading: None,
+                curvature: 0.0,
+            })
+            .collect();
+        data.grid = grid;
+        data
+    }
+
     /// Checks everything except the constraint expressions (which the transcription
-    /// compiles and checks): `N >= 1`, `dt` finite and positive, finite states and
+    /// compiles and checks): `N >= 1`, the time grid (`dt`, or one finite and positive
+    /// interval per stage), finite states and
     /// controls, valid corridor samples, desired speeds finite and inside the vehicle's
     /// speed limits, weights finite and non-negative, a guess of length `n_variables`
     /// with finite entries.
@@ -291,9 +323,7 @@ impl ProblemData {
         if self.steps.is_empty() {
             return Err(DataError::EmptyHorizon);
         }
-        if !(self.dt.is_finite() && self.dt > 0.0) {
-            return Err(DataError::InvalidTimeStep { dt: self.dt });
-        }
+        self.grid.validate(self.steps.len())?;
         self.initial_state.validate()?;
         if let Some(u) = self.previous_control {
             for (field, value) in [("accel", u.accel), ("steer", u.steer)] {
@@ -379,6 +409,22 @@ pub enum DataError {
     InvalidTimeStep {
         /// The offending value, s.
         dt: f64,
+    },
+    /// An interval of an explicit time grid is not finite and positive.
+    #[error("time grid interval of stage {k} = {value} s is not finite and positive")]
+    InvalidInterval {
+        /// Stage `k = 0..N-1`.
+        k: usize,
+        /// The offending value, s.
+        value: f64,
+    },
+    /// An explicit time grid does not have one interval per stage.
+    #[error("time grid has {found} intervals, the horizon has {expected} stages")]
+    IntervalCount {
+        /// Horizon `N`.
+        expected: usize,
+        /// Number of intervals given.
+        found: usize,
     },
     /// A cost weight is negative or not finite.
     #[error("cost weight `{name}` = {value} is not finite and non-negative")]

@@ -51,6 +51,7 @@
 
 pub mod ad;
 mod data;
+mod grid;
 mod layout;
 mod transcription;
 
@@ -60,6 +61,7 @@ pub use data::{
     CorridorConstraint, CostWeights, DataError, ProblemData, SpeedTerm, StepData, PAPER_DT,
     PAPER_HORIZON,
 };
+pub use grid::{locate, resample_guess, GridPoint, StageWeights, TimeGrid};
 pub use layout::{Layout, RowKind};
 pub use transcription::{
     CostTerms, KinematicTranscription, MpcTranscription, Rebuilt, Violation, ViolationAt,

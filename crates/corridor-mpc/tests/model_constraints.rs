@@ -45,7 +45,7 @@ fn rows_hold_the_models_lateral_acceleration_and_the_steering_change() {
             let z: [f64; 4] = std::array::from_fn(|i| w[l.state_index(k) + i]);
             let u = [w[l.control_index(k)], w[l.control_index(k) + 1]];
             let rows = l.lateral_accel_rows(k);
-            let end = rk4_step(&car, &z, &u, data.dt);
+            let end = rk4_step(&car, &z, &u, data.grid.control_period());
             assert_eq!(g[rows.start], car.lateral_accel(&z, &u));
             assert_eq!(g[rows.start + 1], car.lateral_accel(&end, &u));
             for row in rows {
@@ -62,7 +62,7 @@ fn rows_hold_the_models_lateral_acceleration_and_the_steering_change() {
                 // Nothing to be rate-limited against: the row is free.
                 assert_eq!((lo[row], up[row]), (f64::NEG_INFINITY, f64::INFINITY));
             } else {
-                let b = RATE * data.dt;
+                let b = RATE * data.grid.control_period();
                 assert_eq!((lo[row], up[row]), (-b, b));
             }
         }
@@ -72,7 +72,7 @@ fn rows_hold_the_models_lateral_acceleration_and_the_steering_change() {
         v[l.control_index(4) + 1] = 0.08;
         let viol = nlp.max_violation(&v).unwrap();
         assert!(
-            (viol.max - (0.08 - RATE * data.dt)).abs() < 1e-12,
+            (viol.max - (0.08 - RATE * data.grid.control_period())).abs() < 1e-12,
             "{viol:?}"
         );
         assert_eq!(

@@ -113,7 +113,7 @@ fn horizon_time_step_state_control_weights_and_guess() {
     d.steps.clear();
     assert_eq!(err(&d), DataError::EmptyHorizon);
     let mut d = base();
-    d.dt = 0.0;
+    d.grid = corridor_mpc::TimeGrid::Uniform { dt: 0.0 };
     assert!(matches!(err(&d), DataError::InvalidTimeStep { .. }));
     let mut d = base();
     d.initial_state.psi = f64::NAN;

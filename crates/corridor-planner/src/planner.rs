@@ -144,7 +144,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
     ) -> Result<Self, SettingsError> {
         settings.validate()?;
         let data = ProblemData {
-            dt: settings.dt,
+            grid: corridor_mpc::TimeGrid::Uniform { dt: settings.dt },
             initial_state: State::default(),
             initial_model_state: None,
             previous_control: None,

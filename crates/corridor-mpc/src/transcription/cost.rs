@@ -169,8 +169,10 @@ pub(super) fn corridor_row<S: Scalar>(p: &[S; 4], h: &HalfPlane) -> S {
 }
 
 impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
-    /// The unweighted value of each of the five cost terms at `w` (the soft-corridor
-    /// penalty, when present, is not one of them; see [`MpcTranscription::corridor_excess`]).
+    /// The value of each of the five cost terms at `w`, without the cost weights but with the
+    /// time grid's (1 on a uniform grid; see [`StageWeights`](crate::StageWeights)), so that
+    /// [`CostTerms::weighted`] is the objective (the soft-corridor penalty, when present, is
+    /// not one of them; see [`MpcTranscription::corridor_excess`]).
     ///
     /// # Errors
     /// [`EvalError`] if `w` has the wrong length.
@@ -181,14 +183,15 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
             let p = self.api_f64(w, i + 1);
             let vel = self.velocity_f64(w, i + 1);
             let (acc, spd) = state_cost(&p, vel, st, self.speed_term);
-            t.accuracy += acc;
-            t.speed += spd;
+            t.accuracy += acc * st.time_weight;
+            t.speed += spd * st.time_weight;
         }
         for k in 0..self.layout.horizon() {
             let (jerk, steer, accel) = control_cost(self.prev_control(w, k), self.control(w, k));
-            t.jerk += jerk;
-            t.steering += steer;
-            t.accel += accel;
+            let sw = self.stage_weights[k];
+            t.jerk += jerk * sw.change;
+            t.steering += steer * sw.change;
+            t.accel += accel * sw.running;
         }
         Ok(t)
     }
@@ -200,13 +203,22 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         st: &StepNumbers,
     ) -> S {
         let (acc, spd) = state_cost(p, vel, st, self.speed_term);
-        acc * self.weights.accuracy + spd * self.weights.speed
+        (acc * self.weights.accuracy + spd * self.weights.speed) * st.time_weight
     }
 
+    /// The weighted control terms of stage `k` (with the grid's time weights).
     #[inline(always)]
-    pub(super) fn control_objective<S: Scalar>(&self, prev: Option<[S; NU]>, cur: [S; NU]) -> S {
+    pub(super) fn control_objective<S: Scalar>(
+        &self,
+        k: usize,
+        prev: Option<[S; NU]>,
+        cur: [S; NU],
+    ) -> S {
         let (jerk, steer, accel) = control_cost(prev, cur);
-        jerk * self.weights.jerk + steer * self.weights.steering + accel * self.weights.accel
+        let sw = self.stage_weights[k];
+        jerk * (self.weights.jerk * sw.change)
+            + steer * (self.weights.steering * sw.change)
+            + accel * (self.weights.accel * sw.running)
     }
 }
 
@@ -228,6 +240,7 @@ mod tests {
             curvature: 0.0,
             margin: 0.0,
             deficit_weight,
+            time_weight: 1.0,
             planes: [HalfPlane {
                 ax: 0.0,
                 ay: 1.0,

@@ -30,7 +30,8 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
     /// rolled out through the model, `z_N = F(z_{N-1}, u_{N-1})` (the RK4 step of the
     /// dynamics rows), instead of repeating `z_N` — which would violate the last dynamics row
     /// by a whole step's motion (`v dt`, 0.75 m at 10 m/s) and make the first Newton step
-    /// that large. The shifted guess then satisfies every dynamics row `prev` satisfied.
+    /// that large. The shifted guess then satisfies every dynamics row `prev` satisfied
+    /// (on a uniform grid; on a non-uniform one see [`MpcTranscription::resample_guess`]).
     /// `prev` and `out` must have [`Layout::num_variables`] entries (otherwise nothing is
     /// written and `false` is returned). A rollout outside the state bounds (braking to a
     /// stop: the repeated deceleration would take the speed below zero) or not finite keeps
@@ -40,13 +41,45 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         if !self.layout.shift_guess(prev, out) {
             return false;
         }
+        self.roll_out_last_state(out);
+        true
+    }
+
+    /// The MPC warm start on a non-uniform grid: the previous solution `prev` at each step's
+    /// time moved on by `shift` seconds (the control period), [`crate::resample_guess`] on this
+    /// problem's grid, with the new last state rolled out through the model as
+    /// [`MpcTranscription::shift_guess`] does (`z_N = F(z_{N-1}, u_{N-1})` over `dt_{N-1}`:
+    /// `z_{N-1}` is the previous plan at `t_{N-1} + shift`, so `z_N` is at `t_N + shift`,
+    /// beyond the previous plan's end). On a uniform grid shifted by one interval it is
+    /// [`MpcTranscription::shift_guess`]. `false` (nothing written) for wrong lengths.
+    pub fn resample_guess(&self, prev: &[f64], shift: f64, out: &mut [f64]) -> bool {
+        if !crate::grid::resample_guess(&self.layout, &self.times, shift, prev, out) {
+            return false;
+        }
+        self.roll_out_last_state(out);
+        true
+    }
+
+    /// The time of each step `t_0 = 0, …, t_N`, s.
+    pub fn times(&self) -> &[f64] {
+        &self.times
+    }
+
+    /// Replaces the last state of `out` by the RK4 step from the one before under the last
+    /// control, when that stays within the state bounds and is finite.
+    fn roll_out_last_state(&self, out: &mut [f64]) {
         let horizon = self.layout.horizon();
         if horizon == 0 {
-            return true;
+            return;
         }
         let z = M::vector(|i| out[self.layout.state_index(horizon - 1) + i]);
         let c = self.layout.control_index(horizon - 1);
-        let next = rk4_step(&self.model, &z, &[out[c], out[c + 1]], self.dt);
+        let next = rk4_step(
+            &self.model,
+            &z,
+            &[out[c], out[c + 1]],
+            self.intervals[horizon - 1],
+        );
         let r = self.layout.state_range(horizon);
         let within = next
             .as_ref()
@@ -57,7 +90,6 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         if within {
             out[r].copy_from_slice(next.as_ref());
         }
-        true
     }
 
     /// The corridor excess of step `k = 1..=N` at `w`: how far `(x_k, y_k)` lies outside the
@@ -110,7 +142,7 @@ pub(super) fn fill_guess<M: VehicleModel>(
             w[layout.state_range(k)].copy_from_slice(z.as_ref());
             if k < layout.horizon() {
                 w[layout.control_range(k)].copy_from_slice(&zero);
-                z = rk4_step(model, &z, &zero, data.dt);
+                z = rk4_step(model, &z, &zero, data.grid.interval(k));
             }
         }
         w[layout.slack_range()].fill(0.0);

@@ -22,7 +22,7 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         lambda: &[f64],
     ) -> S {
         let mut lag = S::constant(0.0);
-        let f = rk4_step(&self.model, z, u, self.dt);
+        let f = rk4_step(&self.model, z, u, self.intervals[k]);
         let rows = self.layout.dynamics_rows(k);
         for (i, fi) in f.as_ref().iter().enumerate() {
             lag = lag - *fi * lambda[rows.start + i];
@@ -61,7 +61,8 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
     #[inline(always)]
     fn accuracy_lagrangian<S: Scalar>(&self, z: &M::Vector<S>, k: usize, sigma: f64) -> S {
         let p = self.model.api_array(z);
-        accuracy_cost(&p, &self.steps[k - 1]) * (self.weights.accuracy * sigma)
+        let st = &self.steps[k - 1];
+        accuracy_cost(&p, st) * (self.weights.accuracy * sigma * st.time_weight)
     }
 
     /// `sigma` times the weighted speed term of stage `k >= 1` (through the dynamics'
@@ -79,7 +80,8 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         let st = &self.steps[k - 1];
         let p = self.model.api_array(z);
         let vel = self.stage_velocity(k, z, u);
-        let mut rest = speed_cost(&p, vel, st, self.speed_term) * (self.weights.speed * sigma);
+        let mut rest = speed_cost(&p, vel, st, self.speed_term)
+            * (self.weights.speed * sigma * st.time_weight);
         let rows = self.layout.corridor_rows(k);
         for (side, plane) in st.planes.iter().enumerate() {
             rest = rest + corridor_row(&p, plane) * lambda[rows.start + side];
@@ -155,7 +157,8 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         let n = D::<K, T>::variable(lateral_offset(&self.api_f64(w, k), st), 0);
         let p = self.model.api_array(&z);
         let vel = self.stage_velocity(k, &z, &u);
-        let lag = speed_cost_at(n, &p, vel, st, self.speed_term) * (self.weights.speed * sigma);
+        let lag = speed_cost_at(n, &p, vel, st, self.speed_term)
+            * (self.weights.speed * sigma * st.time_weight);
         for (x, &i) in r.active.iter().enumerate() {
             for (y, &j) in r.active.iter().enumerate() {
                 block[i][j] += lag.hessian(x + 1, y + 1);
@@ -224,7 +227,7 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
             let prev = self
                 .prev_control(w, k)
                 .map(|p| [D::variable(p[0], 0), D::variable(p[1], 1)]);
-            let lag = self.control_objective(prev, cur) * sigma;
+            let lag = self.control_objective(k, prev, cur) * sigma;
             let s = &self.structure;
             for e in &s.ctrl_scatter[s.ctrl_start[k]..s.ctrl_start[k + 1]] {
                 values[e.idx] += lag.hessian(e.i, e.j);
@@ -416,7 +419,7 @@ mod tests {
                 let prev = self
                     .prev_control(w, k)
                     .map(|p| [Dual2::<4>::variable(p[0], 0), Dual2::variable(p[1], 1)]);
-                let lag = self.control_objective(prev, cur) * sigma;
+                let lag = self.control_objective(k, prev, cur) * sigma;
                 let s = &self.structure;
                 for e in &s.ctrl_scatter[s.ctrl_start[k]..s.ctrl_start[k + 1]] {
                     values[e.idx] += lag.hess[e.i][e.j];

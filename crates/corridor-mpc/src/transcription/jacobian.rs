@@ -28,7 +28,7 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
     fn dynamics_jacobian(&self, w: &[f64], values: &mut [f64], mut at: usize) -> usize {
         for k in 0..self.layout.horizon() {
             let (z, u) = self.seed(w, k, Dual::<NS>::variable);
-            let f = rk4_step(&self.model, &z, &u, self.dt);
+            let f = rk4_step(&self.model, &z, &u, self.intervals[k]);
             for (fi, &dep) in f.as_ref().iter().zip(&self.structure.dyn_deps) {
                 values[at] = 1.0;
                 at += 1;
@@ -104,7 +104,7 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         }
         for k in 0..self.layout.horizon() {
             let (z, u) = self.seed(w, k, Dual::<NS>::variable);
-            let f = rk4_step(&self.model, &z, &u, self.dt);
+            let f = rk4_step(&self.model, &z, &u, self.intervals[k]);
             let ends = [
                 self.model.lateral_accel(&z, &u),
                 self.model.lateral_accel(&f, &u),

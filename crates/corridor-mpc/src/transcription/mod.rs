@@ -24,6 +24,7 @@ pub use violation::{Violation, ViolationAt};
 
 use crate::ad::{Dual, Dual2};
 use crate::data::{CorridorConstraint, CostWeights, DataError, ProblemData, SpeedTerm};
+use crate::grid::{fill_stage_weights, StageWeights};
 use crate::layout::Layout;
 use crate::EvalError;
 use corridor_api::HalfPlane;
@@ -59,6 +60,9 @@ struct StepNumbers {
     margin: f64,
     /// The directional speed term's progress-deficit weight (dimensionless).
     deficit_weight: f64,
+    /// The running-term time weight of this step, `dt_{k-1} / dt_0` (1 on a uniform grid; see
+    /// [`StageWeights`]).
+    time_weight: f64,
     planes: [HalfPlane; 2],
     v_des: f64,
 }
@@ -103,7 +107,7 @@ struct Scratch<const NS: usize> {
 ///
 /// - lateral acceleration within `±a_max` at both ends of every interval in which a control
 ///   is held, `k = 0..N-1`: `a_lat(z_k, u_k)` and `a_lat(F(z_k, u_k), u_k)` (`F` the RK4
-///   step, i.e. `z_{k+1}` before `u_{k+1}` takes over), with `a_lat` the model's own
+///   step over the stage's interval `dt_k`, i.e. `z_{k+1}` before `u_{k+1}` takes over), with `a_lat` the model's own
 ///   [`VehicleModel::lateral_accel`](corridor_models::VehicleModel::lateral_accel). It needs
 ///   a control, so there is no row "at" `z_N` alone; `k = 0` limits the control about to be
 ///   applied from the measured state. The end row matters for a model with lateral
@@ -112,17 +116,29 @@ struct Scratch<const NS: usize> {
 ///   closed loop). Both are functions of the stage inputs `(z_k, u_k)`, so they have exact
 ///   first and second derivatives from the same AD and their curvature joins the stage's
 ///   Lagrangian block;
-/// - steering rate, `|delta_k - delta_{k-1}| <= rate dt` for `k = 1..N-1`, and
-///   `|delta_0 - delta_prev| <= rate dt` when [`ProblemData::previous_control`] is given
+/// - steering rate, `|delta_k - delta_{k-1}| <= rate dt_k` for `k = 1..N-1`, and
+///   `|delta_0 - delta_prev| <= rate dt_0` when [`ProblemData::previous_control`] is given
 ///   (without it that row is present but unbounded, so the structure does not depend on it).
 ///   Linear.
 ///
 /// A model without the limits gets no rows: the paper's problem is unchanged.
+///
+/// # Time grid
+///
+/// Stage `k` lasts its own interval `dt_k` ([`ProblemData::grid`](crate::ProblemData)): its RK4
+/// step, its steering-rate row and its lateral-acceleration end row use it, and its cost
+/// terms carry the time weights of [`StageWeights`] (exactly 1 on a uniform grid, whose
+/// numbers are therefore those of the unweighted sums).
 #[derive(Clone, Debug)]
 pub struct MpcTranscription<M: VehicleModel, const NS: usize = 6> {
     model: M,
     layout: Layout,
-    dt: f64,
+    /// `dt_k`, s, per stage `k = 0..N-1`.
+    intervals: Vec<f64>,
+    /// The cost's time weights per stage.
+    stage_weights: Vec<StageWeights>,
+    /// `t_0..t_N`, s.
+    times: Vec<f64>,
     z_init: Vec<f64>,
     previous: Option<[f64; NU]>,
     weights: CostWeights,
@@ -170,13 +186,15 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         let mut user = UserSet::default();
         compile_user(&model, &layout, data, &guess, &mut user)?;
         let (x_lower, x_upper) = variable_bounds(&model, &layout);
-        let structure = build_structure(&model, &layout, data.dt, &user);
+        let structure = build_structure(&model, &layout, data.grid.control_period(), &user);
         let n = layout.num_variables();
         let m = layout.num_constraints();
         let mut out = Self {
             model,
             layout,
-            dt: data.dt,
+            intervals: Vec::with_capacity(horizon),
+            stage_weights: Vec::with_capacity(horizon),
+            times: Vec::with_capacity(horizon + 1),
             z_init: Vec::new(),
             previous: None,
             weights: data.weights,
@@ -252,15 +270,14 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         self.guess_spare = std::mem::replace(&mut self.guess, guess);
         let same = user.same_structure(&self.user);
         self.user_spare = std::mem::replace(&mut self.user, user);
-        self.dt = data.dt;
         self.weights = data.weights;
         self.speed_term = data.speed_term;
         self.penalty = data.corridor.penalty();
         self.refill_numbers(data);
         self.reserve_stacks();
         if same {
-            // The dynamics Jacobian and Hessian structure does not depend on dt (a
-            // constant in the RK4 step), so nothing structural changes.
+            // The dynamics Jacobian and Hessian structure does not depend on the intervals
+            // (constants in the RK4 step), so nothing structural changes.
             return Ok(Rebuilt::NumbersOnly);
         }
         if let Some(layout) = layout_for_compile {
@@ -279,21 +296,28 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         let z_init = initial_model_state(&self.model, data);
         self.z_init.extend_from_slice(z_init.as_ref());
         self.previous = data.previous_control.map(|u| u.to_array());
+        data.grid
+            .fill_intervals(data.horizon(), &mut self.intervals);
+        fill_stage_weights(&self.intervals, &mut self.stage_weights);
+        data.grid.fill_times(data.horizon(), &mut self.times);
+        let weights = &self.stage_weights;
         self.steps.clear();
-        self.steps.extend(data.steps.iter().map(|s| {
-            let (sin, cos) = s.desired_heading.unwrap_or(s.corridor.heading).sin_cos();
-            let (nx, ny) = s.corridor.left_normal();
-            StepNumbers {
-                center: [s.corridor.center_x, s.corridor.center_y],
-                heading_cs: [cos, sin],
-                normal: [nx, ny],
-                curvature: s.curvature,
-                margin: data.directional_margin_mps,
-                deficit_weight: data.directional_deficit_weight,
-                planes: s.corridor.boundaries(),
-                v_des: s.desired_speed,
-            }
-        }));
+        self.steps
+            .extend(data.steps.iter().enumerate().map(|(i, s)| {
+                let (sin, cos) = s.desired_heading.unwrap_or(s.corridor.heading).sin_cos();
+                let (nx, ny) = s.corridor.left_normal();
+                StepNumbers {
+                    center: [s.corridor.center_x, s.corridor.center_y],
+                    heading_cs: [cos, sin],
+                    normal: [nx, ny],
+                    curvature: s.curvature,
+                    margin: data.directional_margin_mps,
+                    deficit_weight: data.directional_deficit_weight,
+                    time_weight: weights[i].running,
+                    planes: s.corridor.boundaries(),
+                    v_des: s.desired_speed,
+                }
+            }));
     }
 
     fn reserve_stacks(&mut self) {
@@ -312,6 +336,11 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
     /// The vehicle model.
     pub fn model(&self) -> &M {
         &self.model
+    }
+
+    /// The stage intervals `dt_0..dt_{N-1}` in use, s.
+    pub fn intervals(&self) -> &[f64] {
+        &self.intervals
     }
 
     /// The cost weights in use.

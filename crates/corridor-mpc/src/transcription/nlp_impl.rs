@@ -64,7 +64,14 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
             for (k, row) in self.layout.all_steer_rate_rows().enumerate() {
                 // Without a previously applied control, u_0's steering is free.
                 let free = k == 0 && self.previous.is_none();
-                set(row, if free { f64::INFINITY } else { rate * self.dt });
+                set(
+                    row,
+                    if free {
+                        f64::INFINITY
+                    } else {
+                        rate * self.intervals[k]
+                    },
+                );
             }
         }
     }
@@ -82,7 +89,7 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
             total += self.state_objective(&self.api_f64(w, i + 1), vel, st);
         }
         for k in 0..self.layout.horizon() {
-            total += self.control_objective(self.prev_control(w, k), self.control(w, k));
+            total += self.control_objective(k, self.prev_control(w, k), self.control(w, k));
         }
         total += self.penalty * w[self.layout.slack_range()].iter().sum::<f64>();
         if !total.is_finite() {
@@ -119,7 +126,7 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
             let prev = self
                 .prev_control(w, k)
                 .map(|p| [Dual::<4>::variable(p[0], 0), Dual::variable(p[1], 1)]);
-            let l = self.control_objective(prev, cur);
+            let l = self.control_objective(k, prev, cur);
             for (local, &d) in l.eps.iter().enumerate() {
                 if let Some(gi) = ctrl_global(&self.layout, k, local) {
                     grad[gi] += d;
@@ -151,7 +158,7 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
         for k in 0..self.layout.horizon() {
             let s = self.layout.state_index(k);
             let z = M::vector(|i| w[s + i]);
-            let f = rk4_step(&self.model, &z, &self.control(w, k), self.dt);
+            let f = rk4_step(&self.model, &z, &self.control(w, k), self.intervals[k]);
             let next = self.layout.state_index(k + 1);
             let rows = self.layout.dynamics_rows(k);
             for (i, fi) in f.as_ref().iter().enumerate() {
@@ -178,7 +185,7 @@ impl<M: VehicleModel, const NS: usize> Nlp for MpcTranscription<M, NS> {
                 let s = self.layout.state_index(k);
                 let z = M::vector(|i| w[s + i]);
                 let u = self.control(w, k);
-                let f = rk4_step(&self.model, &z, &u, self.dt);
+                let f = rk4_step(&self.model, &z, &u, self.intervals[k]);
                 g[rows.start] = self.model.lateral_accel(&z, &u);
                 g[rows.start + 1] = self.model.lateral_accel(&f, &u);
             }

@@ -179,6 +179,7 @@ fn pattern_step() -> StepNumbers {
         curvature: 1.0,
         margin: 1.0,
         deficit_weight: 1.0,
+        time_weight: 1.0,
         planes: [HalfPlane {
             ax: 1.0,
             ay: 1.0,
