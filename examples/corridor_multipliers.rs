@@ -41,7 +41,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let settings = PlannerSettings::default()
                     .with_comfort_weight(a)
                     .with_formulation(formulation); // hard corridor rows in both
-                let dt = settings.dt;
+                let dt = settings.dt();
                 let mut planner = TrajectoryPlanner::<KinematicBicycle>::new(
                     model,
                     settings,

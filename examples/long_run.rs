@@ -75,7 +75,7 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let mut planner =
         TrajectoryPlanner::<KinematicBicycle>::with_backend(model, settings, args.backend)?;
     let plant = Plant::new(model, 10)?;
-    let dt = planner.settings().dt;
+    let dt = planner.settings().dt();
     let speed = world.desired_speed();
     let mut z = model.model_state(&world.initial_state());
     let mut labels: BTreeMap<String, usize> = BTreeMap::new();

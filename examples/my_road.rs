@@ -82,7 +82,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut planner =
         KinematicPlanner::with_backend(car, PlannerSettings::default(), Backend::Ipopt)?;
     let plant = Plant::new(car, 10)?;
-    let dt = planner.settings().dt;
+    let dt = planner.settings().dt();
 
     let mut closest = f64::INFINITY;
     for i in 0..400 {

@@ -21,7 +21,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     // Closed loop: plan, apply the first control for one period, repeat.
     let plant = Plant::new(car, 10)?;
-    let dt = planner.settings().dt;
+    let dt = planner.settings().dt();
     let mut state = State::new(0.0, 0.0, 0.0, 10.0);
     for _ in 0..80 {
         let plan = planner.step(&state, &desired_speed, &corridor, &constraints)?;

@@ -341,7 +341,7 @@ fn a_planner_has_its_control_period_as_deadline_unless_told_otherwise() {
     assert_eq!(settings.deadline, Deadline::ControlPeriod);
     assert_eq!(
         settings.step_budget(),
-        Some(Duration::from_secs_f64(settings.dt))
+        Some(Duration::from_secs_f64(settings.dt()))
     );
     assert_eq!(settings.with_deadline(Deadline::Off).step_budget(), None);
     // A backend that sleeps 30 ms before every objective and Hessian evaluation needs several

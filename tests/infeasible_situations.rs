@@ -278,7 +278,7 @@ fn lead_car_braking_harder_than_the_ego_can() {
     let plant = Plant::new(model, 10).unwrap();
     let road = corridor::sim::Road::straight(0.0, 0.0, 0.0, 200.0, 2.5, 2.5).unwrap();
     let mut p = planner(SOFT);
-    let dt = p.settings().dt;
+    let dt = p.settings().dt();
     let speed = |_x: f64, _y: f64, _k: usize| 15.0;
     let mut lead = BrakingLead {
         gap0: 12.0,

@@ -115,7 +115,7 @@ fn step_by_value_returns_the_same_plans_and_allocates_only_the_plan() {
             .expect("planner step");
         let made = allocations() - before;
         assert_eq!(plan.control, *expected, "step {i}");
-        assert_eq!(plan.states.len(), planner.settings().horizon);
+        assert_eq!(plan.states.len(), planner.settings().horizon.steps());
         if i >= WARM_UP {
             assert_eq!(made, 3, "step {i}");
         }

@@ -136,7 +136,7 @@ fn on_the_cost_lateral_motion_cannot_buy_speed() {
         let mut planner =
             TrajectoryPlanner::<KinematicBicycle>::new(KinematicBicycle::paper(), settings, solver)
                 .unwrap();
-        let dt = planner.settings().dt;
+        let dt = planner.settings().dt();
         planner
             .step(
                 &world.initial_state(),
@@ -166,7 +166,7 @@ fn on_the_cost_lateral_motion_cannot_buy_speed() {
             let mut t = MpcTranscription::new(KinematicBicycle::paper(), data).unwrap();
             let layout = t.layout().clone();
             let n = layout.horizon();
-            let dt = data.dt;
+            let dt = data.grid.control_period();
             let mut w = t.initial_guess().to_vec();
             let z0 = data.initial_state;
             let (mut x, mut v_prev) = (z0.x, z0.v);

@@ -289,7 +289,7 @@ pub unsafe extern "C" fn corridor_planner_horizon(planner: *const CorridorPlanne
     guard_value(0, || {
         // SAFETY: forwarded from this function's contract.
         let handle = unsafe { planner_ref(planner) }?;
-        Ok(handle.settings().horizon)
+        Ok(handle.settings().horizon.steps())
     })
 }
 
@@ -302,7 +302,7 @@ pub unsafe extern "C" fn corridor_planner_dt(planner: *const CorridorPlanner) ->
     guard_value(f64::NAN, || {
         // SAFETY: forwarded from this function's contract.
         let handle = unsafe { planner_ref(planner) }?;
-        Ok(handle.settings().dt)
+        Ok(handle.settings().dt())
     })
 }
 
@@ -351,7 +351,7 @@ pub unsafe extern "C" fn corridor_planner_step(
                 .driveable_corridor
                 .ok_or_else(|| Failure::null("callables->driveable_corridor"))?,
         };
-        let n = handle.settings().horizon;
+        let n = handle.settings().horizon.steps();
         if let Some(b) = &buffers {
             check_buffers(b, n)?;
         }

@@ -88,7 +88,7 @@ impl ComparePlan {
 
     /// Control periods of one scenario's run.
     fn periods(scenario: &Scenario) -> usize {
-        (scenario.duration_s / PlannerSettings::default().dt).round() as usize
+        (scenario.duration_s / PlannerSettings::default().dt()).round() as usize
     }
 
     /// Total control periods over all closed loops (what the progress reports count).

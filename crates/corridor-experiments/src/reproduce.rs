@@ -99,7 +99,7 @@ impl RunSpec {
 
     /// Number of control periods the run simulates.
     pub fn periods(&self) -> usize {
-        (self.scenario.duration_s / PlannerSettings::default().dt).round() as usize
+        (self.scenario.duration_s / PlannerSettings::default().dt()).round() as usize
     }
 }
 

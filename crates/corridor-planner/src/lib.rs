@@ -92,6 +92,7 @@
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
+mod horizon;
 pub mod longitudinal;
 mod plan;
 mod planner;
@@ -99,6 +100,7 @@ mod settings;
 mod settings_error;
 
 pub use corridor_mpc::CorridorConstraint;
+pub use horizon::{GradedHorizon, Horizon};
 pub use longitudinal::ReferenceSpeedSettings;
 pub use plan::{
     Diagnostics, FallbackKind, FallbackReason, Plan, PlanError, PlanStatus, SpeedClamp, StartKind,

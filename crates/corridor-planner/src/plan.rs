@@ -244,9 +244,12 @@ pub struct SpeedClamp {
 /// every field and reuses the vectors' capacity from step to step.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Plan {
-    /// Planned states at `k = 1..=N` (`states[k - 1]` is `z_k`, `k dt` s from now).
+    /// Planned states at `k = 1..=N` (`states[k - 1]` is `z_k`, `times[k - 1]` s from now).
     pub states: Vec<State>,
-    /// Planned controls `u_0..u_{N-1}` (`controls[k]` acts from `k dt` to `(k + 1) dt`).
+    /// The time of each planned state, `t_1..t_N`, s from now (`k dt` on a uniform grid; on
+    /// a non-uniform one the sums of the stage intervals, [`crate::Horizon`]).
+    pub times: Vec<f64>,
+    /// Planned controls `u_0..u_{N-1}` (`controls[k]` acts from `t_k` to `t_{k+1}`, `t_0 = 0`).
     pub controls: Vec<Control>,
     /// The control to apply now (`controls[0]`).
     pub control: Control,

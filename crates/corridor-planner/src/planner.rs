@@ -49,7 +49,10 @@ struct Previous {
 ///
 /// # Problem building
 ///
-/// - The initial guess is the previous optimal solution shifted by one step (the last control
+/// - The initial guess is the previous optimal solution shifted by one control period (on a
+///   non-uniform grid ([`Horizon::Graded`](crate::Horizon::Graded)) the previous plan at each
+///   step's time plus the control period, [`MpcTranscription::resample_guess`]; on a uniform
+///   one by one step: the last control
 ///   repeated and the last state rolled out through the model,
 ///   [`MpcTranscription::shift_guess`]; with [`PlannerSettings::rolled_out_warm_start`] off
 ///   the last state repeated), with `z_0` set to
@@ -70,6 +73,8 @@ struct Previous {
 pub struct TrajectoryPlanner<M: VehicleModel = KinematicBicycle, const NS: usize = 6> {
     model: M,
     settings: PlannerSettings,
+    /// The horizon's step times `t_0 = 0, …, t_N`, s.
+    times: Vec<f64>,
     solver: Box<dyn NlpSolver + Send>,
     transcription: Option<MpcTranscription<M, NS>>,
     previous: Option<Previous>,
@@ -144,11 +149,11 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
     ) -> Result<Self, SettingsError> {
         settings.validate()?;
         let data = ProblemData {
-            grid: corridor_mpc::TimeGrid::Uniform { dt: settings.dt },
+            grid: settings.horizon.grid(),
             initial_state: State::default(),
             initial_model_state: None,
             previous_control: None,
-            steps: Vec::with_capacity(settings.horizon),
+            steps: Vec::with_capacity(settings.horizon.steps()),
             weights: settings.weights,
             speed_term: settings.formulation.speed_term(),
             initial_guess: None,
@@ -156,7 +161,10 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             directional_margin_mps: 0.0,
             directional_deficit_weight: 0.0,
         };
+        let mut times = Vec::new();
+        data.grid.fill_times(settings.horizon.steps(), &mut times);
         Ok(Self {
+            times,
             model,
             settings,
             solver,

@@ -1,8 +1,9 @@
 //! Planner settings, formulations and driving modes.
 
+use crate::horizon::Horizon;
 use crate::longitudinal::ReferenceSpeedSettings;
 use crate::settings_error::{AllowedRange, SettingsError};
-use corridor_mpc::{CorridorConstraint, CostWeights, SpeedTerm, PAPER_DT, PAPER_HORIZON};
+use corridor_mpc::{CorridorConstraint, CostWeights, SpeedTerm};
 use std::time::Duration;
 
 /// The default soft-corridor penalty `rho`, cost per metre of slack per step (see
@@ -221,15 +222,15 @@ impl DrivingMode {
 /// ```
 /// use corridor_planner::{Formulation, PlannerSettings};
 /// let s = PlannerSettings::default().with_comfort_weight(10.0).with_formulation(Formulation::Paper);
-/// assert_eq!(s.horizon, 30);
+/// assert_eq!(s.horizon.steps(), 30);
+/// assert_eq!(s.dt(), 0.075);
 /// assert_eq!(s.weights.jerk, 100.0);
 /// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlannerSettings {
-    /// Horizon length `N`, steps (paper: 30).
-    pub horizon: usize,
-    /// Time between horizon steps, and the control period, s (paper: 0.075).
-    pub dt: f64,
+    /// The horizon: its stages and their intervals, the first being the control period
+    /// (paper: 30 uniform stages of 0.075 s; see [`Horizon`]).
+    pub horizon: Horizon,
     /// Cost weights (paper's weighting with comfort weight `a = 1` by default).
     pub weights: CostWeights,
     /// The formulation and its options ([`Formulation::Careful`] with default options).
@@ -264,8 +265,7 @@ pub struct PlannerSettings {
 impl Default for PlannerSettings {
     fn default() -> Self {
         Self {
-            horizon: PAPER_HORIZON,
-            dt: PAPER_DT,
+            horizon: Horizon::default(),
             weights: CostWeights::paper(1.0),
             formulation: Formulation::default(),
             feasibility_tolerance: 1e-4,
@@ -301,11 +301,25 @@ impl PlannerSettings {
         self
     }
 
-    /// Horizon length `N` and step `dt` (s).
+    /// A uniform horizon: `N = horizon` stages of `dt` s ([`Horizon::Uniform`]).
     pub fn with_horizon(mut self, horizon: usize, dt: f64) -> Self {
-        self.horizon = horizon;
-        self.dt = dt;
+        self.horizon = Horizon::Uniform {
+            steps: horizon,
+            dt_s: dt,
+        };
         self
+    }
+
+    /// Any horizon, e.g. [`Horizon::Graded`].
+    pub fn with_time_horizon(mut self, horizon: Horizon) -> Self {
+        self.horizon = horizon;
+        self
+    }
+
+    /// The control period `dt_0`, s: the horizon's first interval, and the time between
+    /// planner steps.
+    pub fn dt(&self) -> f64 {
+        self.horizon.control_period()
     }
 
     /// The per-step wall-clock budget (see [`PlannerSettings::deadline`]).
@@ -317,7 +331,7 @@ impl PlannerSettings {
     /// The step's wall-clock budget, `None` without one.
     pub fn step_budget(&self) -> Option<Duration> {
         match self.deadline {
-            Deadline::ControlPeriod => Duration::try_from_secs_f64(self.dt).ok(),
+            Deadline::ControlPeriod => Duration::try_from_secs_f64(self.dt()).ok(),
             Deadline::Budget(d) => Some(d),
             Deadline::Off => None,
         }
@@ -335,12 +349,7 @@ impl PlannerSettings {
     /// [`SettingsError`] naming the first bad field, its value and its allowed range.
     pub fn validate(&self) -> Result<(), SettingsError> {
         use AllowedRange::{NonNegative, Positive};
-        let horizons = AllowedRange::Count {
-            min: 1,
-            max: 10_000,
-        };
-        horizons.check("horizon", self.horizon as f64)?;
-        Positive.check("dt", self.dt)?;
+        self.horizon.validate()?;
         for (name, v) in [
             ("feasibility_tolerance", self.feasibility_tolerance),
             ("cold_start_min_speed_mps", self.cold_start_min_speed_mps),

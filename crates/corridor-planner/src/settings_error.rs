@@ -29,7 +29,7 @@ impl SettingsError {
 }
 
 /// The values a planner setting may take.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum AllowedRange {
     /// A whole number in `min..=max`.
@@ -43,6 +43,8 @@ pub enum AllowedRange {
     Positive,
     /// A finite number `>= 0`.
     NonNegative,
+    /// A finite number at least this.
+    AtLeast(f64),
 }
 
 impl AllowedRange {
@@ -54,6 +56,7 @@ impl AllowedRange {
             }
             AllowedRange::Positive => value.is_finite() && value > 0.0,
             AllowedRange::NonNegative => value.is_finite() && value >= 0.0,
+            AllowedRange::AtLeast(min) => value.is_finite() && value >= min,
         }
     }
 
@@ -76,6 +79,7 @@ impl fmt::Display for AllowedRange {
             AllowedRange::Count { min, max } => write!(f, "in {min}..={max}"),
             AllowedRange::Positive => f.write_str("finite and positive"),
             AllowedRange::NonNegative => f.write_str("finite and non-negative"),
+            AllowedRange::AtLeast(min) => write!(f, "finite and at least {min}"),
         }
     }
 }

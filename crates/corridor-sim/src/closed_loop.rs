@@ -142,7 +142,15 @@ impl<'a, M: VehicleModel, const NS: usize, P: VehicleModel> ClosedLoop<'a, M, NS
         progress: &mut dyn FnMut(usize, usize),
     ) -> Result<RunRecord, SimError> {
         let world = self.world;
-        let dt = self.planner.settings().dt;
+        let dt = self.planner.settings().dt();
+        // The horizon's step times on a non-uniform grid (the constraint generator's times).
+        let horizon = self.planner.settings().horizon;
+        let grid = horizon.grid();
+        let times = (!grid.is_uniform()).then(|| {
+            let mut times = Vec::new();
+            grid.fill_times(horizon.steps(), &mut times);
+            times
+        });
         let periods = self
             .periods
             .unwrap_or_else(|| (world.scenario.duration_s / dt).round() as usize);
@@ -156,7 +164,7 @@ impl<'a, M: VehicleModel, const NS: usize, P: VehicleModel> ClosedLoop<'a, M, NS
             let t = index as f64 * dt;
             let state = model.api_state(&z);
             observer.before_step(index, self.planner);
-            let plan = self.plan(index, t, &speed, &state, &z)?;
+            let plan = self.plan(index, t, times.as_deref(), &speed, &state, &z)?;
             steps.push(StepRecord::of_plan(world, t, state, &plan));
             // The plant substep by substep, as `Plant::step` integrates (the same arithmetic),
             // so that observers see it between control instants.
@@ -198,17 +206,21 @@ impl<'a, M: VehicleModel, const NS: usize, P: VehicleModel> ClosedLoop<'a, M, NS
     }
 
     /// The planner's step of period `index` at time `t` on what the sensor makes of the plant's true API
-    /// `state` and model state `z`.
+    /// `state` and model state `z`; `times`: the horizon's step times on a non-uniform grid.
     fn plan(
         &mut self,
         index: usize,
         t: f64,
+        times: Option<&[f64]>,
         speed: &ScenarioSpeed<'_>,
         state: &State,
         z: &P::Vector<f64>,
     ) -> Result<Plan, SimError> {
         let world = self.world;
-        let constraints = world.constraint_generator(t, self.planner.settings().dt);
+        let constraints = match times {
+            Some(times) => world.constraint_generator_on_grid(t, times),
+            None => world.constraint_generator(t, self.planner.settings().dt()),
+        };
         match &mut self.sensor {
             Sensor::Exact => self.planner.step(state, speed, &world.road, &constraints),
             Sensor::Measured(measure) => {

@@ -906,7 +906,28 @@ impl World {
     /// The constraint-generator callable for the control period starting at time `t` (s),
     /// for a planner whose horizon steps are `dt` s apart (step `k` is at `t + k dt`).
     pub fn constraint_generator(&self, t: f64, dt: f64) -> ScenarioConstraints<'_> {
-        ScenarioConstraints { world: self, t, dt }
+        ScenarioConstraints {
+            world: self,
+            t,
+            dt,
+            times: None,
+        }
+    }
+
+    /// The constraint-generator callable for the control period starting at time `t` (s),
+    /// for a planner whose horizon steps are at `times` (`t_0 = 0, …, t_N` s from `t`, e.g. a
+    /// non-uniform grid; step `k` is at `t + times[k]`, a step beyond the list at its last).
+    pub fn constraint_generator_on_grid<'a>(
+        &'a self,
+        t: f64,
+        times: &'a [f64],
+    ) -> ScenarioConstraints<'a> {
+        ScenarioConstraints {
+            world: self,
+            t,
+            dt: 0.0,
+            times: Some(times),
+        }
     }
 }
 
@@ -942,12 +963,17 @@ pub struct ScenarioConstraints<'a> {
     world: &'a World,
     t: f64,
     dt: f64,
+    /// The steps' times from `t` on a non-uniform grid (`None`: `k dt`).
+    times: Option<&'a [f64]>,
 }
 
 impl ConstraintGenerator for ScenarioConstraints<'_> {
     fn constraint_generator(&self, z: &State, k: usize) -> Vec<Constraint> {
         let road = &self.world.road;
-        let t_k = self.t + k as f64 * self.dt;
+        let t_k = match self.times {
+            None => self.t + k as f64 * self.dt,
+            Some(times) => self.t + times.get(k).or(times.last()).copied().unwrap_or(0.0),
+        };
         self.world
             .scenario
             .constraints

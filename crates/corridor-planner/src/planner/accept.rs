@@ -243,7 +243,12 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             let u = limits.clamp_control(&Control::new(sol.x[r.start], sol.x[r.start + 1]));
             sol.x[r.start] = u.accel;
             sol.x[r.start + 1] = u.steer;
-            z = rk4_step(&self.model, &z, &[u.accel, u.steer], self.settings.dt);
+            z = rk4_step(
+                &self.model,
+                &z,
+                &[u.accel, u.steer],
+                self.data.grid.interval(k),
+            );
             sol.x[layout.state_range(k + 1)].copy_from_slice(z.as_ref());
         }
         // Soft corridor: the rollout's slacks are its corridor excess.

@@ -73,6 +73,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         Plan {
             control: applied[0],
             states,
+            times: self.times[1..].to_vec(),
             controls: applied,
             lateral_accel,
             diagnostics: Diagnostics {
@@ -101,7 +102,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         z0: &M::Vector<f64>,
         corridor: &dyn DriveableCorridor,
     ) -> (FallbackKind, Rollout<M::Vector<f64>>) {
-        let horizon = self.settings.horizon;
+        let horizon = self.settings.horizon.steps();
         let from_previous = self.previous.as_mut().and_then(|p| {
             if p.remaining.is_empty() {
                 None
@@ -113,6 +114,9 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                 Some(controls)
             }
         });
+        // `remaining` holds one control per control period; on a non-uniform grid stage k
+        // replays the one held at its time t_k.
+        let from_previous = from_previous.map(|c| self.per_stage(c));
         let braking = self.rollout(z0, corridor, None);
         let braking_violation = self.rollout_violation(z0, &braking);
         let Some(c) = from_previous else {
@@ -143,8 +147,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         planned: Option<&[Control]>,
     ) -> Rollout<M::Vector<f64>> {
         let limits = *self.model.limits();
-        let horizon = self.settings.horizon;
-        let dt = self.settings.dt;
+        let horizon = self.settings.horizon.steps();
         let mut z = *z0;
         let mut out = Rollout {
             states: Vec::with_capacity(horizon),
@@ -154,13 +157,14 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         };
         let mut previous_steer = self.last_applied.map(|u| u.steer);
         for k in 0..horizon {
+            let dt = self.data.grid.interval(k);
             let u = match planned {
                 Some(c) => limits.clamp_control(&c[k.min(c.len().saturating_sub(1))]),
-                None => self.braking_control(&self.model.api_state(&z), corridor),
+                None => self.braking_control(&self.model.api_state(&z), corridor, dt),
             };
             let steer = limits.rate_limited_steer(previous_steer, u.steer, dt);
             let u = limits.clamp_control(&Control::new(u.accel, steer));
-            let u = self.lateral_limited(&z, u, previous_steer);
+            let u = self.lateral_limited(&z, u, previous_steer, dt);
             previous_steer = Some(u.steer);
             out.lateral_accel
                 .push(self.model.lateral_accel(&z, &[u.accel, u.steer]));
@@ -172,10 +176,11 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         out
     }
 
-    /// The braking fallback's control at `api`: decelerating at the limit (down to
-    /// standstill within the period) while steering at the centre line one second (at least
-    /// 3 m) ahead; straight when the corridor callable panics or gives an unusable sample.
-    fn braking_control(&self, api: &State, corridor: &dyn DriveableCorridor) -> Control {
+    /// The braking fallback's control at `api` for a stage of `dt` s: decelerating at the
+    /// limit (down to standstill within the stage) while steering at the centre line one
+    /// second (at least 3 m) ahead; straight when the corridor callable panics or gives an
+    /// unusable sample.
+    fn braking_control(&self, api: &State, corridor: &dyn DriveableCorridor, dt: f64) -> Control {
         let limits = self.model.limits();
         let lookahead = (api.v.max(0.0) * 1.0).max(3.0);
         let c = catch_unwind(AssertUnwindSafe(|| {
@@ -189,20 +194,20 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             _ => 0.0,
         };
         let steer = if steer.is_finite() { steer } else { 0.0 };
-        let accel = limits
-            .accel_min_mps2
-            .max(-api.v.max(0.0) / self.settings.dt);
+        let accel = limits.accel_min_mps2.max(-api.v.max(0.0) / dt);
         limits.clamp_control(&Control::new(accel, steer))
     }
 
     /// `u` with its steering moved towards straight, within the steering-rate window around
-    /// `previous_steer`, until the model's lateral acceleration at `(z, u)` is within the
-    /// vehicle's limit (bisection; unchanged without a limit or when already within it).
+    /// `previous_steer` over a stage of `dt` s, until the model's lateral acceleration at
+    /// `(z, u)` is within the vehicle's limit (bisection; unchanged without a limit or when
+    /// already within it).
     fn lateral_limited(
         &self,
         z: &M::Vector<f64>,
         u: Control,
         previous_steer: Option<f64>,
+        dt: f64,
     ) -> Control {
         let limits = self.model.limits();
         let Some(limit) = limits.lateral_accel_limit() else {
@@ -213,7 +218,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             return u;
         }
         // The steering angle nearest straight that the rate limit allows.
-        let straightest = limits.rate_limited_steer(previous_steer, 0.0, self.settings.dt);
+        let straightest = limits.rate_limited_steer(previous_steer, 0.0, dt);
         // (A NaN lateral acceleration counts as over the limit.)
         let straightest_within = a_lat(straightest) <= limit;
         if !straightest_within {
@@ -229,6 +234,19 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             }
         }
         Control::new(u.accel, ok)
+    }
+
+    /// Controls one per control period (`periods[j]` held from `j dt_0`) as one per stage of
+    /// the horizon: stage `k` the one held at `t_k`. The same list on a uniform grid.
+    fn per_stage(&self, periods: Vec<Control>) -> Vec<Control> {
+        if self.data.grid.is_uniform() || periods.is_empty() {
+            return periods;
+        }
+        let dt0 = self.settings.dt();
+        let last = periods.len() - 1;
+        (0..self.settings.horizon.steps())
+            .map(|k| periods[(((self.times[k] / dt0) + 1e-9).floor() as usize).min(last)])
+            .collect()
     }
 
     /// How badly a fallback rollout violates this step's problem: the largest violation of a

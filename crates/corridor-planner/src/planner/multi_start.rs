@@ -145,7 +145,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
     fn push_guess(&self, w: &mut [f64], circles: &[Circle], side: Side, margin: f64) -> bool {
         let stride = M::NX + NU;
         let mut moved = false;
-        for k in 1..=self.settings.horizon {
+        for k in 1..=self.settings.horizon.steps() {
             let start = k * stride;
             let z = M::vector(|i| w[start + i]);
             let api = self.model.api_state(&z);

@@ -28,6 +28,8 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         let t = self.transcription.as_ref().expect("transcribed above");
         let cost = t.cost_terms(&sol.x).unwrap_or_default();
         write_trajectory(&self.model, t, &sol, plan);
+        plan.times.clear();
+        plan.times.extend_from_slice(&self.times[1..]);
         let (excess, excess_k) = t.corridor_excess(&sol.x).unwrap_or((f64::NAN, None));
         let corridor_multiplier_max = sol
             .multipliers
@@ -43,7 +45,12 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             _ => PlanStatus::Optimal(sol.status),
         };
         self.seed = None;
-        self.remember(&sol, user_counts, &plan.controls[1..]);
+        let remaining = per_period(&self.times, self.settings.dt(), &plan.controls);
+        self.remember(
+            &sol,
+            user_counts,
+            remaining.as_deref().unwrap_or(&plan.controls[1..]),
+        );
         plan.diagnostics = Diagnostics {
             status,
             iterations: summary.iterations,
@@ -121,4 +128,30 @@ fn write_trajectory<M: VehicleModel, const NS: usize>(
         let u = [sol.x[s + M::NX], sol.x[s + M::NX + 1]];
         model.lateral_accel(&z, &u)
     }));
+}
+
+/// The controls of a plan on a non-uniform grid (`times` its step times) not yet applied, one
+/// per control period `dt0` (the one held at `j dt0`, `j = 1, 2, …` while that is inside the
+/// horizon): what a replay of the plan applies period by period. `None` on a uniform grid,
+/// where that is the plan's controls from `u_1` on.
+fn per_period(
+    times: &[f64],
+    dt0: f64,
+    controls: &[corridor_api::Control],
+) -> Option<Vec<corridor_api::Control>> {
+    let horizon = controls.len();
+    let uniform = times
+        .windows(2)
+        .all(|w| ((w[1] - w[0]) - dt0).abs() <= 1e-12 * dt0);
+    if uniform || horizon == 0 || times.len() != horizon + 1 {
+        return None;
+    }
+    let end = times[horizon];
+    Some(
+        (1..)
+            .map(|j| j as f64 * dt0)
+            .take_while(|&t| t < end - 1e-9 * dt0)
+            .map(|t| controls[corridor_mpc::locate(times, t).i.min(horizon - 1)])
+            .collect(),
+    )
 }

@@ -16,7 +16,7 @@ const REFERENCE_BELOW_DESIRED_MPS: f64 = 0.05;
 struct SampledHorizon<'a> {
     steps: &'a [StepData],
     arc_lengths: &'a [f64],
-    dt: f64,
+    grid: &'a corridor_mpc::TimeGrid,
 }
 
 impl ProfileInput for SampledHorizon<'_> {
@@ -32,7 +32,7 @@ impl ProfileInput for SampledHorizon<'_> {
             curvature: st.curvature,
             desired_speed_mps: st.desired_speed,
             constraints: &st.constraints,
-            dt_s: self.dt,
+            dt_s: self.grid.interval(i),
         }
     }
 }
@@ -58,7 +58,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         let horizon = SampledHorizon {
             steps: &self.data.steps,
             arc_lengths: &self.scratch.arc_lengths,
-            dt: self.settings.dt,
+            grid: &self.data.grid,
         };
         let profile_limits = ProfileLimits {
             speed_max_mps: limits.speed_max_mps,

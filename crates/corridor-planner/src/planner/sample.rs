@@ -186,7 +186,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         let mut arc = ArcLength::from(state);
         let mut curvature = Curvature::default();
         self.scratch.arc_lengths.clear();
-        for k in 1..=self.settings.horizon {
+        for k in 1..=self.settings.horizon.steps() {
             let zk = self.guess_state(k);
             let s = arc.to(&zk);
             let sample = guarded("driveable_corridor", k, || {

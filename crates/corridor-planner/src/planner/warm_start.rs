@@ -34,7 +34,9 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         let from = self.previous.as_ref().map(|p| &p.w).or(self.seed.as_ref());
         let shifted = match (from, &self.transcription) {
             (Some(w), Some(t)) if w.len() == n => {
-                if self.settings.rolled_out_warm_start {
+                if !self.data.grid.is_uniform() {
+                    t.resample_guess(w, self.settings.dt(), &mut self.guess)
+                } else if self.settings.rolled_out_warm_start {
                     t.shift_guess(w, &mut self.guess)
                 } else {
                     t.layout().shift_guess(w, &mut self.guess)
@@ -56,7 +58,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
     /// The number of variables of this step's problem (the transcription's layout when it
     /// has this shape: `Layout::new` allocates).
     fn num_variables(&self) -> usize {
-        let n_steps = self.settings.horizon;
+        let n_steps = self.settings.horizon.steps();
         let soft = self.settings.formulation.corridor().is_soft();
         match &self.transcription {
             Some(t)
@@ -81,7 +83,11 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
     ) -> bool {
         match (&self.previous, &self.transcription) {
             (Some(prev), Some(t)) if guess == GuessSource::Shifted => {
-                shift_multipliers(t.layout(), prev, user_counts, out)
+                if self.data.grid.is_uniform() {
+                    shift_multipliers(t.layout(), prev, user_counts, out)
+                } else {
+                    resample_multipliers(t, self.settings.dt(), prev, user_counts, out)
+                }
             }
             _ => false,
         }
@@ -104,8 +110,11 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             .max(self.settings.cold_start_min_speed_mps);
         let stride = M::NX + NU;
         self.guess.fill(0.0);
-        for k in 0..=self.settings.horizon {
-            let s = speed * k as f64 * self.settings.dt;
+        for k in 0..=self.settings.horizon.steps() {
+            let s = match self.data.grid {
+                corridor_mpc::TimeGrid::Uniform { dt } => speed * k as f64 * dt,
+                _ => speed * self.times[k],
+            };
             let c = guarded("driveable_corridor", k.max(1), || {
                 callables.corridor.driveable_corridor(state.x, state.y, s)
             })?;
@@ -174,6 +183,114 @@ fn shift_multipliers(
         if let (Some(to), Some(src)) = (layout.steer_rate_row(k), layout.steer_rate_row(from)) {
             out.g[to] = pm.g[src];
         }
+    }
+    true
+}
+
+/// [`shift_multipliers`] on a non-uniform grid: each new stage `k` takes the previous
+/// multipliers at its time plus the control period `shift` (s), interpolated linearly between
+/// the two previous stages around it (bounds' multipliers as the primal guess,
+/// [`corridor_mpc::resample_guess`]); `false` (and `out` unspecified) when a stage's user
+/// constraints do not line up with those of the stages it is interpolated from.
+fn resample_multipliers<M: VehicleModel, const NS: usize>(
+    t: &corridor_mpc::MpcTranscription<M, NS>,
+    shift: f64,
+    prev: &Previous,
+    user_counts: &[usize],
+    out: &mut Multipliers,
+) -> bool {
+    let layout = t.layout();
+    let (n, m) = (layout.num_variables(), layout.num_constraints());
+    let pm = &prev.multipliers;
+    let horizon = layout.horizon();
+    if pm.g.len() != m
+        || pm.x_lower.len() != n
+        || pm.x_upper.len() != n
+        || user_counts.len() != horizon
+        || prev.user_counts.len() != horizon
+    {
+        return false;
+    }
+    let times = t.times();
+    let at: Vec<corridor_mpc::GridPoint> = (0..=horizon)
+        .map(|k| corridor_mpc::locate(times, times[k] + shift))
+        .collect();
+    // Step k = 1..=N's user rows come from steps i and i + 1 (clamped to N).
+    let lines_up = (1..=horizon).all(|k| {
+        let p = at[k];
+        let next = (p.i + 1).min(horizon);
+        let count = user_counts[k - 1];
+        prev.user_counts[p.i.max(1) - 1] == count
+            && (p.theta == 0.0 || prev.user_counts[next - 1] == count)
+    });
+    if !lines_up {
+        return false;
+    }
+    for (v, len) in [
+        (&mut out.g, m),
+        (&mut out.x_lower, n),
+        (&mut out.x_upper, n),
+    ] {
+        v.clear();
+        v.resize(len, 0.0);
+    }
+    corridor_mpc::resample_guess(layout, times, shift, &pm.x_lower, &mut out.x_lower);
+    corridor_mpc::resample_guess(layout, times, shift, &pm.x_upper, &mut out.x_upper);
+    let g = &mut out.g;
+    g[layout.initial_rows()].copy_from_slice(&pm.g[layout.initial_rows()]);
+    let lerp = |g: &mut [f64],
+                to: std::ops::Range<usize>,
+                a: std::ops::Range<usize>,
+                b: std::ops::Range<usize>,
+                theta: f64| {
+        for ((o, x), y) in g[to].iter_mut().zip(&pm.g[a]).zip(&pm.g[b]) {
+            *o = x + theta * (y - x);
+        }
+    };
+    for k in 0..horizon {
+        // Stage-indexed rows of stage k: from stages i and i + 1, clamped to N - 1.
+        let p = at[k];
+        let (i, j) = (p.i.min(horizon - 1), (p.i + 1).min(horizon - 1));
+        lerp(
+            g,
+            layout.dynamics_rows(k),
+            layout.dynamics_rows(i),
+            layout.dynamics_rows(j),
+            p.theta,
+        );
+        lerp(
+            g,
+            layout.lateral_accel_rows(k),
+            layout.lateral_accel_rows(i),
+            layout.lateral_accel_rows(j),
+            p.theta,
+        );
+        if let (Some(to), Some(a), Some(b)) = (
+            layout.steer_rate_row(k),
+            layout.steer_rate_row(i),
+            layout.steer_rate_row(j),
+        ) {
+            g[to] = pm.g[a] + p.theta * (pm.g[b] - pm.g[a]);
+        }
+    }
+    for k in 1..=horizon {
+        // Step-indexed rows of step k: from steps i and i + 1, clamped to 1..=N.
+        let p = at[k];
+        let (i, j) = (p.i.clamp(1, horizon), (p.i + 1).clamp(1, horizon));
+        lerp(
+            g,
+            layout.corridor_rows(k),
+            layout.corridor_rows(i),
+            layout.corridor_rows(j),
+            p.theta,
+        );
+        let theta = if p.theta == 0.0 { 0.0 } else { p.theta };
+        let b = if theta == 0.0 {
+            layout.user_rows(i)
+        } else {
+            layout.user_rows(j)
+        };
+        lerp(g, layout.user_rows(k), layout.user_rows(i), b, theta);
     }
     true
 }
