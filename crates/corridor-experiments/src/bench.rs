@@ -26,7 +26,10 @@ use corridor_mpc::PAPER_DT;
 use corridor_nlp::{
     EvalHook, Evaluation, Hooked, Multipliers, Nlp, NlpSolver, Solution, SolverError, SolverKind,
 };
-use corridor_planner::{Deadline, Formulation, PlannerSettings, SettingsError, TrajectoryPlanner};
+use corridor_planner::{
+    Deadline, Formulation, GradedHorizon, Horizon, PlannerSettings, SettingsError,
+    TrajectoryPlanner,
+};
 use corridor_sim::closed_loop::{ClosedLoop, Observer, Period, PLANT_SUBSTEPS};
 use corridor_sim::metrics::TimeStats;
 use corridor_sim::run::SimError;
@@ -498,6 +501,9 @@ pub struct BenchReport {
     pub horizons: Vec<ModeStats>,
     /// Warm, N = 30, per scenario whose desired speed is out of reach.
     pub out_of_reach: Vec<ScenarioStats>,
+    /// N = 30 uniform against the 5 s graded grid, per scenario ([`bench_grids`]).
+    #[serde(default)]
+    pub grids: Vec<GridStats>,
 }
 
 /// The per-step statistics of one scenario's closed loops.
@@ -635,17 +641,17 @@ impl Observer<KinematicBicycle, 6, KinematicBicycle> for StepSampler {
 fn closed_loop(
     world: &World,
     config: &BenchConfig,
-    horizon: usize,
+    horizon: Horizon,
     mode: StartMode,
     periods: usize,
     samples: Option<&mut Samples>,
     progress: &mut dyn FnMut(),
 ) -> Result<(), BenchError> {
-    let label = format!("{} closed loop, N = {horizon}", mode.name());
+    let label = format!("{} closed loop, {}", mode.name(), grid_name(&horizon));
     let settings = PlannerSettings::default()
         .with_comfort_weight(BENCH_COMFORT_WEIGHT)
         .with_formulation(config.formulation)
-        .with_horizon(horizon, PAPER_DT)
+        .with_time_horizon(horizon)
         // A benchmark measures how long steps take: none is cut short.
         .with_deadline(Deadline::Off);
     let (solver, timer) = TimedSolver::new(config.backend.build()?);
@@ -691,6 +697,14 @@ fn periods(duration_s: f64) -> usize {
 }
 
 impl BenchConfig {
+    /// Planner steps [`bench_grids`] takes.
+    fn grid_steps(&self) -> usize {
+        let out_of_reach = Scenario::unreachable_speed().first().map_or(0, |s| {
+            periods(self.out_of_reach_duration_s.unwrap_or(s.duration_s))
+        });
+        bench_grid_horizons().len() * (periods(self.horizon_duration_s) + out_of_reach)
+    }
+
     /// Planner steps [`run_bench`] takes, warm-up included (for a progress bar).
     pub fn total_steps(&self) -> usize {
         let out_of_reach: usize = Scenario::unreachable_speed()
@@ -701,7 +715,8 @@ impl BenchConfig {
             + self.repeats
                 * (2 * periods(self.dlc_duration_s)
                     + self.horizons.len() * periods(self.horizon_duration_s)
-                    + out_of_reach)
+                    + out_of_reach
+                    + self.grid_steps())
     }
 }
 
@@ -726,7 +741,7 @@ pub fn bench_double_lane_change(
         closed_loop(
             &world,
             config,
-            horizon,
+            uniform(horizon),
             StartMode::Warm,
             n,
             Some(&mut warm),
@@ -735,7 +750,7 @@ pub fn bench_double_lane_change(
         closed_loop(
             &world,
             config,
-            horizon,
+            uniform(horizon),
             StartMode::Cold,
             n,
             Some(&mut cold),
@@ -757,11 +772,11 @@ pub fn bench_double_lane_change(
 fn warm_stats(
     world: &World,
     config: &BenchConfig,
-    horizon: usize,
+    horizon: Horizon,
     periods: usize,
     progress: &mut dyn FnMut(),
 ) -> Result<ModeStats, BenchError> {
-    let mut samples = Samples::new(StartMode::Warm, horizon);
+    let mut samples = Samples::new(StartMode::Warm, horizon.steps());
     for _ in 0..config.repeats {
         let mode = StartMode::Warm;
         closed_loop(
@@ -792,7 +807,7 @@ pub fn bench_horizons(
     let n = periods(config.horizon_duration_s);
     let mut out = Vec::with_capacity(config.horizons.len());
     for &horizon in &config.horizons {
-        out.push(warm_stats(&world, config, horizon, n, progress)?);
+        out.push(warm_stats(&world, config, uniform(horizon), n, progress)?);
     }
     Ok(out)
 }
@@ -824,7 +839,7 @@ pub fn bench_out_of_reach(
         );
         out.push(ScenarioStats {
             scenario: scenario.name,
-            stats: warm_stats(&world, config, horizon, n, progress)?,
+            stats: warm_stats(&world, config, uniform(horizon), n, progress)?,
         });
     }
     Ok(out)
@@ -853,7 +868,7 @@ pub fn run_bench(
         closed_loop(
             &world,
             config,
-            horizon,
+            uniform(horizon),
             StartMode::Warm,
             config.warmup_steps,
             None,
@@ -863,6 +878,7 @@ pub fn run_bench(
     let warm_cold = bench_double_lane_change(config, &mut tick)?;
     let horizons = bench_horizons(config, &mut tick)?;
     let out_of_reach = bench_out_of_reach(config, &mut tick)?;
+    let grids = bench_grids(config, &mut tick)?;
     Ok(BenchReport {
         scenario: BENCH_SCENARIO.into(),
         backend: config.backend.to_string(),
@@ -876,7 +892,91 @@ pub fn run_bench(
         warm_cold,
         horizons,
         out_of_reach,
+        grids,
     })
+}
+
+/// The paper's uniform horizon of `steps` stages of 0.075 s.
+fn uniform(steps: usize) -> Horizon {
+    Horizon::Uniform {
+        steps,
+        dt_s: PAPER_DT,
+    }
+}
+
+/// The grids [`bench_grids`] compares: N = 30 uniform (2.25 s) and the 5 s graded grid.
+fn bench_grid_horizons() -> [Horizon; 2] {
+    [
+        uniform(corridor_mpc::PAPER_HORIZON),
+        Horizon::Graded(GradedHorizon::FIVE_SECONDS),
+    ]
+}
+
+/// A grid's short name in reports.
+fn grid_name(h: &Horizon) -> String {
+    match h {
+        Horizon::Uniform { steps, dt_s } => format!("N = {steps} uniform ({dt_s} s)"),
+        Horizon::Graded(g) => format!(
+            "{} s graded (N = {}, {} x {} s first)",
+            g.lookahead_s, g.steps, g.fine_steps, g.fine_dt_s
+        ),
+    }
+}
+
+/// The scenarios of [`bench_grids`]: the double lane change (its first
+/// `config.horizon_duration_s`) and the first out-of-reach scenario.
+fn grid_worlds(config: &BenchConfig) -> Result<Vec<(World, usize)>, BenchError> {
+    let mut out = vec![(bench_world()?, periods(config.horizon_duration_s))];
+    if let Some(scenario) = Scenario::unreachable_speed().into_iter().next() {
+        let n = periods(
+            config
+                .out_of_reach_duration_s
+                .unwrap_or(scenario.duration_s),
+        );
+        let world = scenario.world().map_err(|e| BenchError::Run {
+            run: scenario.name.clone(),
+            source: SimError::Scenario(e),
+        })?;
+        out.push((world, n));
+    }
+    Ok(out)
+}
+
+/// Per-step cost of N = 30 uniform against the 5 s graded grid: `config.repeats` warm closed
+/// loops of each on the double lane change and on one out-of-reach scenario.
+///
+/// # Errors
+/// [`BenchError`] for a bad configuration or a failed closed loop.
+pub fn bench_grids(
+    config: &BenchConfig,
+    progress: &mut dyn FnMut(),
+) -> Result<Vec<GridStats>, BenchError> {
+    config.validate()?;
+    let mut out = Vec::new();
+    for (world, n) in grid_worlds(config)? {
+        for horizon in bench_grid_horizons() {
+            out.push(GridStats {
+                scenario: world.scenario.name.clone(),
+                grid: grid_name(&horizon),
+                lookahead_s: horizon.lookahead_s(),
+                stats: warm_stats(&world, config, horizon, n, progress)?,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// The per-step statistics of one scenario on one time grid.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GridStats {
+    /// Scenario name.
+    pub scenario: String,
+    /// The grid, in words.
+    pub grid: String,
+    /// The time the horizon spans, s.
+    pub lookahead_s: f64,
+    /// Its steps, pooled over the loops.
+    pub stats: ModeStats,
 }
 
 impl BenchReport {
@@ -984,7 +1084,41 @@ impl BenchReport {
             );
         }
         self.out_of_reach_markdown(&mut md);
+        self.grids_markdown(&mut md);
         md
+    }
+
+    fn grids_markdown(&self, md: &mut String) {
+        if self.grids.is_empty() {
+            return;
+        }
+        let _ = writeln!(
+            md,
+            "\n## Time grids: N = 30 uniform against the 5 s graded grid (warm, {} loop(s) each)\n",
+            self.repeats
+        );
+        md.push_str(
+            "| scenario | grid | lookahead s | steps | fallbacks | step ms median | step ms p99 | \
+             step ms max | iterations median | iterations mean |\n\
+             |---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        );
+        for run in &self.grids {
+            let m = &run.stats;
+            let _ = writeln!(
+                md,
+                "| {} | {} | {:.2} | {} | {} | {:.3} | {:.3} | {:.3} | {:.1} | {:.2} |",
+                run.scenario,
+                run.grid,
+                run.lookahead_s,
+                m.steps,
+                m.fallbacks,
+                m.step_time_ms.median,
+                m.step_time_ms.p99,
+                m.step_time_ms.max,
+                m.iterations_median,
+                m.iterations_mean
+            );
+        }
     }
 
     fn out_of_reach_markdown(&self, md: &mut String) {
