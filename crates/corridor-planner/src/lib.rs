@@ -68,6 +68,18 @@
 //!   used up, braking as hard as the limits allow while steering towards the corridor centre.
 //!   Finite but absurd states (faster than the vehicle may go, far off the road) end here.
 //!
+//! # Horizon
+//!
+//! The lookahead is a time: [`PlannerSettings::horizon`] is a [`Horizon`], the paper's
+//! `Uniform { steps: 30, dt_s: 0.075 }` (2.25 s; [`PlannerSettings::with_horizon`]) by default,
+//! or [`Horizon::Graded`]: control periods first, then stages growing geometrically up to the
+//! lookahead ([`GradedHorizon::FIVE_SECONDS`]: 5 s in 30 stages, about the per-step cost of
+//! the paper's 30; `docs/measurements/horizon-grid.md`). The first interval is the control
+//! period [`PlannerSettings::dt`]. Every per-step time follows the grid: the problem's
+//! [`TimeGrid`](corridor_mpc::TimeGrid), the reference speed's steps, the warm start (the
+//! previous plan at each step's time plus the control period), the fallbacks' rollouts and
+//! [`Plan::times`].
+//!
 //! # Deadline
 //!
 //! A step has a wall-clock budget from its call, by default the control period `dt`
