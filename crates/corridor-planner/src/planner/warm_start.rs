@@ -247,9 +247,8 @@ fn resample_multipliers<M: VehicleModel, const NS: usize>(
             *o = x + theta * (y - x);
         }
     };
-    for k in 0..horizon {
+    for (k, &p) in at.iter().enumerate().take(horizon) {
         // Stage-indexed rows of stage k: from stages i and i + 1, clamped to N - 1.
-        let p = at[k];
         let (i, j) = (p.i.min(horizon - 1), (p.i + 1).min(horizon - 1));
         lerp(
             g,
@@ -273,9 +272,8 @@ fn resample_multipliers<M: VehicleModel, const NS: usize>(
             g[to] = pm.g[a] + p.theta * (pm.g[b] - pm.g[a]);
         }
     }
-    for k in 1..=horizon {
+    for (k, &p) in at.iter().enumerate().skip(1) {
         // Step-indexed rows of step k: from steps i and i + 1, clamped to 1..=N.
-        let p = at[k];
         let (i, j) = (p.i.clamp(1, horizon), (p.i + 1).clamp(1, horizon));
         lerp(
             g,
@@ -284,13 +282,14 @@ fn resample_multipliers<M: VehicleModel, const NS: usize>(
             layout.corridor_rows(j),
             p.theta,
         );
-        let theta = if p.theta == 0.0 { 0.0 } else { p.theta };
-        let b = if theta == 0.0 {
+        // (A step between two others takes their user rows only when both line up, checked
+        // above; at a step itself, its own.)
+        let b = if p.theta == 0.0 {
             layout.user_rows(i)
         } else {
             layout.user_rows(j)
         };
-        lerp(g, layout.user_rows(k), layout.user_rows(i), b, theta);
+        lerp(g, layout.user_rows(k), layout.user_rows(i), b, p.theta);
     }
     true
 }
