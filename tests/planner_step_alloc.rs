@@ -94,8 +94,8 @@ fn a_warm_rti_planner_step_allocates_nothing() {
     assert_warm_steps_allocate_nothing(Backend::SqpRti);
 }
 
-/// `step` is `step_into` a fresh plan: the same plans, and exactly the returned plan's three
-/// vectors (states, controls, lateral accelerations) allocated per warm step.
+/// `step` is `step_into` a fresh plan: the same plans, and exactly the returned plan's four
+/// vectors (states, their times, controls, lateral accelerations) allocated per warm step.
 #[test]
 fn step_by_value_returns_the_same_plans_and_allocates_only_the_plan() {
     let backend = Backend::Sqp;
@@ -117,7 +117,7 @@ fn step_by_value_returns_the_same_plans_and_allocates_only_the_plan() {
         assert_eq!(plan.control, *expected, "step {i}");
         assert_eq!(plan.states.len(), planner.settings().horizon.steps());
         if i >= WARM_UP {
-            assert_eq!(made, 3, "step {i}");
+            assert_eq!(made, 4, "step {i}");
         }
         z = plant.step(&z, &plan.control, PAPER_DT);
     }

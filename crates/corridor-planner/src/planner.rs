@@ -216,7 +216,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
 
     /// One control period: builds the MPC problem from the three callables at the measured
     /// `state`, solves it, and returns the plan (or a flagged fallback plan that is safe to apply).
-    /// The returned plan's three vectors are allocated anew each call;
+    /// The returned plan's four vectors are allocated anew each call;
     /// [`step_into`](Self::step_into) reuses a plan's and allocates nothing in a warm step.
     /// With a [`deadline`](PlannerSettings::deadline), every solve gets what is left of the
     /// step's budget (see the crate docs, "Deadline").
