@@ -50,7 +50,10 @@ struct Previous {
 ///
 /// # Problem building
 ///
-/// - The initial guess is the previous optimal solution shifted by one step (the last control
+/// - The initial guess is the previous optimal solution shifted by one control period (on a
+///   non-uniform grid ([`Horizon::Graded`](crate::Horizon::Graded)) the previous plan at each
+///   step's time plus the control period, [`MpcTranscription::resample_guess`]; on a uniform
+///   one by one step: the last control
 ///   repeated and the last state rolled out through the model,
 ///   [`MpcTranscription::shift_guess`]; with [`PlannerSettings::rolled_out_warm_start`] off
 ///   the last state repeated), with `z_0` set to
@@ -74,6 +77,8 @@ pub struct TrajectoryPlanner<M: VehicleModel = KinematicBicycle, const NS: usize
     /// The body outline the problems use ([`PlannerSettings::footprint`]), `None`: the
     /// reference point.
     outline: Option<BodyOutline>,
+    /// The horizon's step times `t_0 = 0, …, t_N`, s.
+    times: Vec<f64>,
     solver: Box<dyn NlpSolver + Send>,
     transcription: Option<MpcTranscription<M, NS>>,
     previous: Option<Previous>,
@@ -154,11 +159,11 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
     ) -> Result<Self, SettingsError> {
         settings.validate()?;
         let data = ProblemData {
-            dt: settings.dt,
+            grid: settings.horizon.grid(),
             initial_state: State::default(),
             initial_model_state: None,
             previous_control: None,
-            steps: Vec::with_capacity(settings.horizon),
+            steps: Vec::with_capacity(settings.horizon.steps()),
             weights: settings.weights,
             speed_term: settings.formulation.speed_term(),
             initial_guess: None,
@@ -171,7 +176,10 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
             Footprint::Body => model.body().copied().map(BodyOutline::new),
             Footprint::ReferencePoint => None,
         };
+        let mut times = Vec::new();
+        data.grid.fill_times(settings.horizon.steps(), &mut times);
         Ok(Self {
+            times,
             model,
             settings,
             outline,
@@ -231,7 +239,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
 
     /// One control period: builds the MPC problem from the three callables at the measured
     /// `state`, solves it, and returns the plan (or a flagged fallback plan that is safe to apply).
-    /// The returned plan's three vectors are allocated anew each call;
+    /// The returned plan's four vectors are allocated anew each call;
     /// [`step_into`](Self::step_into) reuses a plan's and allocates nothing in a warm step.
     /// With a [`deadline`](PlannerSettings::deadline), every solve gets what is left of the
     /// step's budget (see the crate docs, "Deadline").

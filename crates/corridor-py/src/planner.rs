@@ -155,8 +155,8 @@ impl PyPlanner {
             plan: Plan::default(),
         };
         let (horizon, dt, backend) = (
-            inner.settings().horizon,
-            inner.settings().dt,
+            inner.settings().horizon.steps(),
+            inner.settings().dt(),
             inner.backend_name(),
         );
         Ok(Self {

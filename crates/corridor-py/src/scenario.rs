@@ -14,9 +14,9 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::Path;
 
-/// The control period of the scenarios' planner, s (`PlannerSettings::default().dt`).
+/// The control period of the scenarios' planner, s (`PlannerSettings::default().dt()`).
 fn planner_dt() -> f64 {
-    corridor_planner::PlannerSettings::default().dt
+    corridor_planner::PlannerSettings::default().dt()
 }
 
 fn load_world(path: &str) -> PyResult<World> {

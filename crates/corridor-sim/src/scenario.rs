@@ -960,7 +960,23 @@ impl World {
         ScenarioConstraints {
             world: self,
             t,
-            dt,
+            steps: StepTimes::Uniform { dt },
+            sizes: ObstacleSizes::Own,
+        }
+    }
+
+    /// The constraint-generator callable for the control period starting at time `t` (s),
+    /// for a planner whose horizon steps are at `times` (`t_0 = 0, …, t_N` s from `t`, e.g. a
+    /// non-uniform grid; step `k` is at `t + times[k]`, a step beyond the list at its last).
+    pub fn constraint_generator_on_grid<'a>(
+        &'a self,
+        t: f64,
+        times: &'a [f64],
+    ) -> ScenarioConstraints<'a> {
+        ScenarioConstraints {
+            world: self,
+            t,
+            steps: StepTimes::Grid(times),
             sizes: ObstacleSizes::Own,
         }
     }
@@ -1025,12 +1041,31 @@ impl DesiredSpeed for ScenarioSpeed<'_> {
     }
 }
 
+/// When a planner's horizon steps are, from the control period's start.
+#[derive(Clone, Copy, Debug)]
+enum StepTimes<'a> {
+    /// Step `k` at `k dt` (s).
+    Uniform { dt: f64 },
+    /// Step `k` at `times[k]` (s); a step beyond the list at its last.
+    Grid(&'a [f64]),
+}
+
+impl StepTimes<'_> {
+    /// Step `k`'s time from the period's start, s.
+    fn time(self, k: usize) -> f64 {
+        match self {
+            StepTimes::Uniform { dt } => k as f64 * dt,
+            StepTimes::Grid(times) => times.get(k).or(times.last()).copied().unwrap_or(0.0),
+        }
+    }
+}
+
 /// The constraint generator of a [`World`] at one control period.
 #[derive(Clone, Copy, Debug)]
 pub struct ScenarioConstraints<'a> {
     world: &'a World,
     t: f64,
-    dt: f64,
+    steps: StepTimes<'a>,
     sizes: ObstacleSizes,
 }
 
@@ -1045,7 +1080,7 @@ impl ScenarioConstraints<'_> {
 impl ConstraintGenerator for ScenarioConstraints<'_> {
     fn constraint_generator(&self, z: &State, k: usize) -> Vec<Constraint> {
         let road = &self.world.road;
-        let t_k = self.t + k as f64 * self.dt;
+        let t_k = self.t + self.steps.time(k);
         self.world
             .scenario
             .constraints

@@ -23,7 +23,7 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         lambda: &[f64],
     ) -> S {
         let mut lag = S::constant(0.0);
-        let f = rk4_step(&self.model, z, u, self.dt);
+        let f = rk4_step(&self.model, z, u, self.intervals[k]);
         let rows = self.layout.dynamics_rows(k);
         for (i, fi) in f.as_ref().iter().enumerate() {
             lag = lag - *fi * lambda[rows.start + i];
@@ -62,7 +62,8 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
     #[inline(always)]
     fn accuracy_lagrangian<S: Scalar>(&self, z: &M::Vector<S>, k: usize, sigma: f64) -> S {
         let p = self.model.api_array(z);
-        accuracy_cost(&p, &self.steps[k - 1]) * (self.weights.accuracy * sigma)
+        let st = &self.steps[k - 1];
+        accuracy_cost(&p, st) * (self.weights.accuracy * sigma * st.time_weight)
     }
 
     /// `sigma` times the weighted speed term of stage `k >= 1` (through the dynamics'
@@ -80,7 +81,8 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         let st = &self.steps[k - 1];
         let p = self.model.api_array(z);
         let vel = self.stage_velocity(k, z, u);
-        let mut rest = speed_cost(&p, vel, st, self.speed_term) * (self.weights.speed * sigma);
+        let mut rest = speed_cost(&p, vel, st, self.speed_term)
+            * (self.weights.speed * sigma * st.time_weight);
         let rows = self.layout.corridor_rows(k);
         for (r, row) in rows.enumerate() {
             rest = rest + self.corridor_row_at(&p, st, r) * lambda[row];
@@ -159,7 +161,8 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
         let n = D::<K, T>::variable(lateral_offset(&self.api_f64(w, k), st), 0);
         let p = self.model.api_array(&z);
         let vel = self.stage_velocity(k, &z, &u);
-        let mut lag = speed_cost_at(n, &p, vel, st, self.speed_term) * (self.weights.speed * sigma);
+        let mut lag = speed_cost_at(n, &p, vel, st, self.speed_term)
+            * (self.weights.speed * sigma * st.time_weight);
         if self.footprint != CorridorFootprint::ReferencePoint {
             for (row, index) in self.layout.corridor_rows(k).enumerate() {
                 lag = lag + self.corridor_row_at(&p, st, row) * lambda[index];
@@ -233,7 +236,7 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
             let prev = self
                 .prev_control(w, k)
                 .map(|p| [D::variable(p[0], 0), D::variable(p[1], 1)]);
-            let lag = self.control_objective(prev, cur) * sigma;
+            let lag = self.control_objective(k, prev, cur) * sigma;
             let s = &self.structure;
             for e in &s.ctrl_scatter[s.ctrl_start[k]..s.ctrl_start[k + 1]] {
                 values[e.idx] += lag.hessian(e.i, e.j);
@@ -427,7 +430,7 @@ mod tests {
                 let prev = self
                     .prev_control(w, k)
                     .map(|p| [Dual2::<4>::variable(p[0], 0), Dual2::variable(p[1], 1)]);
-                let lag = self.control_objective(prev, cur) * sigma;
+                let lag = self.control_objective(k, prev, cur) * sigma;
                 let s = &self.structure;
                 for e in &s.ctrl_scatter[s.ctrl_start[k]..s.ctrl_start[k + 1]] {
                     values[e.idx] += lag.hess[e.i][e.j];

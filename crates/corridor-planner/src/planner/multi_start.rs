@@ -150,7 +150,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         let stride = M::NX + NU;
         let mut moved = false;
         let offsets = self.outline.as_ref().map(|o| o.circles());
-        for k in 1..=self.settings.horizon {
+        for k in 1..=self.settings.horizon.steps() {
             let start = k * stride;
             let z = M::vector(|i| w[start + i]);
             let api = self.model.api_state(&z);

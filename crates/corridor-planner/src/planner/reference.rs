@@ -17,7 +17,7 @@ const REFERENCE_BELOW_DESIRED_MPS: f64 = 0.05;
 struct SampledHorizon<'a> {
     steps: &'a [StepData],
     arc_lengths: &'a [f64],
-    dt: f64,
+    grid: &'a corridor_mpc::TimeGrid,
     /// Per step, the reference-point equivalents of the constraints (empty: the steps' own).
     point_constraints: &'a [Vec<corridor_api::Constraint>],
     /// Per step, the corridor narrowed by the body (empty: the steps' own).
@@ -40,7 +40,7 @@ impl ProfileInput for SampledHorizon<'_> {
                 .point_constraints
                 .get(i)
                 .map_or(&st.constraints[..], |c| &c[..]),
-            dt_s: self.dt,
+            dt_s: self.grid.interval(i),
         }
     }
 }
@@ -66,7 +66,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         let horizon = SampledHorizon {
             steps: &self.data.steps,
             arc_lengths: &self.scratch.arc_lengths,
-            dt: self.settings.dt,
+            grid: &self.data.grid,
             point_constraints: &self.scratch.point_constraints,
             point_corridors: &self.scratch.point_corridors,
         };

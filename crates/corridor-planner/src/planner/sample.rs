@@ -194,7 +194,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         self.scratch.arc_lengths.clear();
         self.scratch.point_constraints.clear();
         self.scratch.point_corridors.clear();
-        for k in 1..=self.settings.horizon {
+        for k in 1..=self.settings.horizon.steps() {
             let zk = self.guess_state(k);
             let s = arc.to(&zk);
             let sample = guarded("driveable_corridor", k, || {
