@@ -256,6 +256,24 @@ pub struct StepData {
     /// lateral offset (see there); the other speed terms ignore it. Must be finite.
     #[serde(default)]
     pub curvature: f64,
+    /// The corridor at the body's front and rear stations, for the rectangle footprint's
+    /// corner rows ([`BodyStations`]); `None`: every corner row uses `corridor`. Only with
+    /// [`CorridorFootprint::Rectangle`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub body_corridor: Option<BodyStations>,
+}
+
+/// The corridor sampled where the body's front and rear are at one step (the reference
+/// point's arc length plus the front overhang, and minus the rear one): the rectangle's front
+/// corners keep inside `front`'s boundaries, its rear corners inside `rear`'s. Why: on a bend
+/// a boundary's tangent at the reference point's station lies outside the outer boundary a
+/// few metres along (by about `d² / 2R`), so a long body's corners held by it leave the road.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BodyStations {
+    /// The corridor at the front bumper's station.
+    pub front: CorridorSample,
+    /// The corridor at the rear bumper's station.
+    pub rear: CorridorSample,
 }
 
 /// One MPC problem, written down completely: it can be stored as JSON and solved without the
@@ -334,6 +352,7 @@ impl ProblemData {
     ) -> Self {
         let steps = (1..=horizon)
             .map(|k| StepData {
+                body_corridor: None,
                 corridor: corridor.driveable_corridor(
                     initial_state.x,
                     initial_state.y,
@@ -374,6 +393,7 @@ impl ProblemData {
         let mut data = Self::on_road(initial_state, corridor, desired_speed, 0, 1.0, comfort);
         data.steps = (1..=horizon)
             .map(|k| StepData {
+                body_corridor: None,
                 corridor: corridor.driveable_corridor(
                     initial_state.x,
                     initial_state.y,
@@ -414,6 +434,13 @@ impl ProblemData {
         for (i, step) in self.steps.iter().enumerate() {
             let k = i + 1;
             step.corridor.validate(k)?;
+            if let Some(b) = &step.body_corridor {
+                if self.footprint == CorridorFootprint::ReferencePoint {
+                    return Err(DataError::BodyCorridorWithoutBody { k });
+                }
+                b.front.validate(k)?;
+                b.rear.validate(k)?;
+            }
             let v = step.desired_speed;
             if !v.is_finite() {
                 return Err(ApiError::NonFiniteDesiredSpeed { k, value: v }.into());
@@ -573,6 +600,14 @@ pub enum DataError {
         name: &'static str,
         /// The offending value, m.
         value: f64,
+    },
+    /// A step has body-station corridor samples but the footprint is the reference point.
+    #[error(
+        "step {k} has a body corridor (`body_corridor`) but the footprint is the reference point"
+    )]
+    BodyCorridorWithoutBody {
+        /// The step, 1-based.
+        k: usize,
     },
     /// The soft corridor's penalty is not finite and positive.
     #[error("soft-corridor penalty {penalty} is not finite and positive")]

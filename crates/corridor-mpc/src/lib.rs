@@ -58,8 +58,8 @@ mod transcription;
 pub use corridor_nlp::{EvalError, Nlp, SparsityPattern};
 
 pub use data::{
-    CorridorConstraint, CorridorFootprint, CostWeights, DataError, ProblemData, SpeedTerm,
-    StepData, PAPER_DT, PAPER_HORIZON,
+    BodyStations, CorridorConstraint, CorridorFootprint, CostWeights, DataError, ProblemData,
+    SpeedTerm, StepData, PAPER_DT, PAPER_HORIZON,
 };
 pub use grid::{locate, resample_guess, GridPoint, StageWeights, TimeGrid};
 pub use layout::{CorridorPoint, Layout, RowKind};

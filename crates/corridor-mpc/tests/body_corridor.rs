@@ -6,10 +6,11 @@
 mod common;
 
 use common::*;
-use corridor_api::{Constraint, State};
+use corridor_api::{Constraint, CorridorSample, State};
 use corridor_models::{DynamicBicycle, KinematicBicycle, VehicleConfig};
 use corridor_mpc::{
-    CorridorConstraint, CorridorFootprint, DataError, MpcTranscription, Nlp, ProblemData,
+    BodyStations, CorridorConstraint, CorridorFootprint, DataError, MpcTranscription, Nlp,
+    ProblemData,
 };
 
 const BODY: CorridorFootprint = CorridorFootprint::Rectangle {
@@ -27,6 +28,32 @@ fn body_problem(horizon: usize) -> ProblemData {
         c.center_y,
         1.0,
     ));
+    data
+}
+
+/// `c` moved `ds` m along its heading, turned by `turn` rad and `widen` m wider on the left:
+/// a corridor sampled somewhere else along a bend.
+fn moved(c: &CorridorSample, ds: f64, turn: f64, widen: f64) -> CorridorSample {
+    let (s, co) = c.heading.sin_cos();
+    CorridorSample {
+        center_x: c.center_x + co * ds,
+        center_y: c.center_y + s * ds,
+        heading: c.heading + turn,
+        left: c.left + widen,
+        right: c.right,
+    }
+}
+
+/// [`body_problem`] with the corridor at the body's front and rear stations on every step, as
+/// on a left bend: turned and shifted against the step's own.
+fn stations_problem(horizon: usize) -> ProblemData {
+    let mut data = body_problem(horizon);
+    for st in &mut data.steps {
+        st.body_corridor = Some(BodyStations {
+            front: moved(&st.corridor, 3.6, 0.06, 0.1),
+            rear: moved(&st.corridor, -3.1, -0.05, -0.2),
+        });
+    }
     data
 }
 
@@ -71,6 +98,56 @@ fn the_rows_are_the_body_corners_residuals() {
     assert_eq!(excess, worst);
 }
 
+#[test]
+fn corner_rows_use_the_corridor_at_their_own_station() {
+    let data = stations_problem(5);
+    let mut nlp = transcribe(&data);
+    let layout = nlp.layout().clone();
+    let w = random_point(&layout, &data, &mut Rng::new(12));
+    let mut g = vec![0.0; nlp.num_constraints()];
+    nlp.constraints(&w, &mut g).unwrap();
+    for k in 1..=layout.horizon() {
+        let s = layout.state_index(k);
+        let z = State::new(w[s], w[s + 1], w[s + 2], w[s + 3]);
+        let b = data.steps[k - 1].body_corridor.expect("stations");
+        let [front_left, front_right] = b.front.boundaries();
+        let [rear_left, rear_right] = b.rear.boundaries();
+        let expected = [
+            (front_left, corner(&z, 3.6, 0.925)),
+            (rear_left, corner(&z, -3.1, 0.925)),
+            (front_right, corner(&z, 3.6, -0.925)),
+            (rear_right, corner(&z, -3.1, -0.925)),
+        ];
+        for (row, (plane, (x, y))) in layout.corridor_rows(k).zip(expected) {
+            let want = plane.residual(x, y);
+            assert!(
+                (g[row] - want).abs() <= 1e-12,
+                "step {k} row {row}: {} vs {want}",
+                g[row]
+            );
+        }
+    }
+}
+
+#[test]
+fn body_stations_need_a_body_and_valid_samples() {
+    let mut data = stations_problem(4);
+    data.footprint = CorridorFootprint::ReferencePoint;
+    let err =
+        corridor_mpc::KinematicTranscription::new(KinematicBicycle::paper(), &data).unwrap_err();
+    assert!(
+        matches!(err, DataError::BodyCorridorWithoutBody { k: 1 }),
+        "{err}"
+    );
+    let mut data = stations_problem(4);
+    if let Some(b) = data.steps[2].body_corridor.as_mut() {
+        b.rear.left = f64::NAN;
+    }
+    let err =
+        corridor_mpc::KinematicTranscription::new(KinematicBicycle::paper(), &data).unwrap_err();
+    assert!(err.to_string().contains('3'), "names the step: {err}");
+}
+
 fn check_derivatives(nlp: &mut dyn Nlp, data: &ProblemData, layout: &corridor_mpc::Layout) {
     for seed in 1..=3 {
         let w = random_point(layout, data, &mut Rng::new(seed));
@@ -98,6 +175,11 @@ fn kinematic_body_rows_have_exact_derivatives_hard_and_soft() {
         CorridorConstraint::Soft { penalty: 1e4 },
     ] {
         let mut data = body_problem(8);
+        data.corridor = corridor;
+        let mut nlp = transcribe(&data);
+        let layout = nlp.layout().clone();
+        check_derivatives(&mut nlp, &data, &layout);
+        let mut data = stations_problem(8);
         data.corridor = corridor;
         let mut nlp = transcribe(&data);
         let layout = nlp.layout().clone();

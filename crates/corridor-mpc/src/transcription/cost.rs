@@ -255,11 +255,11 @@ mod tests {
             margin: 0.0,
             deficit_weight,
             time_weight: 1.0,
-            planes: [HalfPlane {
+            row_planes: [HalfPlane {
                 ax: 0.0,
                 ay: 1.0,
                 b: 2.5,
-            }; 2],
+            }; 4],
             v_des: 8.0,
         };
         state_cost(&[0.0, 0.0, theta, v], None, &st, SpeedTerm::Directional).1

@@ -24,7 +24,7 @@ pub use violation::{Violation, ViolationAt};
 
 use crate::ad::{Dual, Dual2};
 use crate::data::{
-    CorridorConstraint, CorridorFootprint, CostWeights, DataError, ProblemData, SpeedTerm,
+    CorridorConstraint, CorridorFootprint, CostWeights, DataError, ProblemData, SpeedTerm, StepData,
 };
 use crate::grid::{fill_stage_weights, StageWeights};
 use crate::layout::Layout;
@@ -65,7 +65,10 @@ struct StepNumbers {
     /// The running-term time weight of this step, `dt_{k-1} / dt_0` (1 on a uniform grid; see
     /// [`StageWeights`]).
     time_weight: f64,
-    planes: [HalfPlane; 2],
+    /// The half-plane of each corridor row (`0..2P`, [`Layout::corridor_rows`] order): the
+    /// step's left and right boundaries, at the body's stations when the step has them
+    /// ([`StepData::body_corridor`]).
+    row_planes: [HalfPlane; 4],
     v_des: f64,
 }
 
@@ -328,7 +331,7 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
                     margin: data.directional_margin_mps,
                     deficit_weight: data.directional_deficit_weight,
                     time_weight: weights[i].running,
-                    planes: s.corridor.boundaries(),
+                    row_planes: row_planes(s, &data.footprint),
                     v_des: s.desired_speed,
                 }
             }));
@@ -387,8 +390,7 @@ impl<M: VehicleModel, const NS: usize> MpcTranscription<M, NS> {
     /// state `p`: the step's left (`r < P`) or right boundary at the row's body point.
     #[inline(always)]
     fn corridor_row_at<S: Scalar>(&self, p: &[S; 4], st: &StepNumbers, r: usize) -> S {
-        let side = r / self.layout.corridor_points_per_side();
-        cost::body_corridor_row(p, &st.planes[side], self.row_points[r])
+        cost::body_corridor_row(p, &st.row_planes[r], self.row_points[r])
     }
 
     /// The model state `z_k` of a point `w` mapped to the API state.
@@ -498,6 +500,23 @@ fn row_points(footprint: &CorridorFootprint) -> [[f64; 2]; 4] {
         *o = p;
     }
     out
+}
+
+/// Each corridor row's half-plane for step `s`, in [`CorridorFootprint::row_points`] order:
+/// `[left, right, ..]` for the reference point (the last two unused); `[front-left,
+/// rear-left, front-right, rear-right]` for a rectangle, from the body's stations when the
+/// step has them, else all from the step's corridor.
+fn row_planes(s: &StepData, footprint: &CorridorFootprint) -> [HalfPlane; 4] {
+    let [left, right] = s.corridor.boundaries();
+    match (footprint, &s.body_corridor) {
+        (CorridorFootprint::ReferencePoint, _) => [left, right, right, right],
+        (CorridorFootprint::Rectangle { .. }, Some(b)) => {
+            let [front_left, front_right] = b.front.boundaries();
+            let [rear_left, rear_right] = b.rear.boundaries();
+            [front_left, rear_left, front_right, rear_right]
+        }
+        (CorridorFootprint::Rectangle { .. }, None) => [left, left, right, right],
+    }
 }
 
 /// The layout for `model`: the model-owned rows exist exactly when the model has the limit.

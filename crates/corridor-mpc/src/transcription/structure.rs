@@ -180,11 +180,11 @@ fn pattern_step() -> StepNumbers {
         margin: 1.0,
         deficit_weight: 1.0,
         time_weight: 1.0,
-        planes: [HalfPlane {
+        row_planes: [HalfPlane {
             ax: 1.0,
             ay: 1.0,
             b: 0.0,
-        }; 2],
+        }; 4],
         v_des: 0.0,
     }
 }
@@ -227,7 +227,7 @@ fn stage_structure<M: VehicleModel, const NS: usize>(
     } else {
         [0.0, 0.0]
     };
-    let row = body_corridor_row(&p, &st.planes[0], body_point);
+    let row = body_corridor_row(&p, &st.row_planes[0], body_point);
     let state_union = acc + paper + vv + dir + row;
     // Stages with a control: the speed terms through the dynamics' velocity couple z_k and u_k.
     let xdot = model.api_array(&model.dynamics(&z, &u));

@@ -9,7 +9,7 @@ use corridor_api::{
     DesiredSpeed, DriveableCorridor, State,
 };
 use corridor_models::{Limits, VehicleModel, NU};
-use corridor_mpc::{CorridorFootprint, StepData};
+use corridor_mpc::{BodyStations, CorridorFootprint, StepData};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// Shortest look-ahead distance of the lane-return vector field, m.
@@ -201,6 +201,7 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                 callables.corridor.driveable_corridor(state.x, state.y, s)
             })?;
             sample.validate(k)?;
+            let body_corridor = self.body_stations(state, callables, k, s)?;
             let v_des = guarded("desired_speed", k, || {
                 callables.desired_speed.desired_speed(zk.x, zk.y, k)
             })?;
@@ -226,9 +227,39 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
                 constraints: cons,
                 desired_heading,
                 curvature: curvature.previous,
+                body_corridor,
             });
         }
         Ok(clamp)
+    }
+
+    /// With a body outline, the corridor at its front and rear stations for step `k` (the
+    /// guess's arc length `s` plus the front overhang and minus the rear one, no further back
+    /// than the measured position, where the corridor starts), checked like the step's own.
+    fn body_stations(
+        &self,
+        state: &State,
+        callables: &Callables<'_>,
+        k: usize,
+        s: f64,
+    ) -> Result<Option<BodyStations>, PlanError> {
+        let Some(outline) = &self.outline else {
+            return Ok(None);
+        };
+        let body = outline.body();
+        let at = |station: f64| -> Result<CorridorSample, PlanError> {
+            let sample = guarded("driveable_corridor", k, || {
+                callables
+                    .corridor
+                    .driveable_corridor(state.x, state.y, station)
+            })?;
+            sample.validate(k)?;
+            Ok(sample)
+        };
+        Ok(Some(BodyStations {
+            front: at(s + body.front_m)?,
+            rear: at((s - body.rear_m).max(0.0))?,
+        }))
     }
 
     /// The rows of `cons` on the body outline ([`BodyOutline::applied`]), recording their
