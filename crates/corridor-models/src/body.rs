@@ -57,6 +57,21 @@ impl Body {
         self.front_m + self.rear_m
     }
 
+    /// The corners `(forward, left)` in the body frame, m: front left, front right, rear
+    /// left, rear right.
+    pub fn corners(&self) -> [[f64; 2]; 4] {
+        let (f, r, w) = (self.front_m, self.rear_m, 0.5 * self.width_m);
+        [[f, w], [f, -w], [-r, w], [-r, -w]]
+    }
+
+    /// The corners `(x, y)` in the world frame (m; order of [`Body::corners`]) with the
+    /// reference point at `(x, y)` (m) and heading `psi` (rad).
+    pub fn corners_at(&self, x: f64, y: f64, psi: f64) -> [(f64, f64); 4] {
+        let (s, c) = psi.sin_cos();
+        self.corners()
+            .map(|[f, l]| (x + c * f - s * l, y + s * f + c * l))
+    }
+
     /// `count` equal circles centred on the body's axis whose union covers the rectangle:
     /// the body cut into `count` equal lengths, each covered by the circle through its
     /// corners (radius `sqrt((L / 2n)² + (W / 2)²)`). More circles overestimate the body

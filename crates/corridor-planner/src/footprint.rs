@@ -108,11 +108,9 @@ impl BodyOutline {
         }
     }
 
-    /// The body's corners `(forward, left)` in the body frame, m: front left, front right,
-    /// rear left, rear right.
+    /// The body's corners `(forward, left)` in the body frame ([`Body::corners`]).
     fn corners(&self) -> [[f64; 2]; 4] {
-        let (f, r, w) = (self.body.front_m, self.body.rear_m, 0.5 * self.body.width_m);
-        [[f, w], [f, -w], [-r, w], [-r, -w]]
+        self.body.corners()
     }
 
     /// Appends to `out` the rows that keep the body where `c` keeps the reference point (see

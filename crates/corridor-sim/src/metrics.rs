@@ -218,17 +218,9 @@ impl Metrics {
     }
 }
 
-/// The body's corners `(x, y)` at state `z`: front left, front right, rear left, rear right.
+/// The body's corners `(x, y)` at state `z` ([`Body::corners_at`]).
 fn corners(z: &State, body: &Body) -> [(f64, f64); 4] {
-    let (s, c) = z.psi.sin_cos();
-    let w = 0.5 * body.width_m;
-    [
-        [body.front_m, w],
-        [body.front_m, -w],
-        [-body.rear_m, w],
-        [-body.rear_m, -w],
-    ]
-    .map(|[f, l]| (z.x + c * f - s * l, z.y + s * f + c * l))
+    body.corners_at(z.x, z.y, z.psi)
 }
 
 /// How far a point lies outside the road's corridor where it projects, m (0 inside).
