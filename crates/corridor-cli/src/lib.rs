@@ -24,7 +24,8 @@
 //!   simulated plant are built for: a preset (`paper-car`, the default; `sedan`, `sedan-wet`,
 //!   `truck`) or a vehicle TOML file (see `corridor_models::VehicleConfig`). The scenarios do
 //!   not change. `reproduce` also writes `vehicles.md` and `fig_vehicles_*`: the paper's
-//!   double lane change and obstacle scenario on every preset, and model mismatch.
+//!   double lane change and obstacle scenario and the tight bend on every preset (speeds, and
+//!   paths with the body outline), and model mismatch.
 //! - `run` runs one scenario file (the format of `examples/scenarios/*.toml`), writes
 //!   `<stem>.csv` and `<stem>.summary.json` into DIR (default `runs/`) and prints the metrics.
 //!   Its planner has the control period as its per-step deadline, as in a vehicle;
@@ -217,6 +218,11 @@ enum Command {
         /// with `--formulation paper`, else `body`.
         #[arg(long, value_enum)]
         footprint: Option<FootprintArg>,
+        /// How far ahead the planner looks, s, in 30 stages from the 0.075 s control period:
+        /// 2.25 is the paper's uniform horizon (the default); longer gives a graded one, fine
+        /// stages first (10 of 0.075 s), then growing to the lookahead.
+        #[arg(long, value_name = "SECONDS", value_parser = parse_lookahead)]
+        lookahead: Option<corridor_planner::Horizon>,
     },
     /// Solve one stored MPC problem (JSON) and print status, cost terms and KKT residuals.
     ///
@@ -357,6 +363,14 @@ fn parse_deadline(text: &str) -> Result<Deadline, String> {
             .map(|ms| Deadline::Budget(Duration::from_secs_f64(ms / 1e3)))
             .map_err(|e| format!("`period`, `off` or a budget in milliseconds: {e}")),
     }
+}
+
+fn parse_lookahead(text: &str) -> Result<corridor_planner::Horizon, String> {
+    let seconds = text
+        .trim()
+        .parse::<f64>()
+        .map_err(|_| format!("`{text}` is not a number of seconds"))?;
+    corridor_planner::Horizon::for_lookahead(seconds).map_err(|e| e.to_string())
 }
 
 fn parse_deadline_ms(text: &str) -> Result<f64, String> {
@@ -600,11 +614,15 @@ pub fn run(cli: Cli) -> ExitCode {
             vehicle,
             deadline,
             footprint,
+            lookahead,
         } => {
             let mut setup =
                 RunSetup::reproducible(formulation.into(), comfort_weight).with_deadline(deadline);
             if let Some(f) = footprint {
                 setup = setup.with_footprint(f.into());
+            }
+            if let Some(h) = lookahead {
+                setup = setup.with_horizon(h);
             }
             run_cmd::run(&file, &setup, backend, &out, vehicle.as_deref())
         }

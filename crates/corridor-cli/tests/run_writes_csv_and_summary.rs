@@ -54,6 +54,10 @@ fn run_writes_the_trajectory_and_the_summary() {
     assert_eq!(summary["fallbacks"], 0);
     assert_eq!(summary["deadline_ms"], serde_json::Value::Null);
     assert_eq!(summary["deadline_misses"], 0);
+    assert_eq!(
+        summary["lookahead_s"], 2.25,
+        "the paper's horizon by default"
+    );
     assert!(stdout.contains("no planner deadline"), "{stdout}");
 
     // Exactly the two files and the marker listing them: nothing temporary left beside them.
@@ -151,5 +155,44 @@ fn the_planner_deadline_is_the_control_period_unless_told_otherwise() {
         assert!(stderr.contains("--deadline"), "{bad}: {stderr}");
         assert!(stdout.is_empty(), "{bad}: {stdout}");
     }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_lookahead_flag_sets_the_horizon_and_refuses_a_short_one() {
+    let dir = scratch("run-lookahead");
+    let file = write(
+        &dir,
+        "dlc.toml",
+        &shortened_scenario("double_lane_change.toml", 0.75),
+    );
+    let out = dir.join("results");
+    let output = corridor(&[
+        "run",
+        &file,
+        "--deadline",
+        "off",
+        "--lookahead",
+        "5",
+        "--out",
+        &out.to_string_lossy(),
+    ]);
+    let (stdout, stderr) = text(&output);
+    assert_eq!(output.status.code(), Some(0), "{stdout}\n{stderr}");
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("double-lane-change_default_a1.summary.json")).unwrap(),
+    )
+    .unwrap();
+    let lookahead = summary["lookahead_s"].as_f64().unwrap();
+    assert!((lookahead - 5.0).abs() < 1e-9, "{lookahead}");
+    assert_eq!(summary["fallbacks"], 0);
+
+    let output = corridor(&["run", &file, "--lookahead", "1.5"]);
+    let (_, stderr) = text(&output);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("--lookahead") && stderr.contains("horizon.lookahead_s"),
+        "{stderr}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

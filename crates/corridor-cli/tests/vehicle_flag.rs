@@ -116,19 +116,23 @@ fn reproduce_runs_the_set_on_the_vehicle_and_writes_the_comparison() {
         "{summary}"
     );
     let table = std::fs::read_to_string(out.join("vehicles.md")).unwrap();
-    // 2 scenarios x 4 vehicles + 2 speeds x (matched, mismatched).
+    // 3 scenarios x 4 vehicles + 2 speeds x (matched, mismatched).
     assert_eq!(
         table
             .lines()
-            .filter(|l| l.starts_with("| double") || l.starts_with("| obstacle"))
+            .filter(|l| ["| double", "| obstacle", "| tight-bend"]
+                .iter()
+                .any(|p| l.starts_with(p)))
             .count(),
-        12,
+        16,
         "{table}"
     );
     for f in [
         "fig_vehicles_double-lane-change.png",
         "fig_vehicles_obstacle.svg",
         "fig_vehicles_double-lane-change-15mps.png",
+        "fig_vehicles_tight-bend_paths.png",
+        "fig_vehicles_obstacle_paths.svg",
     ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }

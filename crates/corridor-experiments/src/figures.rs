@@ -157,7 +157,7 @@ fn horizontal(label: impl Into<String>, (t0, t1): (f64, f64), y: f64, color: usi
 
 /// Road boundaries (solid grey) and centre line (dashed grey) over the stretch of road the
 /// paths cover, with `margin_m` either side.
-fn road_series(world: &World, paths: &[Vec<(f64, f64)>], margin_m: f64) -> Vec<Series> {
+pub(crate) fn road_series(world: &World, paths: &[Vec<(f64, f64)>], margin_m: f64) -> Vec<Series> {
     let (lo, hi) =
         paths
             .iter()
@@ -578,6 +578,7 @@ mod tests {
             dt,
             deadline_ms: None,
             footprint: "reference-point".into(),
+            lookahead_s: 2.25,
             final_state: steps[5].state,
             steps,
             metrics: Metrics::default(),

@@ -57,6 +57,8 @@ pub struct RunSetup {
     pub deadline: corridor_planner::Deadline,
     /// What the planner keeps in the corridor and clear of obstacles.
     pub footprint: corridor_planner::Footprint,
+    /// The planner's horizon (default: the paper's 30 stages of 0.075 s).
+    pub horizon: corridor_planner::Horizon,
 }
 
 impl RunSetup {
@@ -76,6 +78,7 @@ impl RunSetup {
             comfort_weight,
             deadline: corridor_planner::Deadline::Off,
             footprint,
+            horizon: corridor_planner::Horizon::default(),
         }
     }
 
@@ -85,18 +88,26 @@ impl RunSetup {
         self
     }
 
+    /// With a horizon (e.g. [`corridor_planner::Horizon::for_lookahead`]).
+    pub fn with_horizon(mut self, horizon: corridor_planner::Horizon) -> Self {
+        self.horizon = horizon;
+        self
+    }
+
     /// With a per-step deadline.
     pub fn with_deadline(mut self, deadline: corridor_planner::Deadline) -> Self {
         self.deadline = deadline;
         self
     }
 
-    /// The planner settings: the defaults with this formulation, weighting and deadline.
+    /// The planner settings: the defaults with this formulation, weighting, deadline,
+    /// footprint and horizon.
     pub fn settings(&self) -> corridor_planner::PlannerSettings {
         corridor_planner::PlannerSettings::default()
             .with_comfort_weight(self.comfort_weight)
             .with_formulation(self.formulation)
             .with_deadline(self.deadline)
             .with_footprint(self.footprint)
+            .with_time_horizon(self.horizon)
     }
 }

@@ -92,6 +92,8 @@ pub struct VehicleRun {
     /// The vehicle's lateral-acceleration limit on its road (a constraint of the planner),
     /// m/s², if any.
     pub lateral_accel_limit_mps2: Option<f64>,
+    /// The body outline the planner kept in place (`None`: its reference point).
+    pub body: Option<corridor_models::Body>,
 }
 
 impl VehicleRun {
@@ -293,14 +295,15 @@ pub fn run_vehicle(
         run: label.clone(),
         source,
     };
-    let (record, measured) = match vehicle.model {
+    let (record, measured, body) = match vehicle.model {
         ModelKind::KinematicBicycle => {
             let car =
                 KinematicBicycle::from_config(vehicle).map_err(|e| config_error(&label, e))?;
             let mut planner = TrajectoryPlanner::<KinematicBicycle, 6>::new(car, s, solver)
                 .map_err(planner_error(&label))?;
             let plant = plant_of(car, &label)?;
-            closed_loop(
+            let body = planner.outline().map(|o| *o.body());
+            let (record, measured) = closed_loop(
                 world,
                 &mut planner,
                 &plant,
@@ -309,15 +312,17 @@ pub fn run_vehicle(
                 comfort_weight,
                 progress,
             )
-            .map_err(run_err)?
+            .map_err(run_err)?;
+            (record, measured, body)
         }
         ModelKind::DynamicBicycle => {
             let car = DynamicBicycle::from_config(vehicle).map_err(|e| config_error(&label, e))?;
             let mut planner = TrajectoryPlanner::<DynamicBicycle, 8>::new(car, s, solver)
                 .map_err(planner_error(&label))?;
             let plant = plant_of(car, &label)?;
+            let body = planner.outline().map(|o| *o.body());
             // The full measured state (lateral velocity and yaw rate too) is the plan's z_0.
-            closed_loop(
+            let (record, measured) = closed_loop(
                 world,
                 &mut planner,
                 &plant,
@@ -326,7 +331,8 @@ pub fn run_vehicle(
                 comfort_weight,
                 progress,
             )
-            .map_err(run_err)?
+            .map_err(run_err)?;
+            (record, measured, body)
         }
         other => {
             return Err(ReproduceError::InvalidPlan(format!(
@@ -344,6 +350,7 @@ pub fn run_vehicle(
         prediction_error_m: measured.prediction_error_m.clone(),
         measured,
         lateral_accel_limit_mps2: limit,
+        body,
     })
 }
 
@@ -377,6 +384,7 @@ pub fn run_mismatch(
     )
     .map_err(planner_error(&label))?;
     let plant = plant_of(car, &label)?;
+    let body = planner.outline().map(|o| *o.body());
     let (record, measured) = closed_loop(
         world,
         &mut planner,
@@ -399,6 +407,7 @@ pub fn run_mismatch(
         prediction_error_m: measured.prediction_error_m.clone(),
         measured,
         lateral_accel_limit_mps2: limit,
+        body,
     })
 }
 
@@ -486,6 +495,65 @@ pub fn speed_chart(runs: &[VehicleRun], world: &World) -> Chart {
     }
 }
 
+/// Time between two drawn body outlines in [`path_chart`], s.
+const OUTLINE_EVERY_S: f64 = 1.5;
+
+/// The figure of the paths: each vehicle's reference-point path through `world` with the
+/// road's boundaries, and its body outline (the rectangle the planner kept in the corridor)
+/// every [`OUTLINE_EVERY_S`] seconds, in its colour. Axes are not to scale.
+pub fn path_chart(runs: &[VehicleRun], world: &World) -> Chart {
+    let own: Vec<&VehicleRun> = runs
+        .iter()
+        .filter(|r| r.record.scenario == world.scenario.name && r.planner_model == r.plant_model)
+        .collect();
+    let paths: Vec<Vec<(f64, f64)>> = own
+        .iter()
+        .map(|r| {
+            r.record
+                .steps
+                .iter()
+                .map(|s| (s.state.x, s.state.y))
+                .collect()
+        })
+        .collect();
+    let mut series = crate::figures::road_series(world, &paths, 5.0);
+    for (i, (r, path)) in own.iter().zip(paths).enumerate() {
+        series.push(Series::new(r.vehicle.clone(), path, i));
+        if let Some(body) = &r.body {
+            series.extend(outlines(&r.record, body, i));
+        }
+    }
+    Chart {
+        title: format!(
+            "{}: paths and body outlines every {OUTLINE_EVERY_S} s (axes not to scale)",
+            world.scenario.name
+        ),
+        x_label: "x (m)".into(),
+        y_label: "y (m)".into(),
+        series,
+        circles: world
+            .obstacles()
+            .iter()
+            .map(|c| (c.x, c.y, c.radius))
+            .collect(),
+        vertical_lines: Vec::new(),
+    }
+}
+
+/// The body's outline (a closed, unlabelled line) at every [`OUTLINE_EVERY_S`] of `record`.
+fn outlines(record: &RunRecord, body: &corridor_models::Body, color: usize) -> Vec<Series> {
+    let every = (OUTLINE_EVERY_S / record.dt).round().max(1.0) as usize;
+    record
+        .steps
+        .iter()
+        .step_by(every)
+        .map(|st| {
+            let [fl, fr, rl, rr] = body.corners_at(st.state.x, st.state.y, st.state.psi);
+            Series::new("", vec![fl, fr, rr, rl, fl], color)
+        })
+        .collect()
+}
+
 /// Writes [`speed_chart`] as `<dir>/<base>.png` and `.svg`.
 ///
 /// # Errors
@@ -504,8 +572,10 @@ pub fn write_speed_chart(
 pub struct Comparison {
     /// Every run: each vehicle on each scenario, then the model-mismatch runs.
     pub runs: Vec<VehicleRun>,
-    /// The worlds of the figure (the double lane change at 10 m/s first).
+    /// The worlds of the speed figures (the double lane change at 10 m/s first).
     pub worlds: Vec<World>,
+    /// The worlds of the path figures: the scenarios every vehicle drove.
+    pub path_worlds: Vec<World>,
 }
 
 impl Comparison {
@@ -548,7 +618,8 @@ pub fn dlc_at(speed: f64) -> World {
 }
 
 /// Runs the comparison: every vehicle of [`COMPARED_VEHICLES`] through the paper's double
-/// lane change and obstacle scenarios (default formulation, a = 1), then the model-mismatch
+/// lane change and obstacle scenarios and the tight bend ([`corridor_sim::Scenario::tight_bend`];
+/// default formulation, a = 1), then the model-mismatch
 /// pair (kinematic vs dynamic planner, both on the dynamic sedan plant) on the double lane
 /// change at 10 and 15 m/s. `max_duration` caps every run (s).
 ///
@@ -567,12 +638,9 @@ pub fn compare_vehicles(
     };
     let scenarios: Vec<World> = ["double-lane-change", "obstacle"]
         .iter()
-        .map(|n| {
-            cap(corridor_sim::Scenario::paper_named(n)
-                .expect("shipped scenario")
-                .world()
-                .expect("shipped scenario builds"))
-        })
+        .map(|n| corridor_sim::Scenario::paper_named(n).expect("shipped scenario"))
+        .chain([corridor_sim::Scenario::tight_bend()])
+        .map(|sc| cap(sc.world().expect("shipped scenario builds")))
         .collect();
     let mut runs = Vec::new();
     for world in &scenarios {
@@ -611,11 +679,16 @@ pub fn compare_vehicles(
             worlds.push(world);
         }
     }
-    Ok(Comparison { runs, worlds })
+    Ok(Comparison {
+        runs,
+        worlds,
+        path_worlds: scenarios,
+    })
 }
 
-/// Writes the comparison into `dir`: `vehicles.md` and one speed figure per world
-/// (`fig_vehicles_<scenario>.png/.svg`). Returns the files written, relative to `dir`.
+/// Writes the comparison into `dir`: `vehicles.md`, one speed figure per world
+/// (`fig_vehicles_<scenario>.png/.svg`) and one path figure with the body outlines per
+/// scenario every vehicle drove (`fig_vehicles_<scenario>_paths.png/.svg`). Returns the files written, relative to `dir`.
 ///
 /// # Errors
 /// [`ReproduceError::Io`] or [`ReproduceError::Plot`].
@@ -632,5 +705,99 @@ pub fn write_comparison(
         files.push(format!("{base}.png"));
         files.push(format!("{base}.svg"));
     }
+    for world in &comparison.path_worlds {
+        let base = format!("fig_vehicles_{}_paths", world.scenario.name);
+        corridor_sim::plot::write_chart(&path_chart(&comparison.runs, world), &dir.join(&base))?;
+        files.push(format!("{base}.png"));
+        files.push(format!("{base}.svg"));
+    }
     Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use corridor_api::{Control, State};
+    use corridor_models::Body;
+    use corridor_sim::metrics::{Metrics, StepRecord};
+
+    /// A run along the centre line of `world` at 10 m/s, `n` periods of 0.075 s.
+    fn run_on(world: &World, n: usize, body: Option<Body>) -> VehicleRun {
+        let dt = 0.075;
+        let steps: Vec<StepRecord> = (0..n)
+            .map(|i| {
+                let p = world.road.at(10.0 * i as f64 * dt);
+                StepRecord {
+                    t: i as f64 * dt,
+                    state: State::new(p.x, p.y, p.heading, 10.0),
+                    control: Control::default(),
+                    desired_speed: 10.0,
+                    lateral_error_m: 0.0,
+                    solve_time_ms: 1.0,
+                    iterations: 2,
+                    status: "solved".into(),
+                    fallback: false,
+                    deadline_missed: false,
+                }
+            })
+            .collect();
+        let record = RunRecord {
+            scenario: world.scenario.name.clone(),
+            formulation: "default".into(),
+            comfort_weight: 1.0,
+            backend: "test".into(),
+            dt,
+            deadline_ms: None,
+            footprint: "body".into(),
+            lookahead_s: 2.25,
+            final_state: steps[n - 1].state,
+            steps,
+            metrics: Metrics::default(),
+        };
+        VehicleRun {
+            vehicle: "test car".into(),
+            planner_model: "kinematic_bicycle",
+            plant_model: "kinematic_bicycle",
+            lateral_accel_mps2: Vec::new(),
+            record,
+            prediction_error_m: Vec::new(),
+            measured: LoopMeasurements::default(),
+            lateral_accel_limit_mps2: None,
+            body,
+        }
+    }
+
+    #[test]
+    fn the_path_figure_draws_the_body_outline_every_period_it_promises() {
+        let world = corridor_sim::Scenario::tight_bend().world().unwrap();
+        let body = Body::PAPER_CAR;
+        // 41 periods of 0.075 s: outlines at 0, 1.5 and 3 s.
+        let runs = [run_on(&world, 41, Some(body)), run_on(&world, 41, None)];
+        let chart = path_chart(&runs, &world);
+        let outlines: Vec<&Series> = chart
+            .series
+            .iter()
+            .filter(|s| s.label.is_empty() && s.points.len() == 5)
+            .collect();
+        assert_eq!(outlines.len(), 3, "one run with a body, three instants");
+        for (o, k) in outlines.iter().zip([0, 20, 40]) {
+            let z = runs[0].record.steps[k].state;
+            assert_eq!(o.points[0], o.points[4], "closed");
+            let corners = body.corners_at(z.x, z.y, z.psi);
+            assert_eq!(o.points[0], corners[0]);
+            let side = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).hypot(a.1 - b.1);
+            assert!((side(o.points[0], o.points[1]) - body.width_m).abs() < 1e-9);
+            assert!((side(o.points[1], o.points[2]) - body.length_m()).abs() < 1e-9);
+        }
+        // Both runs' paths are labelled lines; the road's edges are drawn too.
+        assert_eq!(
+            chart
+                .series
+                .iter()
+                .filter(|s| s.label == "test car")
+                .count(),
+            2
+        );
+        assert!(chart.series.iter().any(|s| s.label == "road boundary"));
+    }
 }

@@ -152,6 +152,36 @@ impl Horizon {
         }
     }
 
+    /// The horizon that looks `lookahead_s` seconds ahead in the paper's 30 stages from its
+    /// 0.075 s control period: the paper's uniform one for 2.25 s, a graded one (10 fine
+    /// stages, then growing, as [`GradedHorizon::FIVE_SECONDS`]) for longer. Why this
+    /// shape: the per-step cost stays that of N = 30 (`docs/measurements/horizon-grid.md`).
+    ///
+    /// ```
+    /// use corridor_planner::{GradedHorizon, Horizon};
+    /// assert_eq!(Horizon::for_lookahead(2.25).unwrap(), Horizon::default());
+    /// assert_eq!(
+    ///     Horizon::for_lookahead(5.0).unwrap(),
+    ///     Horizon::Graded(GradedHorizon::FIVE_SECONDS)
+    /// );
+    /// assert_eq!(Horizon::for_lookahead(1.0).unwrap_err().field, "horizon.lookahead_s");
+    /// ```
+    ///
+    /// # Errors
+    /// [`SettingsError`] naming `horizon.lookahead_s` when it is not finite or shorter than
+    /// 2.25 s.
+    pub fn for_lookahead(lookahead_s: f64) -> Result<Horizon, SettingsError> {
+        let paper = PAPER_HORIZON as f64 * PAPER_DT;
+        AllowedRange::AtLeast(paper - 1e-9).check("horizon.lookahead_s", lookahead_s)?;
+        if lookahead_s <= paper + 1e-9 {
+            return Ok(Horizon::default());
+        }
+        Ok(Horizon::Graded(GradedHorizon {
+            lookahead_s,
+            ..GradedHorizon::FIVE_SECONDS
+        }))
+    }
+
     /// The MPC problem's time grid: [`TimeGrid::Uniform`] for a uniform horizon (the numbers
     /// of `dt`, exactly), explicit intervals for a graded one.
     pub fn grid(&self) -> TimeGrid {

@@ -205,6 +205,7 @@ impl<'a, M: VehicleModel, const NS: usize, P: VehicleModel> ClosedLoop<'a, M, NS
             dt,
             deadline_ms: (self.planner.settings().step_budget()).map(|d| d.as_secs_f64() * 1e3),
             footprint: footprint.name().to_string(),
+            lookahead_s: self.planner.settings().horizon.lookahead_s(),
             steps,
             final_state,
             metrics,

@@ -47,12 +47,19 @@ pub struct RunRecord {
     /// obstacles grown for the reference point by the scenario).
     #[serde(default = "reference_point")]
     pub footprint: String,
+    /// How far ahead the planner looked, s (`t_N` of its horizon; the paper's: 2.25).
+    #[serde(default = "paper_lookahead")]
+    pub lookahead_s: f64,
     /// One record per control period.
     pub steps: Vec<StepRecord>,
     /// Plant state after the last period.
     pub final_state: State,
     /// Metrics of the run.
     pub metrics: Metrics,
+}
+
+fn paper_lookahead() -> f64 {
+    corridor_planner::Horizon::default().lookahead_s()
 }
 
 fn reference_point() -> String {
@@ -136,6 +143,9 @@ pub struct RunSummary {
     /// What the planner kept in place and the metrics measure (see [`RunRecord::footprint`]).
     #[serde(default = "reference_point")]
     pub footprint: String,
+    /// How far ahead the planner looked, s (see [`RunRecord::lookahead_s`]).
+    #[serde(default = "paper_lookahead")]
+    pub lookahead_s: f64,
     /// The metrics.
     #[serde(flatten)]
     pub metrics: Metrics,
@@ -150,6 +160,7 @@ impl From<&RunRecord> for RunSummary {
             backend: r.backend.clone(),
             deadline_ms: r.deadline_ms,
             footprint: r.footprint.clone(),
+            lookahead_s: r.lookahead_s,
             metrics: r.metrics.clone(),
         }
     }
@@ -162,10 +173,10 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 /// The metrics table (Markdown) of a set of runs.
 pub fn summary_markdown(runs: &[RunSummary]) -> String {
     let mut s = String::from(
-        "| scenario | formulation | a | backend | footprint | max lat. err (m) | rms lat. err (m) | max abs a (m/s²) | max jerk (m/s³) | max steer rate (deg/s) | corridor viol. (m) | min gap (m) | stop overshoot (m) | final v (m/s) | min obstacle clearance (m) | solve ms median / p99 / max | iters (median) | statuses | fallbacks |\n",
+        "| scenario | formulation | a | backend | footprint | lookahead (s) | max lat. err (m) | rms lat. err (m) | max abs a (m/s²) | max jerk (m/s³) | max steer rate (deg/s) | corridor viol. (m) | min gap (m) | stop overshoot (m) | final v (m/s) | min obstacle clearance (m) | solve ms median / p99 / max | iters (median) | statuses | fallbacks |\n",
     );
     s.push_str(
-        "|---|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---|---:|\n",
+        "|---|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---|---:|\n",
     );
     for r in runs {
         let m = &r.metrics;
@@ -176,12 +187,13 @@ pub fn summary_markdown(runs: &[RunSummary]) -> String {
             .collect();
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {:.3} | {:.3} | {:.2} | {:.1} | {:.1} | {:.3} | {} | {} | {:.3} | {} | {:.2} / {:.2} / {:.2} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {:.2} | {:.3} | {:.3} | {:.2} | {:.1} | {:.1} | {:.3} | {} | {} | {:.3} | {} | {:.2} / {:.2} / {:.2} | {} | {} | {} |",
             r.scenario,
             r.formulation,
             r.comfort_weight,
             r.backend,
             r.footprint,
+            r.lookahead_s,
             m.max_lateral_error_m,
             m.rms_lateral_error_m,
             m.max_abs_accel_mps2,
@@ -306,6 +318,7 @@ mod tests {
             dt: 0.075,
             deadline_ms: None,
             footprint: "reference-point".into(),
+            lookahead_s: 2.25,
             steps: vec![step],
             final_state: State::new(0.3, 0.1, 0.0, 3.96),
             metrics,

@@ -409,6 +409,7 @@ const DOUBLE_LANE_CHANGE: &str =
 const STOP_SIGN: &str = include_str!("../../../examples/scenarios/stop_sign.toml");
 const FOLLOWING: &str = include_str!("../../../examples/scenarios/following.toml");
 const OBSTACLE: &str = include_str!("../../../examples/scenarios/obstacle.toml");
+const TIGHT_BEND: &str = include_str!("../../../examples/scenarios/tight_bend.toml");
 const UNREACHABLE_SPEED: [&str; 5] = [
     include_str!("../../../examples/scenarios/lead_brakes_to_crawl.toml"),
     include_str!("../../../examples/scenarios/lead_stop_and_go.toml"),
@@ -464,6 +465,13 @@ impl Scenario {
                 Self::from_toml_str(text).expect("shipped scenario files are valid (tested)")
             })
             .collect()
+    }
+
+    /// A bend too tight for the road's desired speed (14 m/s into a 90° bend of radius 35 m,
+    /// one 3.5 m lane), as shipped in `examples/scenarios/tight_bend.toml`: a vehicle with a
+    /// lateral limit slows before it, a long one keeps its whole body in the lane.
+    pub fn tight_bend() -> Scenario {
+        Self::from_toml_str(TIGHT_BEND).expect("shipped scenario files are valid (tested)")
     }
 
     /// The paper scenario called `name`, if any.
