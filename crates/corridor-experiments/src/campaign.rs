@@ -1096,6 +1096,41 @@ impl CampaignConfig {
         Ok(())
     }
 
+    /// The first setting in which `other` differs from this campaign (seed, runs, backend,
+    /// duration cap, planner car, deadline, generator version, in that order), or `None`
+    /// when they are the same campaign.
+    pub fn first_difference(&self, other: &CampaignConfig) -> Option<ConfigDifference> {
+        let checks: [(&'static str, String, String); 7] = [
+            ("seed", self.seed.to_string(), other.seed.to_string()),
+            ("runs", self.runs.to_string(), other.runs.to_string()),
+            ("backend", self.backend.clone(), other.backend.clone()),
+            (
+                "max_duration_s",
+                format!("{:?}", self.max_duration_s),
+                format!("{:?}", other.max_duration_s),
+            ),
+            (
+                "planner_car",
+                format!("{:?}", self.planner_car),
+                format!("{:?}", other.planner_car),
+            ),
+            (
+                "deadline_ms",
+                format!("{:?}", self.deadline_ms),
+                format!("{:?}", other.deadline_ms),
+            ),
+            (
+                "generator_version",
+                self.generator_version.to_string(),
+                other.generator_version.to_string(),
+            ),
+        ];
+        checks
+            .into_iter()
+            .find(|(_, left, right)| left != right)
+            .map(|(what, left, right)| ConfigDifference { what, left, right })
+    }
+
     /// The case of run `index`, with the duration cap applied.
     pub fn case(&self, index: u64) -> CampaignCase {
         let mut case = generate(self.seed, index, &self.planner_car);
@@ -1104,6 +1139,17 @@ impl CampaignConfig {
         }
         case
     }
+}
+
+/// A setting in which two campaigns differ (see [`CampaignConfig::first_difference`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ConfigDifference {
+    /// The setting's name, as in `campaign.json` (`seed`, `runs`, `backend`, …).
+    pub what: &'static str,
+    /// Its value in the first campaign.
+    pub left: String,
+    /// Its value in the other.
+    pub right: String,
 }
 
 /// A deterministic slice of a campaign: run `i` belongs to shard `index` of `count` when
@@ -2096,36 +2142,12 @@ pub fn merge(reports: Vec<CampaignReport>) -> Result<CampaignReport, CampaignErr
         }
     }
     for r in &reports[1..] {
-        let c = &r.config;
-        let checks: [(&'static str, String, String); 7] = [
-            ("seed", first.seed.to_string(), c.seed.to_string()),
-            ("runs", first.runs.to_string(), c.runs.to_string()),
-            ("backend", first.backend.clone(), c.backend.clone()),
-            (
-                "max_duration_s",
-                format!("{:?}", first.max_duration_s),
-                format!("{:?}", c.max_duration_s),
-            ),
-            (
-                "planner_car",
-                format!("{:?}", first.planner_car),
-                format!("{:?}", c.planner_car),
-            ),
-            (
-                "deadline_ms",
-                format!("{:?}", first.deadline_ms),
-                format!("{:?}", c.deadline_ms),
-            ),
-            (
-                "generator_version",
-                first.generator_version.to_string(),
-                c.generator_version.to_string(),
-            ),
-        ];
-        for (what, left, right) in checks {
-            if left != right {
-                return Err(CampaignError::Mismatch { what, left, right });
-            }
+        if let Some(d) = first.first_difference(&r.config) {
+            return Err(CampaignError::Mismatch {
+                what: d.what,
+                left: d.left,
+                right: d.right,
+            });
         }
     }
     let mut seen = BTreeSet::new();

@@ -20,6 +20,7 @@
 
 pub mod bench;
 pub mod campaign;
+pub mod campaign_dir;
 #[cfg(all(feature = "ipopt", feature = "sqp"))]
 pub mod compare;
 pub mod error;
