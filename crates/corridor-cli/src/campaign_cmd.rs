@@ -1,5 +1,6 @@
 //! `corridor campaign`: run, shard, spread over local processes, merge, replay.
 
+use crate::campaign_resume;
 use crate::lock::DirLock;
 use crate::{dir_error, emit, progress_bar, CliError};
 use corridor_backends::Backend;
@@ -7,6 +8,7 @@ use corridor_experiments::campaign::{
     merge, parse_replay, run_campaign, run_case, write_replay_chart, CampaignConfig, CampaignError,
     CampaignReport, Outcome, PlannerCar, Shard, Totals,
 };
+use corridor_experiments::campaign_dir::CampaignManifest;
 use corridor_experiments::output_dir::OutputDir;
 use corridor_sim::RunSummary;
 use std::fmt::Write as _;
@@ -14,20 +16,20 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode, Stdio};
 
 /// File name of a campaign's (or a shard's) results in its directory.
-const REPORT_JSON: &str = "campaign.json";
+pub(crate) const REPORT_JSON: &str = corridor_experiments::campaign_dir::REPORT_FILE;
 /// File name of its Markdown summary.
-const REPORT_MD: &str = "campaign.md";
+pub(crate) const REPORT_MD: &str = "campaign.md";
 
 fn input(e: CampaignError) -> CliError {
     CliError::Input(e.to_string())
 }
 
 /// Marker file of a campaign directory: lists what the campaign wrote there.
-const MARKER: &str = ".corridor-campaign";
+pub(crate) const MARKER: &str = ".corridor-campaign";
 
 /// Opens (creating it if needed) and locks `out`, and checks that `names` may be written
 /// there — before any run.
-fn open_out(out: &Path, names: &[&str]) -> Result<(OutputDir, DirLock), CliError> {
+pub(crate) fn open_out(out: &Path, names: &[&str]) -> Result<(OutputDir, DirLock), CliError> {
     let dir = OutputDir::open(out, MARKER, "corridor campaign").map_err(dir_error)?;
     let lock = DirLock::acquire(out)?;
     for name in names {
@@ -89,40 +91,56 @@ fn problems(t: &Totals) -> Vec<String> {
     .collect()
 }
 
-/// The options of `corridor campaign` (without `merge`).
-pub(crate) struct CampaignOptions<'a> {
+/// What defines a campaign's runs, as given on the command line.
+pub(crate) struct CampaignSettings<'a> {
     pub runs: u64,
     pub seed: u64,
     pub backend: Backend,
-    pub out: &'a Path,
-    pub shard: Option<&'a str>,
-    pub jobs: Option<usize>,
     pub max_duration: Option<f64>,
-    pub replay: Option<&'a str>,
     pub planner_car: &'a str,
     pub deadline_ms: Option<f64>,
 }
 
+impl CampaignSettings<'_> {
+    /// The campaign these settings define.
+    ///
+    /// # Errors
+    /// [`CliError::Input`] for an unknown planner car.
+    pub(crate) fn config(&self) -> Result<CampaignConfig, CliError> {
+        let mut config = CampaignConfig::new(self.seed, self.runs, self.backend.name());
+        if let Some(cap) = self.max_duration {
+            config = config.with_max_duration(cap);
+        }
+        let car = PlannerCar::named(self.planner_car).ok_or_else(|| {
+            CliError::Input(format!(
+                "unknown planner car `{}`; known: {}",
+                self.planner_car,
+                PlannerCar::NAMES.join(", ")
+            ))
+        })?;
+        config = config.with_planner_car(car);
+        if let Some(ms) = self.deadline_ms {
+            config = config.with_deadline_ms(ms);
+        }
+        Ok(config)
+    }
+}
+
+/// The options of `corridor campaign` (without its subcommands).
+pub(crate) struct CampaignOptions<'a> {
+    pub settings: CampaignSettings<'a>,
+    pub out: &'a Path,
+    pub shard: Option<&'a str>,
+    pub jobs: Option<usize>,
+    pub replay: Option<&'a str>,
+}
+
 pub(crate) fn run(o: &CampaignOptions<'_>) -> Result<ExitCode, CliError> {
-    let mut config = CampaignConfig::new(o.seed, o.runs, o.backend.name());
-    if let Some(cap) = o.max_duration {
-        config = config.with_max_duration(cap);
-    }
-    let car = PlannerCar::named(o.planner_car).ok_or_else(|| {
-        CliError::Input(format!(
-            "unknown planner car `{}`; known: {}",
-            o.planner_car,
-            PlannerCar::NAMES.join(", ")
-        ))
-    })?;
-    config = config.with_planner_car(car);
-    if let Some(ms) = o.deadline_ms {
-        config = config.with_deadline_ms(ms);
-    }
+    let config = o.settings.config()?;
     if let Some(reference) = o.replay {
         return replay(reference, &config, o.out);
     }
-    if o.runs == 0 {
+    if config.runs == 0 {
         return Err(CliError::Input("--runs must be at least 1".into()));
     }
     let shard = o.shard.map(Shard::parse).transpose().map_err(input)?;
@@ -147,8 +165,10 @@ pub(crate) fn run(o: &CampaignOptions<'_>) -> Result<ExitCode, CliError> {
 
 /// Runs `jobs` shards as child processes of this executable, then merges them into `out`.
 ///
-/// The children die with this process (see [`crate::child`]), so a killed campaign leaves
-/// no shard running.
+/// `out` becomes a campaign directory (see [`corridor_experiments::campaign_dir`]): shards
+/// whose report is already complete are kept, and only missing or corrupt ones run. The
+/// children die with this process (see [`crate::child`]), so a killed campaign leaves no
+/// shard running.
 fn run_jobs(
     config: &CampaignConfig,
     jobs: usize,
@@ -160,48 +180,19 @@ fn run_jobs(
     let jobs = jobs
         .min(usize::try_from(config.runs).unwrap_or(usize::MAX))
         .max(1);
-    let shard_dir = |k: usize| out.join("shards").join(format!("shard-{k}-of-{jobs}"));
-    let mut children = Vec::with_capacity(jobs);
-    for k in 0..jobs {
-        let dir = shard_dir(k);
-        // No stale report from an earlier campaign may stand in for this shard's (and only a
-        // report a campaign wrote is removed).
-        if dir.exists() {
-            OutputDir::open(&dir, MARKER, "corridor campaign")
-                .and_then(|d| d.claim(REPORT_JSON))
-                .map_err(dir_error)?;
-        }
-        match std::fs::remove_file(dir.join(REPORT_JSON)) {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                return Err(CliError::Failed(format!(
-                    "cannot clear {}: {e}",
-                    dir.display()
-                )))
-            }
-            _ => {}
-        }
+    let manifest =
+        CampaignManifest::new(config.clone(), jobs as u64).map_err(campaign_resume::dir_input)?;
+    let status = campaign_resume::prepare(dir, &manifest)?;
+    let args = campaign_resume::campaign_args(config)?;
+    let mut children = Vec::new();
+    for k in status.pending() {
         let mut cmd = Command::new(&exe);
         cmd.arg("campaign")
-            .arg("--runs")
-            .arg(config.runs.to_string())
-            .arg("--seed")
-            .arg(config.seed.to_string())
-            .arg("--backend")
-            .arg(&config.backend)
+            .args(&args)
             .arg("--shard")
             .arg(format!("{k}/{jobs}"))
             .arg("--out")
-            .arg(&dir);
-        if let Some(cap) = config.max_duration_s {
-            cmd.arg("--max-duration").arg(cap.to_string());
-        }
-        if let Some(ms) = config.deadline_ms {
-            cmd.arg("--deadline-ms").arg(ms.to_string());
-        }
-        let car = config.planner_car.name().ok_or_else(|| {
-            CliError::Failed("the campaign's planner car has no name to pass to a shard".into())
-        })?;
-        cmd.arg("--planner-car").arg(car);
+            .arg(out.join(manifest.shard_dir(k)));
         cmd.stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::piped());
@@ -215,6 +206,8 @@ fn run_jobs(
     for (k, child) in children {
         match child.wait_with_output() {
             Ok(output) if output.status.success() => {}
+            // 3: the shard wrote its report, with panics or violations the merge counts.
+            Ok(output) if output.status.code() == Some(i32::from(crate::EXIT_DEGRADED)) => {}
             Ok(output) => failures.push(format!(
                 "shard {k}/{jobs} exited with {}: {}",
                 output.status,
@@ -223,10 +216,8 @@ fn run_jobs(
             Err(e) => failures.push(format!("shard {k}/{jobs}: {e}")),
         }
     }
-    let dirs: Vec<PathBuf> = (0..jobs).map(shard_dir).collect();
-    // A shard whose runs panicked exits with 1 but has written its report: merge so the
-    // panics are counted. A shard without a report is a failure of the whole campaign.
-    let reports = match read_reports(&dirs) {
+    // A shard without a complete report is a failure of the whole campaign.
+    let reports = match campaign_resume::complete_reports(&out, &manifest) {
         Ok(r) => r,
         Err(_) if !failures.is_empty() => return Err(CliError::Failed(failures.join("\n"))),
         Err(e) => return Err(e),
@@ -249,8 +240,18 @@ fn read_reports(dirs: &[PathBuf]) -> Result<Vec<CampaignReport>, CliError> {
 }
 
 /// `corridor campaign merge DIR... [--out DIR]`.
+///
+/// One campaign directory (with a manifest) merges its shards, and is refused while any is
+/// missing or corrupt.
 pub(crate) fn merge_dirs(dirs: &[PathBuf], out: &Path) -> Result<ExitCode, CliError> {
-    let reports = read_reports(dirs)?;
+    let manifest = match dirs {
+        [dir] => CampaignManifest::read(dir).map_err(campaign_resume::dir_input)?,
+        _ => None,
+    };
+    let reports = match (&manifest, dirs) {
+        (Some(m), [dir]) => campaign_resume::complete_reports(dir, m)?,
+        _ => read_reports(dirs)?,
+    };
     let report = merge(reports).map_err(input)?;
     let (mut dir, _lock) = open_out(out, &[REPORT_JSON, REPORT_MD])?;
     write_report(&report, &mut dir)?;

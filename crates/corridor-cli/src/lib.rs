@@ -108,14 +108,18 @@
 
 mod bench_cmd;
 mod campaign_cmd;
+mod campaign_resume;
 mod child;
 mod compare_cmd;
+mod kubernetes;
 mod lock;
 pub mod problem_file;
 mod reproduce_cmd;
 mod run_cmd;
 pub mod sanity;
+mod slurm;
 mod solve_cmd;
+mod submit_cmd;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use corridor_backends::Backend;
@@ -298,6 +302,29 @@ enum Command {
 struct CampaignArgs {
     #[command(subcommand)]
     merge: Option<CampaignCommand>,
+    #[command(flatten)]
+    spec: CampaignSpec,
+    /// Output directory for campaign.json and campaign.md (created if needed).
+    #[arg(long, value_name = "DIR", default_value = "campaign")]
+    out: PathBuf,
+    /// Run only shard K of N: the runs i with i % N == K (K counts from 0).
+    #[arg(long, value_name = "K/N", conflicts_with = "jobs")]
+    shard: Option<String>,
+    /// Run J shards as separate processes (Ipopt solves are serialized within a process)
+    /// into DIR/shards/, then merge them into DIR. Rerun into the same DIR to resume: shards
+    /// whose report is complete are kept, missing or corrupt ones run again.
+    #[arg(long, value_name = "J", value_parser = parse_jobs)]
+    jobs: Option<usize>,
+    /// Re-run one case (SEED:INDEX, as listed under the worst cases) and write its CSV,
+    /// summary, case, scenario file and path figure into DIR.
+    #[arg(long, value_name = "SEED:INDEX", conflicts_with_all = ["shard", "jobs"])]
+    replay: Option<String>,
+}
+
+/// What defines a campaign's runs: the options `corridor campaign` and `corridor campaign
+/// submit` share.
+#[derive(Debug, clap::Args)]
+struct CampaignSpec {
     /// Number of runs (indices 0..N), 1 to 1000000.
     #[arg(long, value_name = "N", default_value_t = 100, value_parser = parse_runs)]
     runs: u64,
@@ -308,24 +335,10 @@ struct CampaignArgs {
     /// more often than Ipopt at a tenth of the time per step; `ipopt` is the paper's toolchain).
     #[arg(long, value_name = "NAME", default_value = "sqp")]
     backend: Backend,
-    /// Output directory for campaign.json and campaign.md (created if needed).
-    #[arg(long, value_name = "DIR", default_value = "campaign")]
-    out: PathBuf,
-    /// Run only shard K of N: the runs i with i % N == K (K counts from 0).
-    #[arg(long, value_name = "K/N", conflicts_with = "jobs")]
-    shard: Option<String>,
-    /// Run J shards as separate processes (Ipopt solves are serialized within a process)
-    /// into DIR/shards/, then merge them into DIR.
-    #[arg(long, value_name = "J", value_parser = parse_jobs)]
-    jobs: Option<usize>,
     /// Cap every run's simulated time, in seconds (generated: 8–15 s).
     #[arg(long, value_name = "SECONDS", value_parser = parse_duration,
           allow_negative_numbers = true)]
     max_duration: Option<f64>,
-    /// Re-run one case (SEED:INDEX, as listed under the worst cases) and write its CSV,
-    /// summary, case, scenario file and path figure into DIR.
-    #[arg(long, value_name = "SEED:INDEX", conflicts_with_all = ["shard", "jobs"])]
-    replay: Option<String>,
     /// The planner's car: `dry` (the paper car with a dry road's limits: lateral
     /// acceleration 4 m/s², steering rate 0.5 rad/s) or `paper` (section V's limits only).
     #[arg(long, value_name = "NAME", default_value = "dry", value_parser = parse_planner_car)]
@@ -337,6 +350,67 @@ struct CampaignArgs {
     #[arg(long, value_name = "MS", value_parser = parse_deadline_ms,
           allow_negative_numbers = true)]
     deadline_ms: Option<f64>,
+}
+
+impl CampaignSpec {
+    fn settings(&self) -> campaign_cmd::CampaignSettings<'_> {
+        campaign_cmd::CampaignSettings {
+            runs: self.runs,
+            seed: self.seed,
+            backend: self.backend,
+            max_duration: self.max_duration,
+            planner_car: &self.planner_car,
+            deadline_ms: self.deadline_ms,
+        }
+    }
+}
+
+/// The options of `corridor campaign submit`.
+#[derive(Debug, clap::Args)]
+struct SubmitArgs {
+    #[command(flatten)]
+    spec: CampaignSpec,
+    /// Where the shards run: `slurm` (a job array and a dependent merge job, submitted with
+    /// sbatch), `kubernetes` (an Indexed Job manifest, written, not applied) or `parallel`
+    /// (prints the GNU parallel command).
+    #[arg(long, value_enum)]
+    engine: submit_cmd::Engine,
+    /// Number of shards (one array task, pod or parallel job each), 1 to the number of runs.
+    #[arg(long, value_name = "N", value_parser = parse_shards)]
+    shards: u64,
+    /// The campaign directory (created if needed; on a file system every node sees): the
+    /// manifest, the job scripts, DIR/shards/ and the merged campaign.json. Rerun the same
+    /// command into the same DIR to resume: only missing or corrupt shards are submitted.
+    #[arg(long, value_name = "DIR", default_value = "campaign")]
+    out: PathBuf,
+    /// Slurm partition of the jobs (default: the cluster's default partition).
+    #[arg(long, value_name = "NAME", value_parser = submit_cmd::parse_partition)]
+    partition: Option<String>,
+    /// Slurm time limit of each shard task and of the merge job, in Slurm's format:
+    /// MINUTES, MINUTES:SECONDS, HOURS:MINUTES:SECONDS, DAYS-HOURS[:MINUTES[:SECONDS]]
+    /// (default: the partition's).
+    #[arg(long, value_name = "TIME", value_parser = submit_cmd::parse_time_limit)]
+    time_limit: Option<String>,
+    /// Container image of the Kubernetes jobs: has `corridor` on its PATH and /bin/sh.
+    #[arg(long, value_name = "IMAGE", default_value = "corridor:latest")]
+    image: String,
+    /// PersistentVolumeClaim holding the campaign directory in the Kubernetes jobs (mounted
+    /// at /campaign; ReadWriteMany when the pods may land on several nodes).
+    #[arg(long, value_name = "CLAIM", default_value = "corridor-campaign")]
+    volume_claim: String,
+    /// Write the job scripts and print the commands that would submit them, without running
+    /// them.
+    #[arg(long)]
+    dry_run: bool,
+}
+
+fn parse_shards(text: &str) -> Result<u64, String> {
+    use corridor_experiments::campaign::MAX_RUNS;
+    match text.trim().parse::<u64>() {
+        Ok(n) if (1..=MAX_RUNS).contains(&n) => Ok(n),
+        Ok(n) => Err(format!("must be in 1..={MAX_RUNS} (MAX_RUNS), got {n}")),
+        Err(_) => Err(format!("`{text}` is not a whole number")),
+    }
 }
 
 fn parse_planner_car(text: &str) -> Result<String, String> {
@@ -375,7 +449,9 @@ enum CampaignCommand {
     /// Combine shard directories (each with a campaign.json) into the whole campaign.
     ///
     /// Refuses shards of different campaigns (seed, runs, backend, duration cap, planner car,
-    /// deadline, generator version), a run in two shards, and missing runs.
+    /// deadline, generator version), a run in two shards, and missing runs. One campaign
+    /// directory (of `--jobs` or `submit`) merges its shards, and is refused, naming them,
+    /// while any is missing or corrupt.
     Merge {
         /// Shard directories.
         #[arg(value_name = "DIR", required = true, num_args = 1..)]
@@ -383,6 +459,24 @@ enum CampaignCommand {
         /// Output directory for the merged campaign.json and campaign.md.
         #[arg(long, value_name = "DIR", default_value = "campaign")]
         out: PathBuf,
+    },
+    /// Spread a campaign over a batch system: Slurm (submitted), Kubernetes or GNU parallel.
+    ///
+    /// Records the campaign in DIR/campaign.manifest.json and runs shard K of N into
+    /// DIR/shards/shard-K-of-N; the merge writes DIR/campaign.json. `--engine slurm` writes
+    /// DIR/campaign.sbatch (a job array, task K = shard K) and DIR/merge.sbatch, submits both
+    /// with `sbatch --parsable` (the merge with --dependency=afterok on the array) and prints
+    /// the two job ids. Rerun into the same DIR to resume: shards whose report is complete
+    /// are skipped. See docs/running-at-scale.md.
+    Submit(Box<SubmitArgs>),
+    /// Print which shards of a campaign directory are done, missing or corrupt.
+    ///
+    /// Exits with 0 when every shard is done, with 4 when some are missing or corrupt, and
+    /// with 2 when DIR is not a campaign directory.
+    Status {
+        /// The campaign directory (of `campaign --jobs` or `campaign submit`).
+        #[arg(value_name = "DIR")]
+        dir: PathBuf,
     },
 }
 
@@ -487,6 +581,9 @@ pub const EXIT_FAILED: u8 = 1;
 /// one to trust: a `run` in which every step applied a fallback plan; a `campaign` (or
 /// merge, or replay) with a panic, a collision or a violation.
 pub const EXIT_DEGRADED: u8 = 3;
+/// Exit status of `corridor campaign status` when some shards of the campaign directory are
+/// missing or corrupt (the campaign is to be resumed, then merged).
+pub const EXIT_INCOMPLETE: u8 = 4;
 
 /// Why a command failed, and so its exit status.
 #[derive(Debug)]
@@ -497,6 +594,8 @@ enum CliError {
     Failed(String),
     /// Completed and written, but degraded: [`EXIT_DEGRADED`].
     Degraded(String),
+    /// A campaign directory's shards are not all done: [`EXIT_INCOMPLETE`].
+    Incomplete(String),
 }
 
 impl CliError {
@@ -505,12 +604,16 @@ impl CliError {
             CliError::Input(_) => ExitCode::from(EXIT_INPUT),
             CliError::Failed(_) => ExitCode::from(EXIT_FAILED),
             CliError::Degraded(_) => ExitCode::from(EXIT_DEGRADED),
+            CliError::Incomplete(_) => ExitCode::from(EXIT_INCOMPLETE),
         }
     }
 
     fn message(&self) -> &str {
         match self {
-            CliError::Input(m) | CliError::Failed(m) | CliError::Degraded(m) => m,
+            CliError::Input(m)
+            | CliError::Failed(m)
+            | CliError::Degraded(m)
+            | CliError::Incomplete(m) => m,
         }
     }
 }
@@ -619,17 +722,24 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Compare { out, max_duration } => compare_cmd::run(&out, max_duration),
         Command::Campaign(args) => match &args.merge {
             Some(CampaignCommand::Merge { dirs, out }) => campaign_cmd::merge_dirs(dirs, out),
+            Some(CampaignCommand::Status { dir }) => campaign_resume::status(dir),
+            Some(CampaignCommand::Submit(submit)) => submit_cmd::run(&submit_cmd::SubmitOptions {
+                settings: submit.spec.settings(),
+                engine: submit.engine,
+                shards: submit.shards,
+                out: &submit.out,
+                partition: submit.partition.as_deref(),
+                time_limit: submit.time_limit.as_deref(),
+                image: &submit.image,
+                volume_claim: &submit.volume_claim,
+                dry_run: submit.dry_run,
+            }),
             None => campaign_cmd::run(&campaign_cmd::CampaignOptions {
-                runs: args.runs,
-                seed: args.seed,
-                backend: args.backend,
+                settings: args.spec.settings(),
                 out: &args.out,
                 shard: args.shard.as_deref(),
                 jobs: args.jobs,
-                max_duration: args.max_duration,
                 replay: args.replay.as_deref(),
-                planner_car: &args.planner_car,
-                deadline_ms: args.deadline_ms,
             }),
         },
     };
