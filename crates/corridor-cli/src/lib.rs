@@ -12,6 +12,8 @@
 //! corridor campaign [--runs N] [--seed S] [--backend sqp] [--out DIR] [--shard K/N] [--jobs J] [--max-duration SECONDS] [--planner-car dry|paper] [--deadline-ms MS]
 //! corridor campaign --replay SEED:INDEX [--backend sqp] [--out DIR] [--max-duration SECONDS] [--planner-car dry|paper] [--deadline-ms MS]
 //! corridor campaign merge DIR... [--out DIR]
+//! corridor campaign submit --engine slurm|kubernetes|parallel --shards N [--runs N] [--seed S] [--backend sqp] [--out DIR] [--partition P] [--time-limit T] [--dry-run] [--max-duration SECONDS] [--planner-car dry|paper] [--deadline-ms MS]
+//! corridor campaign status DIR
 //! ```
 //!
 //! - `reproduce` runs the paper's set in closed loop — the double lane change for comfort
@@ -63,22 +65,22 @@
 //!   that runs out applies a fallback plan, so the counts then depend on the machine), and
 //!   the deadline misses are reported under `timing`.
 //!
-//!   Spreading a campaign over a batch system (each task writes its shard; one merge at the
-//!   end):
-//!
-//!   ```text
-//!   # Slurm job array, 16 tasks (task ids 0..15):
-//!   #SBATCH --array=0-15
-//!   corridor campaign --runs 2000 --seed 7 --shard ${SLURM_ARRAY_TASK_ID}/16 --out shards/$SLURM_ARRAY_TASK_ID
-//!   # afterwards: corridor campaign merge shards/* --out campaign
-//!
-//!   # Kubernetes Indexed Job (completionMode: Indexed, completions: 16), container command:
-//!   corridor campaign --runs 2000 --seed 7 --shard $(JOB_COMPLETION_INDEX)/16 --out /results/$(JOB_COMPLETION_INDEX)
-//!
-//!   # GNU parallel, 8 at a time (add --sshlogin for more hosts):
-//!   seq 0 15 | parallel -j 8 corridor campaign --runs 2000 --seed 7 --shard {}/16 --out shards/{}
-//!   corridor campaign merge shards/* --out campaign
-//!   ```
+//!   `--jobs J` and `submit` make DIR a campaign directory: `DIR/campaign.manifest.json`
+//!   records the campaign (seed, runs, shards, settings), shard K writes
+//!   `DIR/shards/shard-K-of-N/campaign.json`, and rerunning the same command into DIR resumes
+//!   it — shards whose report is complete and this campaign's are kept, missing or corrupt
+//!   ones run again; another campaign over DIR's results is refused, naming the differing
+//!   parameter. `corridor campaign merge DIR` merges a campaign directory (and refuses an
+//!   incomplete one, naming the shards).
+//! - `campaign submit` spreads a campaign over a batch system: `--engine slurm` writes
+//!   `DIR/campaign.sbatch` (a job array, task K = shard K, running this executable by its
+//!   absolute path) and `DIR/merge.sbatch`, submits them with `sbatch --parsable` (the merge
+//!   with `--dependency=afterok:<array>`) and prints both job ids (`--dry-run`: prints the
+//!   commands instead); `--engine kubernetes` writes an Indexed Job and a merge Job
+//!   (`DIR/campaign-job.yaml`, `DIR/merge-job.yaml`; not applied); `--engine parallel` prints
+//!   the GNU parallel command. `campaign status DIR` prints the done, missing and corrupt
+//!   shards and exits with 4 ([`EXIT_INCOMPLETE`]) until all are done. The commands, the
+//!   assumptions of each engine and what the Slurm test checks: `docs/running-at-scale.md`.
 //!
 //! # Exit status
 //!
@@ -89,7 +91,8 @@
 //! output fails (for `solve`: also when the solver stops without converging); `3`
 //! ([`EXIT_DEGRADED`]) when the command completed and wrote its output but the result is not
 //! one to trust: a `run` in which every step applied a fallback plan (the first fallback's
-//! cause is printed), a `campaign` (merge, replay) with a panic, a collision or a violation.
+//! cause is printed), a `campaign` (merge, replay) with a panic, a collision or a violation;
+//! `4` ([`EXIT_INCOMPLETE`]) from `campaign status` while some shards are missing or corrupt.
 //! Nothing is half-written: files are written atomically, and `reproduce` swaps its whole
 //! directory in at the end.
 //!
@@ -144,7 +147,8 @@ that cannot be read or parsed, a value out of range or over a limit, an output d
 that cannot be written or holds files the command did not write.
   3  completed and written, but not a result to trust: a run in which every step applied a \
 fallback plan (the first one's cause is printed); a campaign, merge or replay with a panic, \
-a collision or a violation.";
+a collision or a violation.
+  4  campaign status: some shards of the campaign directory are missing or corrupt.";
 
 /// The parsed command line of the `corridor` binary; run it with [`run`].
 #[derive(Debug, Parser)]
