@@ -81,9 +81,14 @@ pub type Polyline = Vec<(f64, f64)>;
 pub const ROAD_SPACING_M: f64 = 0.1;
 
 /// The smooth ISO 3888-style double-lane-change centre line of Falcone et al. (2007):
-/// lateral position `Y(X)` in m at longitudinal position `X` in m (defined once, in
-/// `corridor_test_problems::dlc`, for this road and every hand-built copy of its corridor).
-pub use corridor_test_problems::dlc::double_lane_change_y;
+/// lateral position `Y(X)` in m at longitudinal position `X` in m. The same expression as
+/// `corridor_test_problems::dlc`, which the hand-built corridors of the tests and benchmarks
+/// use (a test of this crate checks that both agree bit for bit).
+pub fn double_lane_change_y(x: f64) -> f64 {
+    let z1 = 2.4 / 25.0 * (x - 27.19) - 1.2;
+    let z2 = 2.4 / 21.95 * (x - 56.46) - 1.2;
+    4.05 / 2.0 * (1.0 + z1.tanh()) - 5.7 / 2.0 * (1.0 + z2.tanh())
+}
 
 impl Road {
     /// A road from centre-line samples (must be at least two, strictly increasing `s`).

@@ -381,8 +381,9 @@ pub struct InitialState {
 }
 
 /// A scenario: road, desired speed, constraints, start, duration. Load one with
-/// [`Scenario::from_toml_str`] or [`Scenario::from_file`]; the paper's are in
-/// `examples/scenarios/` and [`Scenario::paper`].
+/// [`Scenario::from_toml_str`] or [`Scenario::from_file`]; the paper's are [`Scenario::paper`],
+/// compiled in from this crate's `scenarios/` (the repository's `examples/scenarios/` holds the
+/// same files).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
@@ -404,17 +405,16 @@ pub struct Scenario {
     pub constraints: Vec<ConstraintSpec>,
 }
 
-const DOUBLE_LANE_CHANGE: &str =
-    include_str!("../../../examples/scenarios/double_lane_change.toml");
-const STOP_SIGN: &str = include_str!("../../../examples/scenarios/stop_sign.toml");
-const FOLLOWING: &str = include_str!("../../../examples/scenarios/following.toml");
-const OBSTACLE: &str = include_str!("../../../examples/scenarios/obstacle.toml");
+const DOUBLE_LANE_CHANGE: &str = include_str!("../scenarios/double_lane_change.toml");
+const STOP_SIGN: &str = include_str!("../scenarios/stop_sign.toml");
+const FOLLOWING: &str = include_str!("../scenarios/following.toml");
+const OBSTACLE: &str = include_str!("../scenarios/obstacle.toml");
 const UNREACHABLE_SPEED: [&str; 5] = [
-    include_str!("../../../examples/scenarios/lead_brakes_to_crawl.toml"),
-    include_str!("../../../examples/scenarios/lead_stop_and_go.toml"),
-    include_str!("../../../examples/scenarios/slow_lead.toml"),
-    include_str!("../../../examples/scenarios/slow_lead_curve.toml"),
-    include_str!("../../../examples/scenarios/lead_brakes_curve.toml"),
+    include_str!("../scenarios/lead_brakes_to_crawl.toml"),
+    include_str!("../scenarios/lead_stop_and_go.toml"),
+    include_str!("../scenarios/slow_lead.toml"),
+    include_str!("../scenarios/slow_lead_curve.toml"),
+    include_str!("../scenarios/lead_brakes_curve.toml"),
 ];
 
 impl Scenario {
@@ -444,7 +444,7 @@ impl Scenario {
     }
 
     /// The paper's four scenarios (double lane change, stop sign, following, obstacle),
-    /// as shipped in `examples/scenarios/`.
+    /// as shipped in `scenarios/` (and `examples/scenarios/`).
     pub fn paper() -> Vec<Scenario> {
         [DOUBLE_LANE_CHANGE, STOP_SIGN, FOLLOWING, OBSTACLE]
             .iter()
@@ -456,7 +456,7 @@ impl Scenario {
 
     /// Scenarios beyond the paper's where the desired speed cannot be reached (a lead that
     /// brakes to a crawl, stop-and-go, a much slower lead, both in a bend), as shipped in
-    /// `examples/scenarios/`: a careful driver brakes in its lane.
+    /// `scenarios/` (and `examples/scenarios/`): a careful driver brakes in its lane.
     pub fn unreachable_speed() -> Vec<Scenario> {
         UNREACHABLE_SPEED
             .iter()

@@ -20,10 +20,10 @@ fn cases(default: u32) -> ProptestConfig {
 }
 
 const BASES: [&str; 4] = [
-    include_str!("../../../examples/scenarios/double_lane_change.toml"),
-    include_str!("../../../examples/scenarios/stop_sign.toml"),
-    include_str!("../../../examples/scenarios/following.toml"),
-    include_str!("../../../examples/scenarios/obstacle.toml"),
+    include_str!("../scenarios/double_lane_change.toml"),
+    include_str!("../scenarios/stop_sign.toml"),
+    include_str!("../scenarios/following.toml"),
+    include_str!("../scenarios/obstacle.toml"),
 ];
 
 /// Where a key sits: a top-level key, a key of a section, or a key of the i-th constraint.

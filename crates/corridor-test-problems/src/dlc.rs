@@ -1,8 +1,9 @@
 //! The double-lane-change centre line of Falcone et al. (2007), the road of the paper's
-//! double-lane-change scenario: defined here once for the simulated road
-//! (`corridor_sim::road`) and for every test, example and benchmark that builds the same
-//! corridor by hand. Plain `f64` arithmetic, no dependencies (available without the
-//! feature `problems`).
+//! double-lane-change scenario, for every test, example and benchmark that builds that
+//! corridor by hand. The simulated road (`corridor_sim::road::double_lane_change_y`, in a
+//! published crate, which cannot depend on these unpublished fixtures) evaluates the same
+//! expression; a corridor-sim test checks that both agree bit for bit. Plain `f64`
+//! arithmetic, no dependencies (available without the feature `problems`).
 
 /// One point of the centre line at a longitudinal position `X`.
 #[derive(Clone, Copy, Debug, PartialEq)]
