@@ -18,6 +18,7 @@
 //!   comparisons, benchmark, campaign, `corridor_experiments`.
 //! - [`sqp`]: the pure-Rust SQP backend (full SQP and real-time iteration), `corridor_sqp`.
 //! - `ipopt` (cargo feature `ipopt`, default): the Ipopt backend, `corridor_ipopt`.
+#![cfg_attr(docsrs, feature(doc_cfg))]
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
@@ -25,9 +26,13 @@ mod with_backend;
 
 pub use corridor_api as api;
 pub use corridor_backends as backends;
+/// The paper's experiments (`corridor_experiments`). Available with feature `plots`.
 #[cfg(feature = "plots")]
+#[cfg_attr(docsrs, doc(cfg(feature = "plots")))]
 pub use corridor_experiments as experiments;
+/// The Ipopt backend (`corridor_ipopt`). Available with feature `ipopt`.
 #[cfg(feature = "ipopt")]
+#[cfg_attr(docsrs, doc(cfg(feature = "ipopt")))]
 pub use corridor_ipopt as ipopt;
 pub use corridor_models as models;
 pub use corridor_mpc as mpc;
@@ -38,3 +43,8 @@ pub use corridor_sqp as sqp;
 
 pub use corridor_planner::{DynamicPlanner, KinematicPlanner};
 pub use with_backend::{SetupError, WithBackend};
+
+/// The README's examples, compiled and run as doctests.
+#[cfg(all(doctest, feature = "ipopt"))]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

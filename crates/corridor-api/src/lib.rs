@@ -46,6 +46,7 @@
 //! let g = constraints.constraint_generator(&here, 1);
 //! assert!(g[0].evaluate(&here) <= 0.0); // satisfied: 40 m before the line
 //! ```
+#![cfg_attr(docsrs, feature(doc_cfg))]
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
@@ -54,6 +55,7 @@ mod constraint;
 mod error;
 mod expr;
 #[cfg(feature = "nalgebra")]
+#[cfg_attr(docsrs, doc(cfg(feature = "nalgebra")))]
 pub mod nalgebra;
 mod panic;
 mod scalar;
@@ -69,3 +71,8 @@ pub use expr::{
 pub use panic::panic_message;
 pub use scalar::ExprScalar;
 pub use types::{wrap_angle, Circle, Control, CorridorSample, HalfPlane, State};
+
+/// The README's examples, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -1,5 +1,6 @@
-//! Conversions between the API's [`State`] and [`Control`] and `nalgebra`'s vectors (feature
-//! `nalgebra`, off by default), for robotics stacks that keep states as `nalgebra` vectors.
+//! Conversions between the API's [`State`] and [`Control`] and `nalgebra`'s vectors, for
+//! robotics stacks that keep states as `nalgebra` vectors. Available with feature `nalgebra`
+//! (off by default).
 //! The order is the API's everywhere: `[x, y, psi, v]` and `[accel, steer]`.
 //!
 //! ```

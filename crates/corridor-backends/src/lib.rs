@@ -16,6 +16,7 @@
 //!
 //! Features: `ipopt` (the three Ipopt variants; links the system Ipopt) and `sqp` (the two
 //! SQP variants, pure Rust), both on by default.
+#![cfg_attr(docsrs, feature(doc_cfg))]
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
@@ -33,19 +34,29 @@ pub const PLANNER_MAX_ITERATIONS: u32 = 200;
 #[non_exhaustive]
 pub enum Backend {
     /// Ipopt with its default linear solver (`ipopt`).
+    /// Available with feature `ipopt`.
     #[cfg(feature = "ipopt")]
+    #[cfg_attr(docsrs, doc(cfg(feature = "ipopt")))]
     Ipopt,
     /// Ipopt with MUMPS whatever the default (`ipopt-mumps`), for comparing linear solvers.
+    /// Available with feature `ipopt`.
     #[cfg(feature = "ipopt")]
+    #[cfg_attr(docsrs, doc(cfg(feature = "ipopt")))]
     IpoptMumps,
     /// Ipopt with corridor-ldl through Ipopt's MA27 hooks (`ipopt-ldl`).
+    /// Available with feature `ipopt`.
     #[cfg(feature = "ipopt")]
+    #[cfg_attr(docsrs, doc(cfg(feature = "ipopt")))]
     IpoptLdl,
     /// Full SQP, iterated to convergence (`sqp`).
+    /// Available with feature `sqp`.
     #[cfg(feature = "sqp")]
+    #[cfg_attr(docsrs, doc(cfg(feature = "sqp")))]
     Sqp,
     /// SQP real-time iteration: one QP step per MPC step (`sqp-rti`).
+    /// Available with feature `sqp`.
     #[cfg(feature = "sqp")]
+    #[cfg_attr(docsrs, doc(cfg(feature = "sqp")))]
     SqpRti,
 }
 
@@ -73,6 +84,7 @@ pub enum BackendError {
 }
 
 #[cfg(any(feature = "sqp", feature = "ipopt"))]
+#[cfg_attr(docsrs, doc(cfg(any(feature = "sqp", feature = "ipopt"))))]
 impl Default for Backend {
     /// Full SQP ([`Backend::Sqp`]) when this build has it, else Ipopt: on the 1000-run
     /// robustness campaign it falls back no more often than Ipopt at about a tenth of the
@@ -233,3 +245,8 @@ mod tests {
         assert_eq!(rti.name(), "sqp-rti");
     }
 }
+
+/// The README's examples, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

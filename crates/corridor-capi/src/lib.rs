@@ -47,3 +47,8 @@ pub use planner::{
 pub use types::{
     CorridorControl, CorridorPlanBuffers, CorridorPlanInfo, CorridorSample, CorridorState,
 };
+
+/// The README's examples, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

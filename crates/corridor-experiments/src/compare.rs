@@ -1,4 +1,5 @@
 //! The backends side by side on the paper's scenarios — what `corridor compare` does.
+//! Available with features `ipopt` and `sqp` (both default).
 //!
 //! A [`ComparePlan`] lists the scenarios (the four paper scenarios, [`Scenario::paper`]), the
 //! backends ([`BACKENDS`]: `ipopt`, `sqp`, `sqp-rti`), the formulation (default) and the

@@ -15,12 +15,14 @@
 //!   where the command wrote before (the marker files).
 //! - [`campaign`]: the robustness campaign over random feasible scenarios
 //!   (`corridor campaign`).
+#![cfg_attr(docsrs, feature(doc_cfg))]
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
 pub mod bench;
 pub mod campaign;
 #[cfg(all(feature = "ipopt", feature = "sqp"))]
+#[cfg_attr(docsrs, doc(cfg(all(feature = "ipopt", feature = "sqp"))))]
 pub mod compare;
 pub mod error;
 pub mod figures;
@@ -100,3 +102,8 @@ impl RunSetup {
             .with_footprint(self.footprint)
     }
 }
+
+/// The README's examples, compiled and run as doctests.
+#[cfg(all(doctest, any(feature = "ipopt", feature = "sqp")))]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

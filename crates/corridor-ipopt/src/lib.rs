@@ -111,6 +111,7 @@
 //!
 //! Without the default feature `ffi` only the settings types are built and no C library is
 //! needed.
+#![cfg_attr(docsrs, feature(doc_cfg))]
 #![deny(missing_docs)]
 
 #[cfg(all(feature = "ffi", ipopt_hsl_loader))]
@@ -123,6 +124,7 @@ mod solver;
 pub use options::OptionValue;
 pub use settings::{DerivativeTest, Hessian, IpoptSettings, LinearSolver, MuStrategy, WarmStart};
 #[cfg(feature = "ffi")]
+#[cfg_attr(docsrs, doc(cfg(feature = "ffi")))]
 pub use solver::IpoptSolver;
 
 /// The kind of an option in Ipopt's table (for the crate's own table test; not API).
@@ -156,3 +158,8 @@ pub fn __option_table() -> Vec<(&'static str, __OptionKind)> {
         })
         .collect()
 }
+
+/// The README's examples, compiled and run as doctests.
+#[cfg(all(doctest, feature = "ffi"))]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -31,17 +31,21 @@ pub enum LinearSolver {
     /// ~40 % fewer instructions per double-lane-change solve than MUMPS with the same
     /// iteration counts (`docs/measurements/linear-solvers.md`).
     Ldl,
-    /// HSL MA27 (needs an Ipopt built with HSL; feature `hsl`).
+    /// HSL MA27 (needs an Ipopt built with HSL). Available with feature `hsl`.
     #[cfg(feature = "hsl")]
+    #[cfg_attr(docsrs, doc(cfg(feature = "hsl")))]
     Ma27,
-    /// HSL MA57 (needs an Ipopt built with HSL; feature `hsl`).
+    /// HSL MA57 (needs an Ipopt built with HSL). Available with feature `hsl`.
     #[cfg(feature = "hsl")]
+    #[cfg_attr(docsrs, doc(cfg(feature = "hsl")))]
     Ma57,
-    /// HSL MA86 (needs an Ipopt built with HSL; feature `hsl`).
+    /// HSL MA86 (needs an Ipopt built with HSL). Available with feature `hsl`.
     #[cfg(feature = "hsl")]
+    #[cfg_attr(docsrs, doc(cfg(feature = "hsl")))]
     Ma86,
-    /// HSL MA97 (needs an Ipopt built with HSL; feature `hsl`).
+    /// HSL MA97 (needs an Ipopt built with HSL). Available with feature `hsl`.
     #[cfg(feature = "hsl")]
+    #[cfg_attr(docsrs, doc(cfg(feature = "hsl")))]
     Ma97,
 }
 

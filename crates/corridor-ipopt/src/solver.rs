@@ -102,6 +102,8 @@ fn to_c(options: &[ResolvedOption]) -> Result<Vec<COption>, SolverError> {
 /// and recreating costs the same as re-solving, measured), sets the options, solves and
 /// frees it, all under a process-wide lock. Solves from several threads are therefore safe
 /// and serialised.
+///
+/// Available with feature `ffi` (default).
 #[derive(Debug)]
 pub struct IpoptSolver {
     settings: IpoptSettings,

@@ -59,3 +59,8 @@ pub use integrate::{rk4_step, Plant};
 pub use kinematic::KinematicBicycle;
 pub use model::{Limits, VehicleModel, NU};
 pub use scalar::Scalar;
+
+/// The README's examples, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -67,3 +67,8 @@ pub use transcription::{
     CostTerms, KinematicTranscription, MpcTranscription, Rebuilt, Violation, ViolationAt,
     DIRECTIONAL_EPSILON_MPS,
 };
+
+/// The README's examples, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

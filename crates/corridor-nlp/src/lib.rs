@@ -41,3 +41,8 @@ pub use hooked::{EvalHook, Evaluation, Hooked};
 pub use problem::{EvalError, Nlp};
 pub use solver::{earlier_limit, Multipliers, NlpSolver, Solution, SolveStatus, SolverKind};
 pub use sparsity::{SparsityError, SparsityPattern};
+
+/// The README's examples, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -101,6 +101,7 @@
 //! A planner is `Send`; planners in different threads are independent and give bit-identical
 //! plans to the same runs done serially (Ipopt's solves are serialised behind a process-wide
 //! lock, the SQP backend has no shared state) — `tests/threads.rs`.
+#![cfg_attr(docsrs, feature(doc_cfg))]
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
@@ -108,6 +109,7 @@ pub mod footprint;
 mod horizon;
 pub mod longitudinal;
 #[cfg(feature = "nalgebra")]
+#[cfg_attr(docsrs, doc(cfg(feature = "nalgebra")))]
 pub mod nalgebra;
 mod plan;
 mod planner;
@@ -136,3 +138,8 @@ pub use settings::{
     FORMULATION_NAMES,
 };
 pub use settings_error::{AllowedRange, SettingsError};
+
+/// The README's examples, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

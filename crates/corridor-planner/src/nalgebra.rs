@@ -1,5 +1,5 @@
-//! A [`Plan`]'s trajectory as `nalgebra` matrices (feature `nalgebra`, off by default), for
-//! robotics stacks that work in `nalgebra`.
+//! A [`Plan`]'s trajectory as `nalgebra` matrices, for robotics stacks that work in
+//! `nalgebra`. Available with feature `nalgebra` (off by default).
 //!
 //! The matrices are **copies**: a plan keeps its states and controls as `Vec<State>` and
 //! `Vec<Control>`, structs of named `f64` fields without a guaranteed layout, so a view

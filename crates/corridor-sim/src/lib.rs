@@ -3,6 +3,7 @@
 //!
 //! The experiments built on it (reproduce, figures, vehicle and backend comparisons,
 //! benchmark, campaign) are the `corridor-experiments` crate.
+#![cfg_attr(docsrs, feature(doc_cfg))]
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
@@ -19,6 +20,7 @@ pub mod metrics;
 pub use metrics::{Metrics, StepRecord, TimeStats};
 pub mod output;
 #[cfg(feature = "plots")]
+#[cfg_attr(docsrs, doc(cfg(feature = "plots")))]
 pub mod plot;
 
 pub use output::{RunRecord, RunSummary};
@@ -27,3 +29,8 @@ pub mod run;
 
 pub use closed_loop::{ClosedLoop, Observer, Period, Sensor, PLANT_SUBSTEPS};
 pub use run::{simulate, simulate_measured, SimError};
+
+/// The README's examples, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

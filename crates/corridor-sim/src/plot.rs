@@ -1,4 +1,5 @@
-//! Line charts written as PNG and SVG with `plotters`.
+//! Line charts written as PNG and SVG with `plotters`. Available with feature `plots`
+//! (default).
 //!
 //! Text is laid out (and drawn in PNGs) with the DejaVu Sans font from Debian's
 //! `fonts-dejavu-core`, loaded at run time (see [`FONT_PATHS`]).

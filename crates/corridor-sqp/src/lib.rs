@@ -108,3 +108,8 @@ mod tracked;
 pub use second_order::{verify_second_order, SecondOrder};
 pub use settings::{HessianMode, QpSolver, SqpSettings};
 pub use solver::{SolveReport, SqpSolver};
+
+/// The README's examples, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -27,7 +27,9 @@
 //! (`apt-get install coinor-libipopt-dev libclang-dev pkg-config`). See `build.md` at the
 //! workspace root.
 //!
-//! Without the default feature `link` this crate is empty and needs no C library.
+//! Every declaration is available with feature `link` (default); without it this crate is
+//! empty and needs no C library.
+#![cfg_attr(docsrs, feature(doc_cfg))]
 #![no_std]
 
 #[cfg(feature = "link")]
@@ -45,3 +47,8 @@ mod bindings {
 
 #[cfg(feature = "link")]
 pub use bindings::*;
+
+/// The README's examples, compiled and run as doctests.
+#[cfg(all(doctest, feature = "link"))]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;
