@@ -235,7 +235,7 @@ fn panic_message(payload: Box<dyn std::any::Any + Send>) -> String {
 
 fn dims_match(state: &State<'_>, n: sys::Index, m: Option<sys::Index>) -> Result<(), Failure> {
     let n_ok = usize::try_from(n).is_ok_and(|n| n == state.n);
-    let m_ok = m.map_or(true, |m| usize::try_from(m).is_ok_and(|m| m == state.m));
+    let m_ok = m.is_none_or(|m| usize::try_from(m).is_ok_and(|m| m == state.m));
     if n_ok && m_ok {
         Ok(())
     } else {

@@ -278,14 +278,8 @@ fn regenerate(parsed: &BTreeMap<String, Parsed>) {
 /// The default if it lies inside the bounds (for `neg_curv_test_tol` it does not:
 /// `0 < (0)`), else a value that does.
 fn inside(lo: Option<(f64, bool)>, hi: Option<(f64, bool)>, default: f64) -> f64 {
-    let ok_lo = lo.map_or(
-        true,
-        |(l, strict)| if strict { default > l } else { default >= l },
-    );
-    let ok_hi = hi.map_or(
-        true,
-        |(h, strict)| if strict { default < h } else { default <= h },
-    );
+    let ok_lo = lo.is_none_or(|(l, strict)| if strict { default > l } else { default >= l });
+    let ok_hi = hi.is_none_or(|(h, strict)| if strict { default < h } else { default <= h });
     match (ok_lo && ok_hi, lo, hi) {
         (true, _, _) => default,
         (false, Some((l, _)), Some((h, _))) => 0.5 * (l + h),

@@ -627,12 +627,12 @@ impl Qp {
         }
         let a = CscMatrix::new(m_tot, nt, colptr, rowval, val);
         let mut pc = self.p_colptr.clone();
-        pc.extend(std::iter::repeat(self.p_val.len()).take(ns));
+        pc.extend(std::iter::repeat_n(self.p_val.len(), ns));
         let p = CscMatrix::new(nt, nt, pc, self.p_rowval.clone(), self.p_val.clone());
         let mut q = self.q.clone();
-        q.extend(std::iter::repeat(penalty).take(ns));
+        q.extend(std::iter::repeat_n(penalty, ns));
         let mut b = self.b.clone();
-        b.extend(std::iter::repeat(0.0).take(ns));
+        b.extend(std::iter::repeat_n(0.0, ns));
         let mut cones = Vec::new();
         if ne > 0 {
             cones.push(SupportedConeT::ZeroConeT(ne));

@@ -94,9 +94,9 @@ impl<M: VehicleModel, const NS: usize> TrajectoryPlanner<M, NS> {
         for attempt in attempts.drain(..) {
             match self.judge(z0, attempt, start_excess) {
                 Verdict::Usable(candidate) => {
-                    let better = best.as_ref().map_or(true, |b| {
-                        candidate.solution.objective < b.solution.objective
-                    });
+                    let better = best
+                        .as_ref()
+                        .is_none_or(|b| candidate.solution.objective < b.solution.objective);
                     let loser = if better {
                         best.replace(candidate).map(|old| old.solution)
                     } else {
