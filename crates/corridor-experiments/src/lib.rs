@@ -15,6 +15,7 @@
 //!   where the command wrote before (the marker files).
 //! - [`campaign`]: the robustness campaign over random feasible scenarios
 //!   (`corridor campaign`).
+#![cfg_attr(docsrs, feature(doc_cfg))]
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
@@ -22,6 +23,7 @@ pub mod bench;
 pub mod campaign;
 pub mod campaign_dir;
 #[cfg(all(feature = "ipopt", feature = "sqp"))]
+#[cfg_attr(docsrs, doc(cfg(all(feature = "ipopt", feature = "sqp"))))]
 pub mod compare;
 pub mod error;
 pub mod figures;
@@ -112,3 +114,8 @@ impl RunSetup {
             .with_time_horizon(self.horizon)
     }
 }
+
+/// The README's examples, compiled and run as doctests.
+#[cfg(all(doctest, any(feature = "ipopt", feature = "sqp")))]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;
