@@ -16,9 +16,13 @@ pub(crate) const LOGS_DIR: &str = "slurm-logs";
 pub(crate) const SBATCH: &str = "sbatch";
 
 /// Why a scheduler's command failed.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
 pub(crate) enum SchedulerError {
     /// The program is not on the PATH (or cannot be executed).
+    #[error(
+        "cannot run `{program}` ({message}): is this a Slurm login node with {program} on the \
+         PATH? (`--dry-run` writes the scripts without submitting them)"
+    )]
     NotFound {
         /// The program (`sbatch`).
         program: &'static str,
@@ -26,6 +30,7 @@ pub(crate) enum SchedulerError {
         message: String,
     },
     /// The program ran and refused (its exit status and stderr).
+    #[error("`{program}` exited with {status}: {}", stderr.trim())]
     Refused {
         /// The program.
         program: &'static str,
@@ -35,6 +40,7 @@ pub(crate) enum SchedulerError {
         stderr: String,
     },
     /// The program printed something that is not a job id.
+    #[error("`{program} --parsable` printed {:?}, not a job id", stdout.trim())]
     BadOutput {
         /// The program.
         program: &'static str,
@@ -42,30 +48,6 @@ pub(crate) enum SchedulerError {
         stdout: String,
     },
 }
-
-impl std::fmt::Display for SchedulerError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            SchedulerError::NotFound { program, message } => write!(
-                f,
-                "cannot run `{program}` ({message}): is this a Slurm login node with {program} \
-                 on the PATH? (`--dry-run` writes the scripts without submitting them)"
-            ),
-            SchedulerError::Refused {
-                program,
-                status,
-                stderr,
-            } => write!(f, "`{program}` exited with {status}: {}", stderr.trim()),
-            SchedulerError::BadOutput { program, stdout } => write!(
-                f,
-                "`{program} --parsable` printed {:?}, not a job id",
-                stdout.trim()
-            ),
-        }
-    }
-}
-
-impl std::error::Error for SchedulerError {}
 
 /// Submits `script` with `sbatch --parsable` (after `dependency`, e.g. `afterok:12`) and
 /// returns the job id.

@@ -500,7 +500,7 @@ const OUTLINE_EVERY_S: f64 = 1.5;
 
 /// The figure of the paths: each vehicle's reference-point path through `world` with the
 /// road's boundaries, and its body outline (the rectangle the planner kept in the corridor)
-/// every [`OUTLINE_EVERY_S`] seconds, in its colour. Axes are not to scale.
+/// every 1.5 s, in its colour. Axes are not to scale.
 pub fn path_chart(runs: &[VehicleRun], world: &World) -> Chart {
     let own: Vec<&VehicleRun> = runs
         .iter()
