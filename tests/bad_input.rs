@@ -7,17 +7,26 @@ use corridor::api::{ApiError, Constraint, CorridorSample, Expr, ExprError, NoCon
 use corridor::backends::Backend;
 use corridor::models::{KinematicBicycle, VehicleModel};
 use corridor::planner::{
-    CarefulOptions, Formulation, Plan, PlanError, PlanStatus, PlannerSettings, TrajectoryPlanner,
+    CarefulOptions, Footprint, Formulation, Plan, PlanError, PlanStatus, PlannerSettings,
+    TrajectoryPlanner,
 };
 use std::cell::Cell;
 
 const BACKENDS: [Backend; 2] = [Backend::Ipopt, Backend::Sqp];
 const N: usize = 30;
 
+/// A planner on the paper car that keeps its reference point in the corridor, so that it
+/// samples the corridor once per horizon step and a callable's `k`-th call is step `k`.
 fn planner(backend: Backend) -> TrajectoryPlanner {
+    planner_with(backend, Footprint::ReferencePoint)
+}
+
+fn planner_with(backend: Backend, footprint: Footprint) -> TrajectoryPlanner {
     TrajectoryPlanner::new(
         KinematicBicycle::paper(),
-        PlannerSettings::default().with_deadline(corridor::planner::Deadline::Off),
+        PlannerSettings::default()
+            .with_deadline(corridor::planner::Deadline::Off)
+            .with_footprint(footprint),
         backend.build().expect("backend"),
     )
     .expect("valid settings")
@@ -173,6 +182,36 @@ fn bad_corridor_samples_name_the_step_and_value() {
                 )
             },
         );
+    }
+}
+
+#[test]
+fn a_bad_sample_at_a_body_station_names_its_step() {
+    // With the body outline a step samples the corridor three times: at its own arc length,
+    // then at the front and the rear bumper's stations. Call 3 (k - 1) + 2 is step k's front.
+    for b in BACKENDS {
+        let mut p = planner_with(b, Footprint::Body);
+        p.step(&state(0), &speed, &road, &NoConstraints).unwrap();
+        let bad = corridor_bad_at(3 * 4 + 2, |c| CorridorSample {
+            right: f64::NAN,
+            ..c
+        });
+        let err = p
+            .step(&state(1), &speed, &bad, &NoConstraints)
+            .expect_err("a NaN right width");
+        assert!(
+            matches!(
+                err,
+                PlanError::InvalidInput(ApiError::NonFiniteCorridor {
+                    k: 5,
+                    field: "right",
+                    ..
+                })
+            ),
+            "{b}: {err:?}"
+        );
+        let next = p.step(&state(2), &speed, &road, &NoConstraints).unwrap();
+        assert_usable(&next, &format!("{b} body station: the step after"));
     }
 }
 

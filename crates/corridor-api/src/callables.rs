@@ -29,7 +29,9 @@ where
 /// Given the vehicle's position `(x, y)` (m) and an offset `s` (m) along the road, returns the
 /// centre point a distance `s` ahead, the centre line's heading there, and the distances to
 /// the left and right boundaries. The corridor may be narrower than the road (an obstacle
-/// encroaching on it reduces it).
+/// encroaching on it reduces it). A planner may call it more than once per horizon step (the
+/// corridor planner, keeping a vehicle's body in place, also asks where its front and rear
+/// bumper are), so it should be a pure function of its arguments.
 pub trait DriveableCorridor {
     /// The corridor sample a distance `s` (m) ahead of `(x, y)`.
     fn driveable_corridor(&self, x: f64, y: f64, s: f64) -> CorridorSample;
