@@ -215,6 +215,7 @@ class ScenarioRun(TypedDict):
     dt: float
     deadline_ms: Optional[float]
     footprint: str
+    lookahead_s: float
 
 def run_scenario(
     path: str,

@@ -37,7 +37,7 @@ def cli_metrics(cli, tmp_path, scenario, *args):
     (summary,) = out.glob("*.summary.json")
     data = json.loads(summary.read_text())
     for label in ("scenario", "formulation", "comfort_weight", "backend", "deadline_ms",
-                  "footprint"):
+                  "footprint", "lookahead_s"):
         data.pop(label)
     return data
 
@@ -87,6 +87,7 @@ def test_run_scenario_is_corridor_run(corridor_cli, tmp_path, name, backend):
     assert run["time"].shape == (p + 1,) and run["states"].shape == (p + 1, 4)
     assert run["controls"].shape == (p, 2) and run["backend"] == backend
     assert run["deadline_ms"] is None
+    assert run["lookahead_s"] == 2.25, "the paper's horizon, as corridor run"
     assert run["metrics"]["final_speed_mps"] == run["states"][-1, 3]
 
 

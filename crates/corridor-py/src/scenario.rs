@@ -149,7 +149,8 @@ fn to_python<'py, T: serde::Serialize>(py: Python<'py>, value: &T) -> PyResult<B
 /// instants, s), `states` (`(P + 1) x 4`: the state at each instant, the last the final one),
 /// `controls` (`P x 2`, applied in each period), `status` (the `P` plan status labels),
 /// `scenario`, `formulation`, `comfort_weight`, `backend`, `dt`, `deadline_ms`, `footprint`
-/// (`body` or `reference-point`: what the planner kept in place and the metrics measure).
+/// (`body` or `reference-point`: what the planner kept in place and the metrics measure),
+/// `lookahead_s` (how far ahead the planner looked, s).
 ///
 /// `vehicle=None` is the paper's car (as `corridor run` without `--vehicle`). The GIL is
 /// released while it runs.
@@ -241,5 +242,6 @@ fn run_dict<'py>(py: Python<'py>, r: &RunRecord) -> PyResult<Bound<'py, PyDict>>
     d.set_item("dt", r.dt)?;
     d.set_item("deadline_ms", r.deadline_ms)?;
     d.set_item("footprint", &r.footprint)?;
+    d.set_item("lookahead_s", r.lookahead_s)?;
     Ok(d)
 }
