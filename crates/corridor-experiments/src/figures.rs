@@ -167,7 +167,17 @@ pub(crate) fn road_series(world: &World, paths: &[Vec<(f64, f64)>], margin_m: f6
                 (lo.min(s), hi.max(s))
             });
     let keep = |p: &&RoadPoint| !lo.is_finite() || (p.s >= lo - margin_m && p.s <= hi + margin_m);
-    let points: Vec<RoadPoint> = world.road.points().iter().filter(keep).copied().collect();
+    let mut points: Vec<RoadPoint> = world.road.points().iter().filter(keep).copied().collect();
+    // A path beyond either end of the road drives on its straight extension
+    // (`Road::at`): draw that too.
+    if let (Some(first), Some(last)) = (points.first().copied(), points.last().copied()) {
+        if lo.is_finite() && lo - margin_m < first.s {
+            points.insert(0, world.road.at(lo - margin_m));
+        }
+        if hi.is_finite() && hi + margin_m > last.s {
+            points.push(world.road.at(hi + margin_m));
+        }
+    }
     let (mut left, mut right, mut centre) = (Vec::new(), Vec::new(), Vec::new());
     for p in &points {
         let (sn, cs) = p.heading.sin_cos();

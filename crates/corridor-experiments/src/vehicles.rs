@@ -800,4 +800,24 @@ mod tests {
         );
         assert!(chart.series.iter().any(|s| s.label == "road boundary"));
     }
+
+    #[test]
+    fn a_path_past_the_end_of_the_road_is_drawn_with_the_road_extended() {
+        let world = corridor_sim::Scenario::tight_bend().world().unwrap();
+        // 250 periods at 10 m/s: 187 m, past the road's 175 m.
+        let run = run_on(&world, 250, None);
+        let end = run.record.steps.last().unwrap().state;
+        let chart = path_chart(&[run], &world);
+        let centre = chart
+            .series
+            .iter()
+            .find(|s| s.label == "centre line")
+            .expect("the centre line");
+        let &(x, y) = centre.points.last().unwrap();
+        let s_end = world.road.project(end.x, end.y).s;
+        assert!(
+            world.road.project(x, y).s >= s_end,
+            "the drawn road ends before the path"
+        );
+    }
 }
