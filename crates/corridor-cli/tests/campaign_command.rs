@@ -33,26 +33,7 @@ fn campaign(extra: &[&str], out: &Path) -> Value {
         "{args:?}\nstdout: {stdout}\nstderr: {stderr}"
     );
     assert!(out.join("campaign.md").is_file());
-    read(out)
-}
-
-fn read(dir: &Path) -> Value {
-    let text = std::fs::read_to_string(dir.join("campaign.json")).expect("campaign.json");
-    serde_json::from_str(&text).expect("campaign.json is JSON")
-}
-
-/// The JSON without its wall-clock fields (every `timing` object).
-fn without_timing(v: &Value) -> Value {
-    match v {
-        Value::Object(m) => Value::Object(
-            m.iter()
-                .filter(|(k, _)| k.as_str() != "timing")
-                .map(|(k, v)| (k.clone(), without_timing(v)))
-                .collect(),
-        ),
-        Value::Array(a) => Value::Array(a.iter().map(without_timing).collect()),
-        other => other.clone(),
-    }
+    campaign_report(out)
 }
 
 #[test]
@@ -104,7 +85,7 @@ fn shards_jobs_and_merge_equal_the_single_run() {
         &merged_dir.to_string_lossy(),
     ]);
     assert_eq!(output.status.code(), Some(0), "{:?}", text(&output));
-    let merged = read(&merged_dir);
+    let merged = campaign_report(&merged_dir);
     assert_eq!(without_timing(&merged), without_timing(&whole));
 
     // --jobs 2: two child processes and a merge.
@@ -233,7 +214,7 @@ fn a_deadline_is_counted_under_timing() {
     let output = corridor(&args);
     let (stdout, stderr) = text(&output);
     assert_eq!(output.status.code(), Some(0), "{stdout}\n{stderr}");
-    let report = read(&out);
+    let report = campaign_report(&out);
     let t = &report["totals"];
     assert_eq!(t["steps"], 4, "{t}");
     assert_eq!(t["timing"]["deadline_misses"], 4, "{t}");

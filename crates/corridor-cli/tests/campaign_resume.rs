@@ -7,7 +7,6 @@
 
 mod common;
 use common::*;
-use serde_json::Value;
 use std::path::Path;
 
 const BASE: [&str; 9] = [
@@ -30,24 +29,6 @@ fn campaign(extra: &[&str], out: &Path) -> std::process::Output {
     corridor(&args)
 }
 
-fn without_timing(v: &Value) -> Value {
-    match v {
-        Value::Object(m) => Value::Object(
-            m.iter()
-                .filter(|(k, _)| k.as_str() != "timing")
-                .map(|(k, v)| (k.clone(), without_timing(v)))
-                .collect(),
-        ),
-        Value::Array(a) => Value::Array(a.iter().map(without_timing).collect()),
-        other => other.clone(),
-    }
-}
-
-fn report(dir: &Path) -> Value {
-    let text = std::fs::read_to_string(dir.join("campaign.json")).expect("campaign.json");
-    serde_json::from_str(&text).expect("JSON")
-}
-
 fn ok(output: &std::process::Output) -> bool {
     matches!(output.status.code(), Some(0 | 3))
 }
@@ -60,7 +41,7 @@ fn a_truncated_shard_is_reported_and_run_again_alone() {
     let first = campaign(&["--jobs", "2"], &out);
     assert!(ok(&first), "{:?}", text(&first));
     assert!(out.join("campaign.manifest.json").is_file());
-    let merged = report(&out);
+    let merged = campaign_report(&out);
     let shard0 = out.join("shards/shard-0-of-2/campaign.json");
     let shard1 = out.join("shards/shard-1-of-2/campaign.json");
     let kept = std::fs::read(&shard0).unwrap();
@@ -90,7 +71,10 @@ fn a_truncated_shard_is_reported_and_run_again_alone() {
         kept,
         "the complete shard is kept as it was (its timing too), not run again"
     );
-    assert_eq!(without_timing(&report(&out)), without_timing(&merged));
+    assert_eq!(
+        without_timing(&campaign_report(&out)),
+        without_timing(&merged)
+    );
     let status = corridor(&["campaign", "status", &out_s]);
     assert_eq!(status.status.code(), Some(0), "{:?}", text(&status));
 
@@ -110,7 +94,10 @@ fn a_truncated_shard_is_reported_and_run_again_alone() {
             "{extra:?}: {stderr}"
         );
     }
-    assert_eq!(without_timing(&report(&out)), without_timing(&merged));
+    assert_eq!(
+        without_timing(&campaign_report(&out)),
+        without_timing(&merged)
+    );
 
     // Submitting the same campaign again: nothing left but the merge.
     let submit = corridor(&[

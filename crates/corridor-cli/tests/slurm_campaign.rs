@@ -13,7 +13,6 @@
 
 mod common;
 use common::*;
-use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -273,24 +272,6 @@ fn slurm_conf(dir: &Path, socket: &Path) -> String {
     )
 }
 
-fn without_timing(v: &Value) -> Value {
-    match v {
-        Value::Object(m) => Value::Object(
-            m.iter()
-                .filter(|(k, _)| k.as_str() != "timing")
-                .map(|(k, v)| (k.clone(), without_timing(v)))
-                .collect(),
-        ),
-        Value::Array(a) => Value::Array(a.iter().map(without_timing).collect()),
-        other => other.clone(),
-    }
-}
-
-fn report(dir: &Path) -> Value {
-    let text = std::fs::read_to_string(dir.join("campaign.json")).expect("campaign.json");
-    serde_json::from_str(&text).expect("JSON")
-}
-
 /// The id after `label: ` in `corridor campaign submit`'s output.
 fn job_id(stdout: &str, label: &str) -> Option<String> {
     stdout
@@ -388,13 +369,13 @@ fn a_slurm_campaign_equals_the_single_process_one_and_resumes() {
         "{:?}",
         text(&single)
     );
-    let expected = without_timing(&report(&whole));
+    let expected = without_timing(&campaign_report(&whole));
 
     let out = dir.join("campaign");
     let stdout = submit_and_wait(&cluster, &out);
     assert!(job_id(&stdout, "array job:").is_some(), "{stdout}");
     assert!(stdout.contains("4 of 4 shards to run"), "{stdout}");
-    assert_eq!(without_timing(&report(&out)), expected);
+    assert_eq!(without_timing(&campaign_report(&out)), expected);
 
     // Shard 2 never finished, shard 1's report was cut short: status says so, and the same
     // submission runs only those two.
@@ -417,7 +398,7 @@ fn a_slurm_campaign_equals_the_single_process_one_and_resumes() {
     let array = std::fs::read_to_string(out.join("campaign.sbatch")).unwrap();
     assert!(array.contains("#SBATCH --array=1-2"), "{array}");
     assert_eq!(std::fs::read(shard(0)).unwrap(), kept, "shard 0 not rerun");
-    assert_eq!(without_timing(&report(&out)), expected);
+    assert_eq!(without_timing(&campaign_report(&out)), expected);
     let status = cluster.corridor(&["campaign", "status", &out.to_string_lossy()]);
     assert_eq!(status.status.code(), Some(0), "{:?}", text(&status));
 

@@ -76,3 +76,24 @@ pub fn write(dir: &Path, name: &str, contents: &str) -> String {
     std::fs::write(&path, contents).expect("write test file");
     path.to_string_lossy().into_owned()
 }
+
+/// The campaign report `campaign.json` in `dir`, parsed.
+pub fn campaign_report(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("campaign.json")).expect("campaign.json");
+    serde_json::from_str(&text).expect("campaign.json is JSON")
+}
+
+/// The JSON without its wall-clock fields (every `timing` object).
+pub fn without_timing(v: &serde_json::Value) -> serde_json::Value {
+    use serde_json::Value;
+    match v {
+        Value::Object(m) => Value::Object(
+            m.iter()
+                .filter(|(k, _)| k.as_str() != "timing")
+                .map(|(k, v)| (k.clone(), without_timing(v)))
+                .collect(),
+        ),
+        Value::Array(a) => Value::Array(a.iter().map(without_timing).collect()),
+        other => other.clone(),
+    }
+}
