@@ -23,20 +23,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         .with_repeats(repeats);
         for run in bench_grids(&config, &mut || {})? {
-            let m = &run.stats;
-            println!(
-                "| {backend} | {} | {} | {:.2} | {} | {} | {:.3} | {:.3} | {:.3} | {:.1} | {:.2} |",
-                run.scenario,
-                run.grid,
-                run.lookahead_s,
-                m.steps,
-                m.fallbacks,
-                m.step_time_ms.median,
-                m.step_time_ms.p99,
-                m.step_time_ms.max,
-                m.iterations_median,
-                m.iterations_mean
-            );
+            println!("| {backend} | {} |", run.markdown_cells());
         }
     }
     Ok(())

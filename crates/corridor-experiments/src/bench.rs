@@ -979,6 +979,28 @@ pub struct GridStats {
     pub stats: ModeStats,
 }
 
+impl GridStats {
+    /// The row's cells of the time-grid table, Markdown, without the outer bars: scenario,
+    /// grid, lookahead (s), steps, fallbacks, step ms median / p99 / max, iterations median
+    /// and mean.
+    pub fn markdown_cells(&self) -> String {
+        let m = &self.stats;
+        format!(
+            "{} | {} | {:.2} | {} | {} | {:.3} | {:.3} | {:.3} | {:.1} | {:.2}",
+            self.scenario,
+            self.grid,
+            self.lookahead_s,
+            m.steps,
+            m.fallbacks,
+            m.step_time_ms.median,
+            m.step_time_ms.p99,
+            m.step_time_ms.max,
+            m.iterations_median,
+            m.iterations_mean
+        )
+    }
+}
+
 impl BenchReport {
     /// The report as Markdown: warm/cold table, evaluation breakdown, horizon scaling.
     pub fn markdown(&self) -> String {
@@ -1103,21 +1125,7 @@ impl BenchReport {
              |---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
         );
         for run in &self.grids {
-            let m = &run.stats;
-            let _ = writeln!(
-                md,
-                "| {} | {} | {:.2} | {} | {} | {:.3} | {:.3} | {:.3} | {:.1} | {:.2} |",
-                run.scenario,
-                run.grid,
-                run.lookahead_s,
-                m.steps,
-                m.fallbacks,
-                m.step_time_ms.median,
-                m.step_time_ms.p99,
-                m.step_time_ms.max,
-                m.iterations_median,
-                m.iterations_mean
-            );
+            let _ = writeln!(md, "| {} |", run.markdown_cells());
         }
     }
 
