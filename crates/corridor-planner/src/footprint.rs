@@ -108,11 +108,6 @@ impl BodyOutline {
         }
     }
 
-    /// The body's corners `(forward, left)` in the body frame ([`Body::corners`]).
-    fn corners(&self) -> [[f64; 2]; 4] {
-        self.body.corners()
-    }
-
     /// Appends to `out` the rows that keep the body where `c` keeps the reference point (see
     /// the module docs).
     pub fn applied(&self, c: &Constraint, out: &mut Vec<Constraint>) {
@@ -122,11 +117,15 @@ impl BodyOutline {
             }
             ConstraintKind::StopLine { .. } | ConstraintKind::MinGapBehind { .. } => {
                 if let Some(h) = c.kind().half_plane() {
-                    out.extend(self.corners()[..2].iter().map(|&o| half_plane_row(&h, o)));
+                    out.extend(
+                        self.body.corners()[..2]
+                            .iter()
+                            .map(|&o| half_plane_row(&h, o)),
+                    );
                 }
             }
             ConstraintKind::HalfPlane(h) => {
-                out.extend(self.corners().iter().map(|&o| half_plane_row(&h, o)));
+                out.extend(self.body.corners().iter().map(|&o| half_plane_row(&h, o)));
             }
             ConstraintKind::Custom => out.push(c.clone()),
         }
@@ -161,6 +160,7 @@ impl BodyOutline {
             ConstraintKind::HalfPlane(h) => {
                 let (s, co) = heading.sin_cos();
                 let extent = self
+                    .body
                     .corners()
                     .iter()
                     .map(|o| h.ax * (co * o[0] - s * o[1]) + h.ay * (s * o[0] + co * o[1]))
